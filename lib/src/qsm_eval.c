@@ -202,6 +202,8 @@ static int term_point(const qsm_term_desc *d) {
   }
 }
 
+static int kernel_of(const wb_model *md);
+
 void wb_qsm_plan_init(const wb_qsm *q, qsm_plan *pl) {
   const wb_model *md = q->model;
   memset(pl, 0, sizeof *pl);
@@ -214,8 +216,10 @@ void wb_qsm_plan_init(const wb_qsm *q, qsm_plan *pl) {
     }
     const qsm_term_desc *d = &md->terms[t];
     pl->term[pl->nterm++] = (qsm_term_plan){d, t, md->term_beta[t], md->term_nbeta[t],
-                                            d->group, term_point(d)};
+                                            d->group, term_point(d),
+                                            d->group >= 0 ? d->group : QSM_FG_ONE};
   }
+  pl->kernel = kernel_of(md);
   for (int g = 0; g < md->group_count; g++) {
     const qsm_group_desc *gd = &md->groups[g];
     pl->group_point[g] = gd->point;
@@ -328,101 +332,206 @@ void wb_qsm_step_values(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state
     sv->fg[g] = qsm_factor_eval(gd->factor, md->gamma[2 * g], md->gamma[2 * g + 1],
                                 sv->pt[gd->point].re[gd->re], NULL);
   }
+  sv->fg[QSM_FG_ONE] = 1.0;
 }
 
-/* Representative-point features of term t (App. B / App. D with the exact
- * dynamic-pressure integrals of qsm.h) from the step's shared quantities. */
-static inline int term_features_rep(const wb_qsm *q, const qsm_plan *pl,
-                                    const qsm_term_plan *tp, const qsm_stepvals *sv,
-                                    const wb_wing_state *s, const wb_wing_state *se,
-                                    triple out[2]) {
-  const qsm_moments *m = &q->mom;
-  const qsm_term_desc *d = tp->d;
-  const double rho = q->rho, *w = s->omega, *vb = s->v_b;
-  const double xc = pl->xc, yc = pl->yc;
-  const int sp = d->spanwise, pt = tp->pt;
+/* ---- representative-point features (App. B / App. D with the exact
+ * dynamic-pressure integrals of qsm.h), one helper per mechanism, read from
+ * the step's shared quantities ---- */
+
+typedef struct rep_in {
+  const qsm_moments *m;
+  const qsm_stepvals *sv;
+  const wb_wing_state *s, *se;
+  double rho, xc, yc;
+} rep_in;
+
+static inline triple feat_b0(const rep_in *c) {
+  return (triple){1.0, c->yc, -c->xc}; /* at the area centroid */
+}
+
+/* f_tc = ½ρ ∬v²dA C_L(α) cos α (two β: the C_L basis), at p̂_tc */
+static inline void feat_tc(const rep_in *c, int sp, qsm_part part, triple out[2]) {
+  const double *I = c->sv->quad[sp][part];
+  const qsm_flow f = c->sv->pt[sp ? QSM_PT_TC_SP : QSM_PT_TC].f;
+  double cl[2];
+  qsm_cl_basis(f.alpha, cl);
+  out[0] = shape(0.5 * c->rho * cl[0] * f.cos_a, I[0], I[1], I[2]);
+  out[1] = shape(0.5 * c->rho * cl[1] * f.cos_a, I[0], I[1], I[2]);
+}
+
+/* f_td = ½ρ ∬v²dA sin²α sin α, at p̂_td */
+static inline triple feat_td(const rep_in *c, int sp, qsm_part part) {
+  const double *I = c->sv->quad[sp][part];
+  const qsm_flow f = c->sv->pt[sp ? QSM_PT_TD_SP : QSM_PT_TD].f;
+  return shape(0.5 * c->rho * f.sin_a * f.sin_a * f.sin_a, I[0], I[1], I[2]);
+}
+
+/* f_tc,Wg = ½ρ (v(t_eq) C(α(t_eq)) − v C(α)) sign(a) sqrt(L|a|) cos α S_w */
+static inline void feat_tc_wg(const rep_in *c, int sp, triple out[2]) {
+  const qsm_pointval *P = &c->sv->pt[sp ? QSM_PT_WG_SP : QSM_PT_WG];
+  const qsm_flow f = P->f, fe = P->fe;
+  double S = 0.5 * c->rho * P->k * c->m->M00, cl[2], cle[2];
+  qsm_cl_basis(f.alpha, cl);
+  qsm_cl_basis(fe.alpha, cle);
+  for (int j = 0; j < 2; j++)
+    out[j] = shape(S * (fe.speed * cle[j] - f.speed * cl[j]) * f.cos_a, 1.0, c->xc, c->yc);
+}
+
+/* f_td,Wg: the same with C_D's sin²α and the factor sin α */
+static inline triple feat_td_wg(const rep_in *c, int sp) {
+  const qsm_pointval *P = &c->sv->pt[sp ? QSM_PT_WG_SP : QSM_PT_WG];
+  const qsm_flow f = P->f, fe = P->fe;
+  double S = 0.5 * c->rho * P->k * c->m->M00;
+  double k = S * (fe.speed * fe.sin_a * fe.sin_a - f.speed * f.sin_a * f.sin_a) * f.sin_a;
+  return shape(k, 1.0, c->xc, c->yc);
+}
+
+static inline triple feat_rc(const rep_in *c, int sp, qsm_part part) {
+  const qsm_moments *m = c->m;
+  const double rho = c->rho, *w = c->s->omega, *vb = c->s->v_b;
+  if (!sp) {
+    /* f_rc = −ρ ω_y ∫ c² v_x dy, v_x = v_bx − ω_z y (App. B; bd, fl of App. D) */
+    double cb = part == QSM_PART_FL ? 0.0 : -rho * w[1] * vb[0];
+    double cf = part == QSM_PART_BD ? 0.0 : rho * w[1] * w[2];
+    return (triple){cb * m->S_c + cf * m->S_cy, cb * m->S_cy + cf * m->S_cyy,
+                    -(cb * m->S_xmc + cf * m->S_xmcy)};
+  }
+  /* f_rc,sp = ρ ω_x ∫ s² v_y dx, v_y = v_by + ω_z x (App. D) */
+  double cb = part == QSM_PART_FL ? 0.0 : rho * w[0] * vb[1];
+  double cf = part == QSM_PART_BD ? 0.0 : rho * w[0] * w[2];
+  return (triple){cb * m->S_s + cf * m->S_sx, cb * m->S_yms + cf * m->S_ymsx,
+                  -(cb * m->S_sx + cf * m->S_sxx)};
+}
+
+/* f_rc,Wg = ρ (ω(t_eq) − ω) sign(a) sqrt(L|a|) S_c (App. D) */
+static inline triple feat_rc_wg(const rep_in *c, int sp) {
+  const qsm_moments *m = c->m;
+  const double k = c->sv->pt[sp ? QSM_PT_WG_SP : QSM_PT_WG].k;
+  if (!sp) return shape(c->rho * (c->se->omega[1] - c->s->omega[1]) * k, m->S_c, m->S_xmc, m->S_cy);
+  return shape(c->rho * (c->se->omega[0] - c->s->omega[0]) * k, m->S_s, m->S_sx, m->S_yms);
+}
+
+/* f_rd = ½ρ ω_y|ω_y| S_x|x|, f_rd,sp = ½ρ ω_x|ω_x| S_y|y| */
+static inline triple feat_rd(const rep_in *c, int sp) {
+  const qsm_moments *m = c->m;
+  const double *w = c->s->omega;
+  if (!sp) return shape(0.5 * c->rho * w[1] * fabs(w[1]), m->S_xabsx, m->S_xxabsx, m->S_yxabsx);
+  return shape(0.5 * c->rho * w[0] * fabs(w[0]), m->S_yabsy, m->S_xyabsy, m->S_yyabsy);
+}
+
+/* f_am = π/4 ρ (−β_trans ∫c² a_z(0,y) dy + β_rot ψ_y S_xmc), with
+ * a_z(0, y) = a_bz + (ψ_x + ω_y ω_z) y (qsm.h) */
+static inline void feat_am(const rep_in *c, triple out[2]) {
+  const qsm_moments *m = c->m;
+  const wb_wing_state *s = c->s;
+  double k = -0.25 * WB_PI * c->rho, az = s->a_b[2], kz = s->psi[0] + s->omega[1] * s->omega[2];
+  out[0] = (triple){k * (az * m->S_c + kz * m->S_cy), k * (az * m->S_cy + kz * m->S_cyy),
+                    -k * (az * m->S_xmc + kz * m->S_xmcy)};
+  out[1] = shape(0.25 * WB_PI * c->rho * s->psi[1], m->S_xmc, m->S_xmxmc, m->S_xmcy);
+}
+
+/* Features of any one term (descriptor d) into out; returns their count. */
+static inline int term_features_rep(const rep_in *c, const qsm_term_desc *d, triple out[2]) {
+  const int sp = d->spanwise;
   switch (d->mech) {
-  case QSM_MECH_B0:
-    out[0] = (triple){1.0, yc, -xc}; /* at the area centroid */
-    return 1;
-  case QSM_MECH_TC:
-  case QSM_MECH_TD: {
-    /* f_tc = ½ρ ∬v²dA C_L(α) cos α, f_td = ½ρ ∬v²dA β sin²α sin α (App. B/D) */
-    const double *I = sv->quad[sp][d->part];
-    const qsm_flow f = sv->pt[pt].f;
-    if (d->mech == QSM_MECH_TC) {
-      double cl[2];
-      qsm_cl_basis(f.alpha, cl);
-      out[0] = shape(0.5 * rho * cl[0] * f.cos_a, I[0], I[1], I[2]);
-      out[1] = shape(0.5 * rho * cl[1] * f.cos_a, I[0], I[1], I[2]);
-      return 2;
-    }
-    out[0] = shape(0.5 * rho * f.sin_a * f.sin_a * f.sin_a, I[0], I[1], I[2]);
-    return 1;
-  }
-  case QSM_MECH_TC_WG:
-  case QSM_MECH_TD_WG: {
-    /* f_tc,Wg = ½ρ (v(t_eq) C(α(t_eq)) − v C(α)) sign(a) sqrt(L|a|) cos α S_w */
-    const qsm_pointval *P = &sv->pt[pt];
-    const qsm_flow f = P->f, fe = P->fe;
-    double S = 0.5 * rho * P->k * m->M00;
-    if (d->mech == QSM_MECH_TC_WG) {
-      double cl[2], cle[2];
-      qsm_cl_basis(f.alpha, cl);
-      qsm_cl_basis(fe.alpha, cle);
-      for (int j = 0; j < 2; j++)
-        out[j] = shape(S * (fe.speed * cle[j] - f.speed * cl[j]) * f.cos_a, 1.0, xc, yc);
-      return 2;
-    }
-    double c = S * (fe.speed * fe.sin_a * fe.sin_a - f.speed * f.sin_a * f.sin_a) * f.sin_a;
-    out[0] = shape(c, 1.0, xc, yc);
-    return 1;
-  }
-  case QSM_MECH_RC:
-    if (!sp) {
-      /* f_rc = −ρ ω_y ∫ c² v_x dy, v_x = v_bx − ω_z y (App. B; bd, fl of App. D) */
-      double cb = d->part == QSM_PART_FL ? 0.0 : -rho * w[1] * vb[0];
-      double cf = d->part == QSM_PART_BD ? 0.0 : rho * w[1] * w[2];
-      out[0] = (triple){cb * m->S_c + cf * m->S_cy, cb * m->S_cy + cf * m->S_cyy,
-                        -(cb * m->S_xmc + cf * m->S_xmcy)};
-    } else {
-      /* f_rc,sp = ρ ω_x ∫ s² v_y dx, v_y = v_by + ω_z x (App. D) */
-      double cb = d->part == QSM_PART_FL ? 0.0 : rho * w[0] * vb[1];
-      double cf = d->part == QSM_PART_BD ? 0.0 : rho * w[0] * w[2];
-      out[0] = (triple){cb * m->S_s + cf * m->S_sx, cb * m->S_yms + cf * m->S_ymsx,
-                        -(cb * m->S_sx + cf * m->S_sxx)};
-    }
-    return 1;
-  case QSM_MECH_RC_WG: {
-    /* f_rc,Wg = ρ (ω(t_eq) − ω) sign(a) sqrt(L|a|) S_c (App. D) */
-    const double k = sv->pt[pt].k;
-    if (!sp) {
-      double c = rho * (se->omega[1] - w[1]) * k;
-      out[0] = shape(c, m->S_c, m->S_xmc, m->S_cy);
-    } else {
-      double c = rho * (se->omega[0] - w[0]) * k;
-      out[0] = shape(c, m->S_s, m->S_sx, m->S_yms);
-    }
-    return 1;
-  }
-  case QSM_MECH_RD:
-    /* f_rd = ½ρ ω_y|ω_y| S_x|x|, f_rd,sp = ½ρ ω_x|ω_x| S_y|y| */
-    if (!sp)
-      out[0] = shape(0.5 * rho * w[1] * fabs(w[1]), m->S_xabsx, m->S_xxabsx, m->S_yxabsx);
-    else
-      out[0] = shape(0.5 * rho * w[0] * fabs(w[0]), m->S_yabsy, m->S_xyabsy, m->S_yyabsy);
-    return 1;
-  case QSM_MECH_AM: {
-    /* f_am = π/4 ρ (−β_trans ∫c² a_z(0,y) dy + β_rot ψ_y S_xmc), with
-     * a_z(0, y) = a_bz + (ψ_x + ω_y ω_z) y (qsm.h) */
-    double c = -0.25 * WB_PI * rho, az = s->a_b[2], kz = s->psi[0] + w[1] * w[2];
-    out[0] = (triple){c * (az * m->S_c + kz * m->S_cy), c * (az * m->S_cy + kz * m->S_cyy),
-                      -c * (az * m->S_xmc + kz * m->S_xmcy)};
-    out[1] = shape(0.25 * WB_PI * rho * s->psi[1], m->S_xmc, m->S_xmxmc, m->S_xmcy);
-    return 2;
-  }
+  case QSM_MECH_B0: out[0] = feat_b0(c); return 1;
+  case QSM_MECH_TC: feat_tc(c, sp, d->part, out); return 2;
+  case QSM_MECH_TD: out[0] = feat_td(c, sp, d->part); return 1;
+  case QSM_MECH_TC_WG: feat_tc_wg(c, sp, out); return 2;
+  case QSM_MECH_TD_WG: out[0] = feat_td_wg(c, sp); return 1;
+  case QSM_MECH_RC: out[0] = feat_rc(c, sp, d->part); return 1;
+  case QSM_MECH_RC_WG: out[0] = feat_rc_wg(c, sp); return 1;
+  case QSM_MECH_RD: out[0] = feat_rd(c, sp); return 1;
+  case QSM_MECH_AM: feat_am(c, out); return 2;
   }
   return 0;
+}
+
+/* Straight-line kernels of the two shipped term lists (qsm_model.c order),
+ * used when a model has exactly that list with every term on (plan
+ * QSM_KERNEL_*): the same helpers as term_features_rep without the per-term
+ * dispatch. tri receives every β slot in order. */
+typedef struct kernel_term {
+  qsm_mech mech;
+  int spanwise;
+  qsm_part part;
+} kernel_term;
+
+static const kernel_term KERNEL_CONVENTIONAL[] = {
+    {QSM_MECH_B0, 0, QSM_PART_ALL},    {QSM_MECH_TC, 0, QSM_PART_ALL},
+    {QSM_MECH_TC_WG, 0, QSM_PART_ALL}, {QSM_MECH_TD, 0, QSM_PART_ALL},
+    {QSM_MECH_TD_WG, 0, QSM_PART_ALL}, {QSM_MECH_RC, 0, QSM_PART_ALL},
+    {QSM_MECH_RD, 0, QSM_PART_ALL},    {QSM_MECH_AM, 0, QSM_PART_ALL},
+};
+
+static void kernel_conventional(const rep_in *c, triple *t) {
+  t[0] = feat_b0(c);
+  feat_tc(c, 0, QSM_PART_ALL, &t[1]);
+  feat_tc_wg(c, 0, &t[3]);
+  t[5] = feat_td(c, 0, QSM_PART_ALL);
+  t[6] = feat_td_wg(c, 0);
+  t[7] = feat_rc(c, 0, QSM_PART_ALL);
+  t[8] = feat_rd(c, 0);
+  feat_am(c, &t[9]);
+}
+
+/* One direction's terms of the data-driven list: tc bd, cp, fl, tc_Wg, td
+ * bd, cp, fl, td_Wg, rc bd, fl, rc_Wg, rd (16 β slots). */
+#define DD_SIDE(sp)                                                                        \
+  {QSM_MECH_TC, sp, QSM_PART_BD}, {QSM_MECH_TC, sp, QSM_PART_CP},          \
+      {QSM_MECH_TC, sp, QSM_PART_FL}, {QSM_MECH_TC_WG, sp, QSM_PART_ALL},  \
+      {QSM_MECH_TD, sp, QSM_PART_BD}, {QSM_MECH_TD, sp, QSM_PART_CP},      \
+      {QSM_MECH_TD, sp, QSM_PART_FL}, {QSM_MECH_TD_WG, sp, QSM_PART_ALL},  \
+      {QSM_MECH_RC, sp, QSM_PART_BD}, {QSM_MECH_RC, sp, QSM_PART_FL},      \
+      {QSM_MECH_RC_WG, sp, QSM_PART_ALL}, {QSM_MECH_RD, sp, QSM_PART_ALL}
+static const kernel_term KERNEL_DATA_DRIVEN[] = {
+    {QSM_MECH_B0, 0, QSM_PART_ALL}, DD_SIDE(0),
+    {QSM_MECH_AM, 0, QSM_PART_ALL}, DD_SIDE(1)};
+#undef DD_SIDE
+
+static inline void kernel_dd_side(const rep_in *c, int sp, triple *t) {
+  feat_tc(c, sp, QSM_PART_BD, &t[0]);
+  feat_tc(c, sp, QSM_PART_CP, &t[2]);
+  feat_tc(c, sp, QSM_PART_FL, &t[4]);
+  feat_tc_wg(c, sp, &t[6]);
+  t[8] = feat_td(c, sp, QSM_PART_BD);
+  t[9] = feat_td(c, sp, QSM_PART_CP);
+  t[10] = feat_td(c, sp, QSM_PART_FL);
+  t[11] = feat_td_wg(c, sp);
+  t[12] = feat_rc(c, sp, QSM_PART_BD);
+  t[13] = feat_rc(c, sp, QSM_PART_FL);
+  t[14] = feat_rc_wg(c, sp);
+  t[15] = feat_rd(c, sp);
+}
+
+static void kernel_data_driven(const rep_in *c, triple *t) {
+  t[0] = feat_b0(c);
+  kernel_dd_side(c, 0, &t[1]);
+  feat_am(c, &t[17]);
+  kernel_dd_side(c, 1, &t[19]);
+}
+
+/* The kernel for model md (QSM_KERNEL_NONE unless its term list is one of
+ * the above, descriptor for descriptor, with every term on). */
+static int kernel_of(const wb_model *md) {
+  static const struct {
+    const kernel_term *terms;
+    int n;
+  } K[] = {{KERNEL_CONVENTIONAL, (int)(sizeof KERNEL_CONVENTIONAL / sizeof *KERNEL_CONVENTIONAL)},
+           {KERNEL_DATA_DRIVEN, (int)(sizeof KERNEL_DATA_DRIVEN / sizeof *KERNEL_DATA_DRIVEN)}};
+  for (int k = 0; k < 2; k++) {
+    if (md->term_count != K[k].n) continue;
+    int same = 1;
+    for (int t = 0; t < md->term_count && same; t++) {
+      const qsm_term_desc *a = &md->terms[t];
+      const kernel_term *b = &K[k].terms[t];
+      same = md->enabled[t] && a->mech == b->mech && a->spanwise == b->spanwise &&
+             a->part == b->part;
+    }
+    if (same) return k == 0 ? QSM_KERNEL_CONVENTIONAL : QSM_KERNEL_DATA_DRIVEN;
+  }
+  return QSM_KERNEL_NONE;
 }
 
 /* Blade-element features: every term's area density integrated with the
@@ -544,7 +653,15 @@ void wb_qsm_step_planned(const wb_qsm *q, const qsm_plan *pl, const wb_wing_stat
     for (int g = 0; g < md->group_count; g++)
       re[g] = sv->pt[md->groups[g].point].re[md->groups[g].re];
   triple tri[QSM_MAX_BETA];
-  if (q->mode == WB_QSM_BLADE_ELEMENT) features_be(q, s, s_eq, tri);
+  const rep_in c = {&q->mom, sv, s, s_eq, q->rho, pl->xc, pl->yc};
+  const int rep = q->mode == WB_QSM_REPRESENTATIVE;
+  if (!rep)
+    features_be(q, s, s_eq, tri);
+  else if (pl->kernel == QSM_KERNEL_DATA_DRIVEN)
+    kernel_data_driven(&c, tri);
+  else if (pl->kernel == QSM_KERNEL_CONVENTIONAL)
+    kernel_conventional(&c, tri);
+  const int per_term = rep && pl->kernel == QSM_KERNEL_NONE;
   double F = 0.0, Mx = 0.0, My = 0.0;
   if (pl->any_disabled)
     for (int t = 0; t < md->term_count; t++) {
@@ -559,13 +676,12 @@ void wb_qsm_step_planned(const wb_qsm *q, const qsm_plan *pl, const wb_wing_stat
     }
   /* the enabled terms in model order (wb_qsm_plan_init), so that F, M_x,
    * M_y sum in the same order as over all terms */
-  const int rep = q->mode == WB_QSM_REPRESENTATIVE;
   for (int k = 0; k < pl->nterm; k++) {
     const qsm_term_plan *tp = &pl->term[k];
     const int j0 = tp->j0, n = tp->n, t = tp->t;
     /* b0 is the same in both modes */
-    if (rep || tp->d->mech == QSM_MECH_B0) term_features_rep(q, pl, tp, sv, s, s_eq, &tri[j0]);
-    double f = tp->group >= 0 ? sv->fg[tp->group] : 1.0, sum = 0.0, smx = 0.0, smy = 0.0;
+    if (per_term || (!rep && tp->d->mech == QSM_MECH_B0)) term_features_rep(&c, tp->d, &tri[j0]);
+    double f = sv->fg[tp->fg], sum = 0.0, smx = 0.0, smy = 0.0;
     for (int j = 0; j < n; j++) {
       if (phi) phi[j0 + j] = tri[j0 + j].f;
       if (phi_mx) phi_mx[j0 + j] = tri[j0 + j].mx;

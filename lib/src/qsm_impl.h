@@ -250,7 +250,13 @@ enum {
 typedef struct qsm_term_plan {
   const qsm_term_desc *d;
   int t, j0, n, group, pt;
+  int fg; /* slot of its Reynolds factor in qsm_stepvals.fg (QSM_FG_ONE: none) */
 } qsm_term_plan;
+
+/* Straight-line feature kernels of the representative mode (qsm_eval.c):
+ * the shipped term lists with every term on; QSM_KERNEL_NONE dispatches
+ * per term. */
+enum { QSM_KERNEL_NONE = -1, QSM_KERNEL_CONVENTIONAL = 0, QSM_KERNEL_DATA_DRIVEN = 1 };
 
 typedef struct qsm_plan {
   unsigned point[QSM_PT_COUNT];
@@ -258,9 +264,12 @@ typedef struct qsm_plan {
   int group_point[QSM_MAX_GROUPS]; /* the group's point (qsm_point) */
   int nterm;                      /* enabled terms, in model order */
   int any_disabled;
+  int kernel;                     /* QSM_KERNEL_* */
   double xc, yc;                  /* area centroid M10/M00, M01/M00 */
   qsm_term_plan term[QSM_MAX_TERMS];
 } qsm_plan;
+
+enum { QSM_FG_ONE = QSM_MAX_GROUPS };
 
 /* One-point quantities of a representative point (App. B, App. D). */
 typedef struct qsm_pointval {
@@ -277,7 +286,7 @@ typedef struct qsm_stepvals {
   qsm_pointval pt[QSM_PT_COUNT];
   double quad[2][4][3];       /* ∬ v² dA, ∬ x v² dA, ∬ y v² dA per direction
                                  (0 chordwise, 1 spanwise) and qsm_part */
-  double fg[QSM_MAX_GROUPS]; /* Reynolds factors */
+  double fg[QSM_MAX_GROUPS + 1]; /* Reynolds factors; fg[QSM_FG_ONE] = 1 */
 } qsm_stepvals;
 
 const double *wb_qsm_point_of(const wb_representative_points *P, qsm_point pt);
