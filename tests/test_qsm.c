@@ -1062,6 +1062,7 @@ static void test_exact_mechanisms_agree(void **state) {
   wb_context_destroy(r);
 }
 
+
 /* ---- shipped data ------------------------------------------------------------------- */
 
 static void test_hawkmoth_hover_lift(void **state) {
@@ -1344,6 +1345,73 @@ static wb_kinematics *random_kinematics_all(wb_context *r, int asymmetric, int b
   set_body_signal(k, WB_BODY_PITCH, random_signal(r, 0.2, 0.2, f));
   set_body_signal(k, WB_BODY_YAW, random_signal(r, 0.0, 0.3, f));
   return k;
+}
+
+/* The straight-line feature kernels (every term of a shipped list on)
+ * against the per-term dispatch (one term off): each other term's part of
+ * F_z and each other feature φ agree to the last bit, the term switched off
+ * gives 0; a random tilted, turning, asymmetric flight with Reynolds
+ * factors, 12 steps (Wagner states evaluated separately). */
+static void test_kernel_matches_dispatch(void **state) {
+  (void)state;
+  enum { STEPS = 12 };
+  wb_context *r = wb_context_create(61);
+  wb_wing *w = test_wing();
+  for (int kind = 0; kind < 2; kind++) {
+    wb_model *m = random_full_model(r, (wb_model_kind)kind, 1);
+    wb_qsm *q = make_qsm(m, w, STEPS);
+    wb_model *qm = wb_qsm_model(q);
+    const int nt = wb_model_term_count(qm), nb = wb_model_beta_count(qm);
+    qsm_plan pl;
+    wb_qsm_plan_init(q, &pl);
+    assert_int_equal(pl.kernel, kind ? QSM_KERNEL_DATA_DRIVEN : QSM_KERNEL_CONVENTIONAL);
+    wb_kinematics *k = random_kinematics_all(r, 1, 1);
+    const double hinge[3] = {0.0012, 0.0031, -0.0007};
+    eval_ok(q, k, hinge, 0.013, STEPS, NULL);
+    double *full = malloc(sizeof(double) * 2 * STEPS * (size_t)(nt + nb));
+    assert_non_null(full);
+    for (int side = 0; side < 2; side++) {
+      const double *phi;
+      assert_int_equal(wb_qsm_features(q, (wb_side)side, &phi, NULL, NULL), WB_OK);
+      double *dst = full + (size_t)side * STEPS * (nt + nb);
+      memcpy(dst, wb_qsm_output(q, (wb_side)side)->term, sizeof(double) * STEPS * nt);
+      memcpy(dst + STEPS * nt, phi, sizeof(double) * STEPS * nb);
+    }
+    for (int off = 0; off < nt; off++) {
+      assert_int_equal(wb_model_set_term_enabled(qm, off, 0, NULL), WB_OK);
+      wb_qsm_plan_init(q, &pl);
+      assert_int_equal(pl.kernel, QSM_KERNEL_NONE);
+      eval_ok(q, k, hinge, 0.013, STEPS, NULL);
+      for (int side = 0; side < 2; side++) {
+        const double *phi, *ref = full + (size_t)side * STEPS * (nt + nb);
+        const double *term = wb_qsm_output(q, (wb_side)side)->term;
+        assert_int_equal(wb_qsm_features(q, (wb_side)side, &phi, NULL, NULL), WB_OK);
+        for (int i = 0; i < STEPS; i++) {
+          for (int t = 0; t < nt; t++) {
+            const double want = t == off ? 0.0 : ref[i * nt + t];
+            if (term[i * nt + t] != want)
+              fail_msg("%s, %s off: step %d term %s %.17g != %.17g", wb_model_kind_name(kind),
+                       wb_model_term_name(qm, off), i, wb_model_term_name(qm, t),
+                       term[i * nt + t], want);
+          }
+          int n0, j0 = wb_model_term_beta(qm, off, &n0);
+          for (int j = 0; j < nb; j++) {
+            const double want = j >= j0 && j < j0 + n0 ? 0.0 : ref[STEPS * nt + i * nb + j];
+            if (phi[i * nb + j] != want)
+              fail_msg("%s, %s off: step %d feature %d %.17g != %.17g", wb_model_kind_name(kind),
+                       wb_model_term_name(qm, off), i, j, phi[i * nb + j], want);
+          }
+        }
+      }
+      assert_int_equal(wb_model_set_term_enabled(qm, off, 1, NULL), WB_OK);
+    }
+    free(full);
+    wb_kinematics_destroy(k);
+    wb_qsm_destroy(q);
+    wb_model_destroy(m);
+  }
+  wb_wing_destroy(w);
+  wb_context_destroy(r);
 }
 
 /* The multi-direction state tangents of qsm_deriv.c against frames.c's
@@ -1779,6 +1847,7 @@ int main(void) {
       cmocka_unit_test(test_coefficient_jacobian),
       cmocka_unit_test(test_representative_vs_blade_element),
       cmocka_unit_test(test_exact_mechanisms_agree),
+      cmocka_unit_test(test_kernel_matches_dispatch),
       cmocka_unit_test(test_hawkmoth_hover_lift),
       cmocka_unit_test(test_model_files),
       cmocka_unit_test(test_eval_arguments),
