@@ -88,17 +88,19 @@ static void mirror_pose(double p[WB_POSE_N]) {
 }
 
 /* wb_all_finite without a branch per element: a double is inf or NaN iff
- * its exponent bits are all set. Integer ORs vectorize; the per-element
- * isfinite loop cost ~200 instructions per state (callgrind, hawkmoth). */
+ * its exponent bits are all set, i.e. iff adding one to its exponent field
+ * carries into the sign bit. AND, 64-bit add and OR vectorize with SSE2 (a
+ * 64-bit compare does not): ~90 instead of ~250 instructions per state
+ * (callgrind, hawkmoth); the per-element isfinite loop cost ~200. */
 static inline int all_finite(const double *x, int n) {
-  const uint64_t E = UINT64_C(0x7ff0000000000000);
-  uint64_t bad = 0;
+  const uint64_t E = UINT64_C(0x7ff0000000000000), ONE = UINT64_C(1) << 52;
+  uint64_t carry = 0;
   for (int i = 0; i < n; i++) {
     uint64_t u;
     memcpy(&u, &x[i], sizeof u);
-    bad |= (uint64_t)((u & E) == E);
+    carry |= (u & E) + ONE;
   }
-  return bad == 0;
+  return (carry >> 63) == 0;
 }
 
 /* Checked copies of the inputs, mirrored for the left wing. dpose_in and

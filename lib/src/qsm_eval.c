@@ -652,49 +652,51 @@ void wb_qsm_step_planned(const wb_qsm *q, const qsm_plan *pl, const wb_wing_stat
   if (re)
     for (int g = 0; g < md->group_count; g++)
       re[g] = sv->pt[md->groups[g].point].re[md->groups[g].re];
+  /* features of every enabled term into tri (by β slot) */
   triple tri[QSM_MAX_BETA];
   const rep_in c = {&q->mom, sv, s, s_eq, q->rho, pl->xc, pl->yc};
-  const int rep = q->mode == WB_QSM_REPRESENTATIVE;
-  if (!rep)
+  if (q->mode == WB_QSM_BLADE_ELEMENT) {
     features_be(q, s, s_eq, tri);
-  else if (pl->kernel == QSM_KERNEL_DATA_DRIVEN)
+    for (int k = 0; k < pl->nterm; k++) /* b0 is the same in both modes */
+      if (pl->term[k].d->mech == QSM_MECH_B0) tri[pl->term[k].j0] = feat_b0(&c);
+  } else if (pl->kernel == QSM_KERNEL_DATA_DRIVEN) {
     kernel_data_driven(&c, tri);
-  else if (pl->kernel == QSM_KERNEL_CONVENTIONAL)
+  } else if (pl->kernel == QSM_KERNEL_CONVENTIONAL) {
     kernel_conventional(&c, tri);
-  const int per_term = rep && pl->kernel == QSM_KERNEL_NONE;
-  double F = 0.0, Mx = 0.0, My = 0.0;
+  } else {
+    for (int k = 0; k < pl->nterm; k++) term_features_rep(&c, pl->term[k].d, &tri[pl->term[k].j0]);
+  }
   if (pl->any_disabled)
     for (int t = 0; t < md->term_count; t++) {
       if (md->enabled[t]) continue;
-      int j0 = md->term_beta[t], n = md->term_nbeta[t];
-      for (int j = 0; j < n; j++) {
-        if (phi) phi[j0 + j] = 0.0;
-        if (phi_mx) phi_mx[j0 + j] = 0.0;
-        if (phi_my) phi_my[j0 + j] = 0.0;
-      }
+      for (int j = 0; j < md->term_nbeta[t]; j++) tri[md->term_beta[t] + j] = (triple){0, 0, 0};
       if (term) term[t] = 0.0;
     }
-  /* the enabled terms in model order (wb_qsm_plan_init), so that F, M_x,
-   * M_y sum in the same order as over all terms */
+  const int nb = md->beta_count;
+  if (phi)
+    for (int j = 0; j < nb; j++) phi[j] = tri[j].f;
+  if (phi_mx)
+    for (int j = 0; j < nb; j++) phi_mx[j] = tri[j].mx;
+  if (phi_my)
+    for (int j = 0; j < nb; j++) phi_my[j] = tri[j].my;
+  /* F_z = β0 + Σ_g f_Re,g Σ β_j φ_j (Eq. conventional_QSM / new_QSM), the
+   * enabled terms in model order (wb_qsm_plan_init), so that F, M_x, M_y
+   * sum in the same order as over all terms */
+  double F = 0.0, Mx = 0.0, My = 0.0;
   for (int k = 0; k < pl->nterm; k++) {
     const qsm_term_plan *tp = &pl->term[k];
-    const int j0 = tp->j0, n = tp->n, t = tp->t;
-    /* b0 is the same in both modes */
-    if (per_term || (!rep && tp->d->mech == QSM_MECH_B0)) term_features_rep(&c, tp->d, &tri[j0]);
-    double f = sv->fg[tp->fg], sum = 0.0, smx = 0.0, smy = 0.0;
-    for (int j = 0; j < n; j++) {
-      if (phi) phi[j0 + j] = tri[j0 + j].f;
-      if (phi_mx) phi_mx[j0 + j] = tri[j0 + j].mx;
-      if (phi_my) phi_my[j0 + j] = tri[j0 + j].my;
-      sum += beta[j0 + j] * tri[j0 + j].f;
-      smx += beta[j0 + j] * tri[j0 + j].mx;
-      smy += beta[j0 + j] * tri[j0 + j].my;
+    const triple *x = &tri[tp->j0];
+    const double *b = &beta[tp->j0], f = sv->fg[tp->fg];
+    double sum = 0.0 + b[0] * x[0].f, smx = 0.0 + b[0] * x[0].mx, smy = 0.0 + b[0] * x[0].my;
+    for (int j = 1; j < tp->n; j++) {
+      sum += b[j] * x[j].f;
+      smx += b[j] * x[j].mx;
+      smy += b[j] * x[j].my;
     }
-    /* F_z = β0 + Σ_g f_Re,g Σ β_j φ_j (Eq. conventional_QSM / new_QSM) */
     F += f * sum;
     Mx += f * smx;
     My += f * smy;
-    if (term) term[t] = f * sum;
+    if (term) term[tp->t] = f * sum;
   }
   *Fz = F;
   if (M) {
