@@ -249,10 +249,10 @@ void wb_qsm_plan_init(const wb_qsm *q, qsm_plan *pl) {
 }
 
 /* Quadratic form q(x, y) = A + Bx + Cy + Dx² + Exy + Fy² of the in-plane
- * dynamic-pressure velocity squared (v_x² + v_z² or v_y² + v_z²) restricted to
- * one velocity part (App. D bd / cp / fl), with v = v_b + ω × p. */
-static void quad_form(const wb_wing_state *s, int spanwise, qsm_part part,
-                      double k[6]) {
+ * dynamic-pressure velocity squared (v_x² + v_z² or v_y² + v_z²) with
+ * v = v_b + ω × p. Its velocity parts (App. D): bd is A, cp is Bx + Cy, fl
+ * is the quadratic rest. */
+static void quad_form(const wb_wing_state *s, int spanwise, double k[6]) {
   const double *w = s->omega, *vb = s->v_b;
   /* components a + b x + c y of the in-plane and normal velocity */
   double a0, b0, c0;
@@ -262,39 +262,45 @@ static void quad_form(const wb_wing_state *s, int spanwise, qsm_part part,
     a0 = vb[0], b0 = 0.0, c0 = -w[2];
   }
   double a1 = vb[2], b1 = -w[1], c1 = w[0];
-  double A = a0 * a0 + a1 * a1, B = 2 * (a0 * b0 + a1 * b1), C = 2 * (a0 * c0 + a1 * c1);
-  double D = b0 * b0 + b1 * b1, E = 2 * (b0 * c0 + b1 * c1), F = c0 * c0 + c1 * c1;
-  int bd = part == QSM_PART_ALL || part == QSM_PART_BD;
-  int cp = part == QSM_PART_ALL || part == QSM_PART_CP;
-  int fl = part == QSM_PART_ALL || part == QSM_PART_FL;
-  k[0] = bd ? A : 0.0;
-  k[1] = cp ? B : 0.0;
-  k[2] = cp ? C : 0.0;
-  k[3] = fl ? D : 0.0;
-  k[4] = fl ? E : 0.0;
-  k[5] = fl ? F : 0.0;
+  k[0] = a0 * a0 + a1 * a1;
+  k[1] = 2 * (a0 * b0 + a1 * b1);
+  k[2] = 2 * (a0 * c0 + a1 * c1);
+  k[3] = b0 * b0 + b1 * b1;
+  k[4] = 2 * (b0 * c0 + b1 * c1);
+  k[5] = c0 * c0 + c1 * c1;
 }
 
 /* I0 = ∬ q dA, Ix = ∬ x q dA, Iy = ∬ y q dA of quad_form's q (qsm.h: the
- * exact area integral of the dynamic pressure, App. D's S_* integrals). */
+ * exact area integral of the dynamic pressure, App. D's S_* integrals), of
+ * the velocity parts in the bit set `parts` of one direction. A part sums
+ * only its own coefficients: the others are exact zeros of the full sum. */
 static void quad_integrals(const qsm_moments *m, const wb_wing_state *s, int sp,
-                           qsm_part part, double I[3]) {
+                           unsigned parts, double I[4][3]) {
   double k[6];
-  quad_form(s, sp, part, k);
-  I[0] = k[0] * m->M00 + k[1] * m->M10 + k[2] * m->M01 + k[3] * m->M20 + k[4] * m->M11 +
-         k[5] * m->M02;
-  I[1] = k[0] * m->M10 + k[1] * m->M20 + k[2] * m->M11 + k[3] * m->M30 + k[4] * m->M21 +
-         k[5] * m->M12;
-  I[2] = k[0] * m->M01 + k[1] * m->M11 + k[2] * m->M02 + k[3] * m->M21 + k[4] * m->M12 +
-         k[5] * m->M03;
+  quad_form(s, sp, k);
+  const double W[3][6] = {{m->M00, m->M10, m->M01, m->M20, m->M11, m->M02},
+                          {m->M10, m->M20, m->M11, m->M30, m->M21, m->M12},
+                          {m->M01, m->M11, m->M02, m->M21, m->M12, m->M03}};
+  for (int n = 0; n < 3; n++) {
+    const double *w = W[n];
+    if (parts & (1u << QSM_PART_ALL))
+      I[QSM_PART_ALL][n] =
+          k[0] * w[0] + k[1] * w[1] + k[2] * w[2] + k[3] * w[3] + k[4] * w[4] + k[5] * w[5];
+    if (parts & (1u << QSM_PART_BD)) I[QSM_PART_BD][n] = k[0] * w[0];
+    if (parts & (1u << QSM_PART_CP)) I[QSM_PART_CP][n] = k[1] * w[1] + k[2] * w[2];
+    if (parts & (1u << QSM_PART_FL)) I[QSM_PART_FL][n] = k[3] * w[3] + k[4] * w[4] + k[5] * w[5];
+  }
 }
 
 /* Component `kind` of wb_reynolds (frames.h) alone: the norm of the whole,
  * the x–z or the y–z velocity, times c_m / ν. */
 static double reynolds_of(const double v[3], qsm_re kind, double k) {
   switch (kind) {
-  case QSM_RE_X: return hypot(v[0], v[2]) * k;
-  case QSM_RE_Y: return hypot(v[1], v[2]) * k;
+  /* sqrt of the sum of squares rather than hypot (rounding differs by at
+   * most an ulp; no overflow at wing speeds): 4 hypot calls were ~200
+   * instructions per data-driven step */
+  case QSM_RE_X: return sqrt(v[0] * v[0] + v[2] * v[2]) * k;
+  case QSM_RE_Y: return sqrt(v[1] * v[1] + v[2] * v[2]) * k;
   case QSM_RE_TOTAL: break;
   }
   return wb_norm3(v) * k;
@@ -322,9 +328,7 @@ void wb_qsm_step_values(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state
   for (int pt = 0; pt < QSM_PT_COUNT; pt++)
     if (pl->point[pt]) point_values(q, pl->point[pt], pt, s, se, &sv->pt[pt]);
   for (int sp = 0; sp < 2; sp++)
-    for (int part = 0; part < 4; part++)
-      if (pl->quad[sp] & (1u << part))
-        quad_integrals(&q->mom, s, sp, (qsm_part)part, sv->quad[sp][part]);
+    if (pl->quad[sp]) quad_integrals(&q->mom, s, sp, pl->quad[sp], sv->quad[sp]);
   /* Reynolds factors at the groups' representative points (App. B) */
   const wb_model *md = q->model;
   for (int g = 0; g < md->group_count; g++) {
