@@ -203,12 +203,15 @@ typedef struct qsm_flow {
 } qsm_flow;
 
 /* with_alpha = 0 leaves alpha 0: cos α and sin α come from v directly, so
- * the atan2 is only paid where the C_L polynomial needs α itself. */
+ * the arctangent is only paid where the C_L polynomial needs α itself.
+ * For u > 0, α = atan(−v_z / u): the same angle up to the rounding of the
+ * quotient (~1e-16 relative) at ~60 instead of ~140 instructions
+ * (glibc, callgrind); u = 0 keeps atan2's ±π/2 and signed zeros. */
 static inline qsm_flow qsm_flow_ex(const double v[3], int spanwise, int with_alpha) {
   qsm_flow f;
   double u = fabs(v[spanwise ? 1 : 0]);
   f.speed = sqrt(u * u + v[2] * v[2]);
-  f.alpha = with_alpha ? atan2(-v[2], u) : 0.0;
+  f.alpha = !with_alpha ? 0.0 : u > 0.0 ? atan(-v[2] / u) : atan2(-v[2], u);
   if (f.speed > 0.0) {
     f.cos_a = u / f.speed;
     f.sin_a = -v[2] / f.speed;
