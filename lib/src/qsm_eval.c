@@ -170,6 +170,18 @@ static inline triple shape(double c, double I0, double Ix, double Iy) {
   return (triple){c * I0, c * Iy, -c * Ix};
 }
 
+/* Where a step's features go: φ, mx, my by β slot (struct of arrays, so
+ * that the β sums below vectorize). */
+typedef struct feat_out {
+  double *f, *mx, *my;
+} feat_out;
+
+static inline void put(const feat_out *o, int j, triple x) {
+  o->f[j] = x.f;
+  o->mx[j] = x.mx;
+  o->my[j] = x.my;
+}
+
 /* ---- per-step quantities shared by the terms (computed once per step) ---- */
 
 const double *wb_qsm_point_of(const wb_representative_points *P, qsm_point pt) {
@@ -355,13 +367,13 @@ static inline triple feat_b0(const rep_in *c) {
 }
 
 /* f_tc = ½ρ ∬v²dA C_L(α) cos α (two β: the C_L basis), at p̂_tc */
-static inline void feat_tc(const rep_in *c, int sp, qsm_part part, triple out[2]) {
+static inline void feat_tc(const rep_in *c, int sp, qsm_part part, const feat_out *o, int j) {
   const double *I = c->sv->quad[sp][part];
   const qsm_flow f = c->sv->pt[sp ? QSM_PT_TC_SP : QSM_PT_TC].f;
   double cl[2];
   qsm_cl_basis(f.alpha, cl);
-  out[0] = shape(0.5 * c->rho * cl[0] * f.cos_a, I[0], I[1], I[2]);
-  out[1] = shape(0.5 * c->rho * cl[1] * f.cos_a, I[0], I[1], I[2]);
+  put(o, j, shape(0.5 * c->rho * cl[0] * f.cos_a, I[0], I[1], I[2]));
+  put(o, j + 1, shape(0.5 * c->rho * cl[1] * f.cos_a, I[0], I[1], I[2]));
 }
 
 /* f_td = ½ρ ∬v²dA sin²α sin α, at p̂_td */
@@ -372,14 +384,14 @@ static inline triple feat_td(const rep_in *c, int sp, qsm_part part) {
 }
 
 /* f_tc,Wg = ½ρ (v(t_eq) C(α(t_eq)) − v C(α)) sign(a) sqrt(L|a|) cos α S_w */
-static inline void feat_tc_wg(const rep_in *c, int sp, triple out[2]) {
+static inline void feat_tc_wg(const rep_in *c, int sp, const feat_out *o, int j0) {
   const qsm_pointval *P = &c->sv->pt[sp ? QSM_PT_WG_SP : QSM_PT_WG];
   const qsm_flow f = P->f, fe = P->fe;
   double S = 0.5 * c->rho * P->k * c->m->M00, cl[2], cle[2];
   qsm_cl_basis(f.alpha, cl);
   qsm_cl_basis(fe.alpha, cle);
   for (int j = 0; j < 2; j++)
-    out[j] = shape(S * (fe.speed * cle[j] - f.speed * cl[j]) * f.cos_a, 1.0, c->xc, c->yc);
+    put(o, j0 + j, shape(S * (fe.speed * cle[j] - f.speed * cl[j]) * f.cos_a, 1.0, c->xc, c->yc));
 }
 
 /* f_td,Wg: the same with C_D's sin²α and the factor sin α */
@@ -426,36 +438,36 @@ static inline triple feat_rd(const rep_in *c, int sp) {
 
 /* f_am = π/4 ρ (−β_trans ∫c² a_z(0,y) dy + β_rot ψ_y S_xmc), with
  * a_z(0, y) = a_bz + (ψ_x + ω_y ω_z) y (qsm.h) */
-static inline void feat_am(const rep_in *c, triple out[2]) {
+static inline void feat_am(const rep_in *c, const feat_out *o, int j) {
   const qsm_moments *m = c->m;
   const wb_wing_state *s = c->s;
   double k = -0.25 * WB_PI * c->rho, az = s->a_b[2], kz = s->psi[0] + s->omega[1] * s->omega[2];
-  out[0] = (triple){k * (az * m->S_c + kz * m->S_cy), k * (az * m->S_cy + kz * m->S_cyy),
-                    -k * (az * m->S_xmc + kz * m->S_xmcy)};
-  out[1] = shape(0.25 * WB_PI * c->rho * s->psi[1], m->S_xmc, m->S_xmxmc, m->S_xmcy);
+  put(o, j, (triple){k * (az * m->S_c + kz * m->S_cy), k * (az * m->S_cy + kz * m->S_cyy),
+                     -k * (az * m->S_xmc + kz * m->S_xmcy)});
+  put(o, j + 1, shape(0.25 * WB_PI * c->rho * s->psi[1], m->S_xmc, m->S_xmxmc, m->S_xmcy));
 }
 
-/* Features of any one term (descriptor d) into out; returns their count. */
-static inline int term_features_rep(const rep_in *c, const qsm_term_desc *d, triple out[2]) {
+/* Features of any one term (descriptor d) into β slots j, j + 1. */
+static inline void term_features_rep(const rep_in *c, const qsm_term_desc *d, const feat_out *o,
+                                     int j) {
   const int sp = d->spanwise;
   switch (d->mech) {
-  case QSM_MECH_B0: out[0] = feat_b0(c); return 1;
-  case QSM_MECH_TC: feat_tc(c, sp, d->part, out); return 2;
-  case QSM_MECH_TD: out[0] = feat_td(c, sp, d->part); return 1;
-  case QSM_MECH_TC_WG: feat_tc_wg(c, sp, out); return 2;
-  case QSM_MECH_TD_WG: out[0] = feat_td_wg(c, sp); return 1;
-  case QSM_MECH_RC: out[0] = feat_rc(c, sp, d->part); return 1;
-  case QSM_MECH_RC_WG: out[0] = feat_rc_wg(c, sp); return 1;
-  case QSM_MECH_RD: out[0] = feat_rd(c, sp); return 1;
-  case QSM_MECH_AM: feat_am(c, out); return 2;
+  case QSM_MECH_B0: put(o, j, feat_b0(c)); return;
+  case QSM_MECH_TC: feat_tc(c, sp, d->part, o, j); return;
+  case QSM_MECH_TD: put(o, j, feat_td(c, sp, d->part)); return;
+  case QSM_MECH_TC_WG: feat_tc_wg(c, sp, o, j); return;
+  case QSM_MECH_TD_WG: put(o, j, feat_td_wg(c, sp)); return;
+  case QSM_MECH_RC: put(o, j, feat_rc(c, sp, d->part)); return;
+  case QSM_MECH_RC_WG: put(o, j, feat_rc_wg(c, sp)); return;
+  case QSM_MECH_RD: put(o, j, feat_rd(c, sp)); return;
+  case QSM_MECH_AM: feat_am(c, o, j); return;
   }
-  return 0;
 }
 
 /* Straight-line kernels of the two shipped term lists (qsm_model.c order),
  * used when a model has exactly that list with every term on (plan
  * QSM_KERNEL_*): the same helpers as term_features_rep without the per-term
- * dispatch. tri receives every β slot in order. */
+ * dispatch. o receives every β slot in order. */
 typedef struct kernel_term {
   qsm_mech mech;
   int spanwise;
@@ -469,15 +481,15 @@ static const kernel_term KERNEL_CONVENTIONAL[] = {
     {QSM_MECH_RD, 0, QSM_PART_ALL},    {QSM_MECH_AM, 0, QSM_PART_ALL},
 };
 
-static void kernel_conventional(const rep_in *c, triple *t) {
-  t[0] = feat_b0(c);
-  feat_tc(c, 0, QSM_PART_ALL, &t[1]);
-  feat_tc_wg(c, 0, &t[3]);
-  t[5] = feat_td(c, 0, QSM_PART_ALL);
-  t[6] = feat_td_wg(c, 0);
-  t[7] = feat_rc(c, 0, QSM_PART_ALL);
-  t[8] = feat_rd(c, 0);
-  feat_am(c, &t[9]);
+static void kernel_conventional(const rep_in *c, const feat_out *o) {
+  put(o, 0, feat_b0(c));
+  feat_tc(c, 0, QSM_PART_ALL, o, 1);
+  feat_tc_wg(c, 0, o, 3);
+  put(o, 5, feat_td(c, 0, QSM_PART_ALL));
+  put(o, 6, feat_td_wg(c, 0));
+  put(o, 7, feat_rc(c, 0, QSM_PART_ALL));
+  put(o, 8, feat_rd(c, 0));
+  feat_am(c, o, 9);
 }
 
 /* One direction's terms of the data-driven list: tc bd, cp, fl, tc_Wg, td
@@ -494,26 +506,26 @@ static const kernel_term KERNEL_DATA_DRIVEN[] = {
     {QSM_MECH_AM, 0, QSM_PART_ALL}, DD_SIDE(1)};
 #undef DD_SIDE
 
-static inline void kernel_dd_side(const rep_in *c, int sp, triple *t) {
-  feat_tc(c, sp, QSM_PART_BD, &t[0]);
-  feat_tc(c, sp, QSM_PART_CP, &t[2]);
-  feat_tc(c, sp, QSM_PART_FL, &t[4]);
-  feat_tc_wg(c, sp, &t[6]);
-  t[8] = feat_td(c, sp, QSM_PART_BD);
-  t[9] = feat_td(c, sp, QSM_PART_CP);
-  t[10] = feat_td(c, sp, QSM_PART_FL);
-  t[11] = feat_td_wg(c, sp);
-  t[12] = feat_rc(c, sp, QSM_PART_BD);
-  t[13] = feat_rc(c, sp, QSM_PART_FL);
-  t[14] = feat_rc_wg(c, sp);
-  t[15] = feat_rd(c, sp);
+static inline void kernel_dd_side(const rep_in *c, int sp, const feat_out *o, int j) {
+  feat_tc(c, sp, QSM_PART_BD, o, j);
+  feat_tc(c, sp, QSM_PART_CP, o, j + 2);
+  feat_tc(c, sp, QSM_PART_FL, o, j + 4);
+  feat_tc_wg(c, sp, o, j + 6);
+  put(o, j + 8, feat_td(c, sp, QSM_PART_BD));
+  put(o, j + 9, feat_td(c, sp, QSM_PART_CP));
+  put(o, j + 10, feat_td(c, sp, QSM_PART_FL));
+  put(o, j + 11, feat_td_wg(c, sp));
+  put(o, j + 12, feat_rc(c, sp, QSM_PART_BD));
+  put(o, j + 13, feat_rc(c, sp, QSM_PART_FL));
+  put(o, j + 14, feat_rc_wg(c, sp));
+  put(o, j + 15, feat_rd(c, sp));
 }
 
-static void kernel_data_driven(const rep_in *c, triple *t) {
-  t[0] = feat_b0(c);
-  kernel_dd_side(c, 0, &t[1]);
-  feat_am(c, &t[17]);
-  kernel_dd_side(c, 1, &t[19]);
+static void kernel_data_driven(const rep_in *c, const feat_out *o) {
+  put(o, 0, feat_b0(c));
+  kernel_dd_side(c, 0, o, 1);
+  feat_am(c, o, 17);
+  kernel_dd_side(c, 1, o, 19);
 }
 
 /* The kernel for model md (QSM_KERNEL_NONE unless its term list is one of
@@ -540,13 +552,13 @@ static int kernel_of(const wb_model *md) {
 
 /* Blade-element features: every term's area density integrated with the
  * Gauss points of the wing (qsm.h, "blade-element mode"). Writes the
- * triples of all terms (slot j of term t at tri[beta index]). */
+ * features of all terms (slot j of term t at β index j0 + j). */
 static void features_be(const wb_qsm *q, const wb_wing_state *s,
-                        const wb_wing_state *se, triple *tri) {
+                        const wb_wing_state *se, const feat_out *o) {
   const wb_model *md = q->model;
   const double rho = q->rho, *w = s->omega, *vb = s->v_b;
   const double cm = q->mean_chord, R = q->length;
-  for (int j = 0; j < md->beta_count; j++) tri[j] = (triple){0, 0, 0};
+  for (int j = 0; j < md->beta_count; j++) put(o, j, (triple){0, 0, 0});
   for (int i = 0; i < q->n_bpoints; i++) {
     const qsm_bpoint *b = &q->bpoints[i];
     double v[3], a[3], ve[3];
@@ -622,9 +634,9 @@ static void features_be(const wb_qsm *q, const wb_wing_state *s,
       }
       int j0 = md->term_beta[t];
       for (int j = 0; j < n; j++) {
-        tri[j0 + j].f += b->w * dens[j];
-        tri[j0 + j].mx += wx * dens[j];
-        tri[j0 + j].my += wy * dens[j];
+        o->f[j0 + j] += b->w * dens[j];
+        o->mx[j0 + j] += wx * dens[j];
+        o->my[j0 + j] += wy * dens[j];
       }
     }
   }
@@ -656,46 +668,48 @@ void wb_qsm_step_planned(const wb_qsm *q, const qsm_plan *pl, const wb_wing_stat
   if (re)
     for (int g = 0; g < md->group_count; g++)
       re[g] = sv->pt[md->groups[g].point].re[md->groups[g].re];
-  /* features of every enabled term into tri (by β slot) */
-  triple tri[QSM_MAX_BETA];
+  /* features of every enabled term, by β slot, into the outputs (or here) */
+  double lf[QSM_MAX_BETA], lmx[QSM_MAX_BETA], lmy[QSM_MAX_BETA];
+  const feat_out o = {phi ? phi : lf, phi_mx ? phi_mx : lmx, phi_my ? phi_my : lmy};
   const rep_in c = {&q->mom, sv, s, s_eq, q->rho, pl->xc, pl->yc};
   if (q->mode == WB_QSM_BLADE_ELEMENT) {
-    features_be(q, s, s_eq, tri);
+    features_be(q, s, s_eq, &o);
     for (int k = 0; k < pl->nterm; k++) /* b0 is the same in both modes */
-      if (pl->term[k].d->mech == QSM_MECH_B0) tri[pl->term[k].j0] = feat_b0(&c);
+      if (pl->term[k].d->mech == QSM_MECH_B0) put(&o, pl->term[k].j0, feat_b0(&c));
   } else if (pl->kernel == QSM_KERNEL_DATA_DRIVEN) {
-    kernel_data_driven(&c, tri);
+    kernel_data_driven(&c, &o);
   } else if (pl->kernel == QSM_KERNEL_CONVENTIONAL) {
-    kernel_conventional(&c, tri);
+    kernel_conventional(&c, &o);
   } else {
-    for (int k = 0; k < pl->nterm; k++) term_features_rep(&c, pl->term[k].d, &tri[pl->term[k].j0]);
+    for (int k = 0; k < pl->nterm; k++) term_features_rep(&c, pl->term[k].d, &o, pl->term[k].j0);
   }
   if (pl->any_disabled)
     for (int t = 0; t < md->term_count; t++) {
       if (md->enabled[t]) continue;
-      for (int j = 0; j < md->term_nbeta[t]; j++) tri[md->term_beta[t] + j] = (triple){0, 0, 0};
+      for (int j = 0; j < md->term_nbeta[t]; j++) put(&o, md->term_beta[t] + j, (triple){0, 0, 0});
       if (term) term[t] = 0.0;
     }
-  const int nb = md->beta_count;
-  if (phi)
-    for (int j = 0; j < nb; j++) phi[j] = tri[j].f;
-  if (phi_mx)
-    for (int j = 0; j < nb; j++) phi_mx[j] = tri[j].mx;
-  if (phi_my)
-    for (int j = 0; j < nb; j++) phi_my[j] = tri[j].my;
   /* F_z = β0 + Σ_g f_Re,g Σ β_j φ_j (Eq. conventional_QSM / new_QSM), the
    * enabled terms in model order (wb_qsm_plan_init), so that F, M_x, M_y
-   * sum in the same order as over all terms */
+   * sum in the same order as over all terms; the products β_j φ_j first,
+   * in one vectorizable pass */
+  const int nb = md->beta_count;
+  double pf[QSM_MAX_BETA], pmx[QSM_MAX_BETA], pmy[QSM_MAX_BETA];
+  for (int j = 0; j < nb; j++) {
+    pf[j] = beta[j] * o.f[j];
+    pmx[j] = beta[j] * o.mx[j];
+    pmy[j] = beta[j] * o.my[j];
+  }
   double F = 0.0, Mx = 0.0, My = 0.0;
   for (int k = 0; k < pl->nterm; k++) {
     const qsm_term_plan *tp = &pl->term[k];
-    const triple *x = &tri[tp->j0];
-    const double *b = &beta[tp->j0], f = sv->fg[tp->fg];
-    double sum = 0.0 + b[0] * x[0].f, smx = 0.0 + b[0] * x[0].mx, smy = 0.0 + b[0] * x[0].my;
-    for (int j = 1; j < tp->n; j++) {
-      sum += b[j] * x[j].f;
-      smx += b[j] * x[j].mx;
-      smy += b[j] * x[j].my;
+    const int j0 = tp->j0;
+    const double f = sv->fg[tp->fg];
+    double sum = 0.0 + pf[j0], smx = 0.0 + pmx[j0], smy = 0.0 + pmy[j0];
+    for (int j = j0 + 1; j < j0 + tp->n; j++) {
+      sum += pf[j];
+      smx += pmx[j];
+      smy += pmy[j];
     }
     F += f * sum;
     Mx += f * smx;
