@@ -903,8 +903,10 @@ static void step_gradient_planned(const wb_qsm *q, const qsm_plan *pl, const wb_
   const wb_model *md = q->model;
   /* gradients of the Reynolds factors (wb_qsm_step) */
   grad gfg[QSM_MAX_GROUPS];
+  int gf_live[QSM_MAX_GROUPS]; /* 0: ∇f_Re,g = 0 (γ1 = 0, the literature sets) */
   const double kre = q->mean_chord / q->nu;
   for (int g = 0; g < md->group_count; g++) {
+    gf_live[g] = 0;
     const qsm_group_desc *gd = &md->groups[g];
     const double *p = wb_qsm_point_of(&q->points, gd->point);
     const double *v = sv->pt[gd->point].v;
@@ -922,6 +924,7 @@ static void step_gradient_planned(const wb_qsm *q, const qsm_plan *pl, const wb_
     if (!(nrm > 0.0)) continue;
     for (int c = 0; c < 3; c++) hv[c] /= nrm;
     g_point(gfg[g], dfdre * kre, hv, p[0], p[1], QSM_G_W, QSM_G_VB);
+    gf_live[g] = 1;
   }
   gtri T[QSM_MAX_TERMS];
   gcache gc;
@@ -940,7 +943,7 @@ static void step_gradient_planned(const wb_qsm *q, const qsm_plan *pl, const wb_
     if (q->mode == WB_QSM_REPRESENTATIVE || d->mech == QSM_MECH_B0)
       term_grad_rep(q, d, md->beta + md->term_beta[t], s, s_eq, sv, &gc, &T[t]);
     const double f = d->group >= 0 ? sv->fg[d->group] : 1.0;
-    const double *gf = d->group >= 0 ? gfg[d->group] : NULL;
+    const double *gf = d->group >= 0 && gf_live[d->group] ? gfg[d->group] : NULL;
     for (int b = 0; b < QSM_G_N; b++) {
       gt[b] = f * T[t].g[0][b];
       gM[b] += f * T[t].g[1][b];
