@@ -500,12 +500,20 @@ static void params_update(wb_waveform *w) {
   }
 }
 
+/* Jets of sin x and sin 3x from sin x, cos x: the third harmonic by the
+ * triple-angle formulas (absolute error a few 1e-16, as that of rounding
+ * 3x itself) instead of a second sin/cos pair. */
+static void feathering_harmonics(double sin_x, double cos_x, double s1[4], double s3[4]) {
+  harmonic_jet(1.0, cos_x, sin_x, 0.0, 1.0, 4, s1);
+  const double c3 = cos_x * (4.0 * cos_x * cos_x - 3.0), sn3 = sin_x * (3.0 - 4.0 * sin_x * sin_x);
+  harmonic_jet(3.0, c3, sn3, 0.0, 1.0, 4, s3);
+}
+
 /* Paper App. C: θ_fea = A K(φ) (φ sin(s + δ) + (1 − φ) sin 3(s + δ)). */
 static void eval_paper_feathering(const wb_waveform *w, double s, double g[4], double *dg) {
   double A = w->p[1], phi = w->p[2], x = s + w->p[3], s1[4], s3[4];
   const double K = w->shape_c[0], dK = w->shape_c[1]; /* feathering_gain(φ) */
-  harmonic_jet(1.0, cos(x), sin(x), 0.0, 1.0, 4, s1);
-  harmonic_jet(3.0, cos(3.0 * x), sin(3.0 * x), 0.0, 1.0, 4, s3);
+  feathering_harmonics(sin(x), cos(x), s1, s3);
   double b[4];
   for (int k = 0; k < 4; k++) {
     b[k] = phi * s1[k] + (1.0 - phi) * s3[k];
@@ -525,12 +533,10 @@ static void eval_paper_feathering(const wb_waveform *w, double s, double g[4], d
 }
 
 /* eval_paper_feathering's value at x = s + δ given sin x, cos x. */
-static void feathering_value(const wb_waveform *w, double x, double sin_x, double cos_x,
-                             double g[4]) {
+static void feathering_value(const wb_waveform *w, double sin_x, double cos_x, double g[4]) {
   double A = w->p[1], phi = w->p[2], s1[4], s3[4];
   const double K = w->shape_c[0];
-  harmonic_jet(1.0, cos_x, sin_x, 0.0, 1.0, 4, s1);
-  harmonic_jet(3.0, cos(3.0 * x), sin(3.0 * x), 0.0, 1.0, 4, s3);
+  feathering_harmonics(sin_x, cos_x, s1, s3);
   for (int k = 0; k < 4; k++) {
     double b = phi * s1[k] + (1.0 - phi) * s3[k];
     g[k] = A * K * b;
@@ -605,7 +611,7 @@ void wb_waveform_eval_sc(const wb_waveform *w, double s, double sin_s, double co
     break;
   case WB_WAVEFORM_PAPER_FEATHERING:
     if (w->p[3] == 0.0 && s != 0.0) {
-      feathering_value(w, s, sin_s, cos_s, g);
+      feathering_value(w, sin_s, cos_s, g);
       return;
     }
     break;
