@@ -90,8 +90,9 @@ static void mirror_pose(double p[WB_POSE_N]) {
 /* wb_all_finite without a branch per element: a double is inf or NaN iff
  * its exponent bits are all set, i.e. iff adding one to its exponent field
  * carries into the sign bit. AND, 64-bit add and OR vectorize with SSE2 (a
- * 64-bit compare does not): ~90 instead of ~250 instructions per state
- * (callgrind, hawkmoth); the per-element isfinite loop cost ~200. */
+ * 64-bit compare does not): load_inputs ~140 instead of ~330 instructions
+ * per state (callgrind, hawkmoth); the per-element isfinite loop cost ~200
+ * more. */
 static inline int all_finite(const double *x, int n) {
   const uint64_t E = UINT64_C(0x7ff0000000000000), ONE = UINT64_C(1) << 52;
   uint64_t carry = 0;
