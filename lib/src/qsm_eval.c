@@ -366,21 +366,32 @@ static inline triple feat_b0(const rep_in *c) {
   return (triple){1.0, c->yc, -c->xc}; /* at the area centroid */
 }
 
-/* f_tc = ½ρ ∬v²dA C_L(α) cos α (two β: the C_L basis), at p̂_tc */
-static inline void feat_tc(const rep_in *c, int sp, qsm_part part, const feat_out *o, int j) {
-  const double *I = c->sv->quad[sp][part];
+/* f_tc = ½ρ ∬v²dA C_L(α) cos α (two β: the C_L basis), α at p̂_tc: k
+ * receives ½ρ C_L-basis cos α, shared by the velocity parts. */
+static inline void tc_coef(const rep_in *c, int sp, double k[2]) {
   const qsm_flow f = c->sv->pt[sp ? QSM_PT_TC_SP : QSM_PT_TC].f;
   double cl[2];
   qsm_cl_basis(f.alpha, cl);
-  put(o, j, shape(0.5 * c->rho * cl[0] * f.cos_a, I[0], I[1], I[2]));
-  put(o, j + 1, shape(0.5 * c->rho * cl[1] * f.cos_a, I[0], I[1], I[2]));
+  k[0] = 0.5 * c->rho * cl[0] * f.cos_a;
+  k[1] = 0.5 * c->rho * cl[1] * f.cos_a;
 }
 
-/* f_td = ½ρ ∬v²dA sin²α sin α, at p̂_td */
-static inline triple feat_td(const rep_in *c, int sp, qsm_part part) {
+static inline void feat_tc(const rep_in *c, int sp, qsm_part part, const double k[2],
+                           const feat_out *o, int j) {
   const double *I = c->sv->quad[sp][part];
+  put(o, j, shape(k[0], I[0], I[1], I[2]));
+  put(o, j + 1, shape(k[1], I[0], I[1], I[2]));
+}
+
+/* f_td = ½ρ ∬v²dA sin²α sin α, α at p̂_td: td_coef is ½ρ sin³α. */
+static inline double td_coef(const rep_in *c, int sp) {
   const qsm_flow f = c->sv->pt[sp ? QSM_PT_TD_SP : QSM_PT_TD].f;
-  return shape(0.5 * c->rho * f.sin_a * f.sin_a * f.sin_a, I[0], I[1], I[2]);
+  return 0.5 * c->rho * f.sin_a * f.sin_a * f.sin_a;
+}
+
+static inline triple feat_td(const rep_in *c, int sp, qsm_part part, double k) {
+  const double *I = c->sv->quad[sp][part];
+  return shape(k, I[0], I[1], I[2]);
 }
 
 /* f_tc,Wg = ½ρ (v(t_eq) C(α(t_eq)) − v C(α)) sign(a) sqrt(L|a|) cos α S_w */
@@ -453,8 +464,13 @@ static inline void term_features_rep(const rep_in *c, const qsm_term_desc *d, co
   const int sp = d->spanwise;
   switch (d->mech) {
   case QSM_MECH_B0: put(o, j, feat_b0(c)); return;
-  case QSM_MECH_TC: feat_tc(c, sp, d->part, o, j); return;
-  case QSM_MECH_TD: put(o, j, feat_td(c, sp, d->part)); return;
+  case QSM_MECH_TC: {
+    double k[2];
+    tc_coef(c, sp, k);
+    feat_tc(c, sp, d->part, k, o, j);
+    return;
+  }
+  case QSM_MECH_TD: put(o, j, feat_td(c, sp, d->part, td_coef(c, sp))); return;
   case QSM_MECH_TC_WG: feat_tc_wg(c, sp, o, j); return;
   case QSM_MECH_TD_WG: put(o, j, feat_td_wg(c, sp)); return;
   case QSM_MECH_RC: put(o, j, feat_rc(c, sp, d->part)); return;
@@ -482,10 +498,12 @@ static const kernel_term KERNEL_CONVENTIONAL[] = {
 };
 
 static void kernel_conventional(const rep_in *c, const feat_out *o) {
+  double k[2];
+  tc_coef(c, 0, k);
   put(o, 0, feat_b0(c));
-  feat_tc(c, 0, QSM_PART_ALL, o, 1);
+  feat_tc(c, 0, QSM_PART_ALL, k, o, 1);
   feat_tc_wg(c, 0, o, 3);
-  put(o, 5, feat_td(c, 0, QSM_PART_ALL));
+  put(o, 5, feat_td(c, 0, QSM_PART_ALL, td_coef(c, 0)));
   put(o, 6, feat_td_wg(c, 0));
   put(o, 7, feat_rc(c, 0, QSM_PART_ALL));
   put(o, 8, feat_rd(c, 0));
@@ -507,13 +525,16 @@ static const kernel_term KERNEL_DATA_DRIVEN[] = {
 #undef DD_SIDE
 
 static inline void kernel_dd_side(const rep_in *c, int sp, const feat_out *o, int j) {
-  feat_tc(c, sp, QSM_PART_BD, o, j);
-  feat_tc(c, sp, QSM_PART_CP, o, j + 2);
-  feat_tc(c, sp, QSM_PART_FL, o, j + 4);
+  double k[2];
+  tc_coef(c, sp, k);
+  const double kd = td_coef(c, sp);
+  feat_tc(c, sp, QSM_PART_BD, k, o, j);
+  feat_tc(c, sp, QSM_PART_CP, k, o, j + 2);
+  feat_tc(c, sp, QSM_PART_FL, k, o, j + 4);
   feat_tc_wg(c, sp, o, j + 6);
-  put(o, j + 8, feat_td(c, sp, QSM_PART_BD));
-  put(o, j + 9, feat_td(c, sp, QSM_PART_CP));
-  put(o, j + 10, feat_td(c, sp, QSM_PART_FL));
+  put(o, j + 8, feat_td(c, sp, QSM_PART_BD, kd));
+  put(o, j + 9, feat_td(c, sp, QSM_PART_CP, kd));
+  put(o, j + 10, feat_td(c, sp, QSM_PART_FL, kd));
   put(o, j + 11, feat_td_wg(c, sp));
   put(o, j + 12, feat_rc(c, sp, QSM_PART_BD));
   put(o, j + 13, feat_rc(c, sp, QSM_PART_FL));
