@@ -1414,6 +1414,36 @@ static void test_kernel_matches_dispatch(void **state) {
   wb_context_destroy(r);
 }
 
+/* The t_eq states' reduced wing state (ω, v_b only) against the full one,
+ * bit for bit, for random poses of a body at rest and of a tilted, turning
+ * body with an off-centre pivot, both wings; non-finite input fails. */
+static void test_state_rates(void **state) {
+  (void)state;
+  wb_context *r = wb_context_create(83);
+  for (int trial = 0; trial < 200; trial++) {
+    double pose[WB_POSE_N], h[3] = {urand(r, -0.003, 0.003), urand(r, 0.001, 0.005), 0.001};
+    for (int i = 0; i < WB_POSE_N; i++) pose[i] = urand(r, -2.0, 2.0);
+    if (trial % 2)
+      for (int i = WB_POSE_ROLL; i < WB_POSE_YAW + 3; i++) pose[i] = 0.0;
+    for (int side = 0; side < 2; side++) {
+      wb_wing_state full, rates;
+      assert_int_equal(wb_wing_state_compute(pose, (wb_side)side, h, &full), WB_OK);
+      assert_int_equal(wb_wing_state_rates(pose, (wb_side)side, h, &rates), WB_OK);
+      for (int c = 0; c < 3; c++) {
+        assert_true(rates.omega[c] == full.omega[c]);
+        assert_true(rates.omega_b[c] == full.omega_b[c]);
+        assert_true(rates.omega_bw[c] == full.omega_bw[c]);
+        assert_true(rates.v_b[c] == full.v_b[c]);
+      }
+    }
+  }
+  double pose[WB_POSE_N] = {0};
+  pose[WB_POSE_VEL] = NAN;
+  wb_wing_state st;
+  assert_int_equal(wb_wing_state_rates(pose, WB_RIGHT, NULL, &st), WB_ERR_NONFINITE);
+  wb_context_destroy(r);
+}
+
 /* The multi-direction state tangents of qsm_deriv.c against frames.c's
  * dual-number wb_wing_state_tangent, one direction at a time, for random
  * poses of a tilted, turning body with an off-centre pivot, both wings. */
@@ -1851,6 +1881,7 @@ int main(void) {
       cmocka_unit_test(test_hawkmoth_hover_lift),
       cmocka_unit_test(test_model_files),
       cmocka_unit_test(test_eval_arguments),
+      cmocka_unit_test(test_state_rates),
       cmocka_unit_test(test_state_tangents),
       cmocka_unit_test(test_pose_columns),
       cmocka_unit_test(test_step_gradient),

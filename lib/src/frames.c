@@ -35,6 +35,7 @@
 #include <stdint.h>
 #include <string.h>
 
+#include "qsm_impl.h" /* wb_wing_state_rates */
 #include "wb_math.h"
 
 void wb_rot1(double theta, double R[9]) {
@@ -203,10 +204,11 @@ static inline void chain_rates(const rot q[], int k0, int k1, double w[3],
 
 /* The wing state of one (mirrored) pose, on doubles. moving_body = 0 when the
  * body attitude and its rates are all zero: then R_g,b = I and ω_b = ψ_b = 0
- * exactly, so the body joints and the hinge terms are left out. Called with a
- * constant moving_body, so each case compiles to straight-line code. */
+ * exactly, so the body joints and the hinge terms are left out. rates_only
+ * leaves ψ_w, a_b and R unset (the compiler drops what only they need). Called
+ * with constant flags, so each case compiles to straight-line code. */
 static inline void wing_state_plain(const double P[WB_POSE_N], const double hinge[3],
-                                    int moving_body, wb_wing_state *st) {
+                                    int moving_body, int rates_only, wb_wing_state *st) {
   const int k0 = moving_body ? 0 : BODY_JOINTS;
   rot q[ALL_JOINTS];
   for (int k = k0; k < ALL_JOINTS; k++) q[k] = rot_from(P, k);
@@ -241,20 +243,22 @@ static inline void wing_state_plain(const double P[WB_POSE_N], const double hing
     wb_cross3(omega_b, wxh, wwh);
     for (int i = 0; i < 3; i++) {
       st->omega[i] = omega_b[i] + st->omega_bw[i];
-      st->psi[i] = (psi_b[i] + wxw[i]) + psi_bw[i];
       st->v_b[i] = vg[i] + wxh[i];
+      if (rates_only) continue;
+      st->psi[i] = (psi_b[i] + wxw[i]) + psi_bw[i];
       st->a_b[i] = (ag[i] + pxh[i]) + wwh[i];
     }
   } else {
     for (int i = 0; i < 3; i++) {
       st->omega_b[i] = 0.0;
       st->omega[i] = st->omega_bw[i];
-      st->psi[i] = psi_bw[i];
       st->v_b[i] = vg[i];
+      if (rates_only) continue;
+      st->psi[i] = psi_bw[i];
       st->a_b[i] = ag[i];
     }
   }
-  chain_matrix(q, k0, st->R);
+  if (!rates_only) chain_matrix(q, k0, st->R);
 }
 
 /* Attitude, rates and accelerations of roll, pitch and yaw all zero. */
@@ -429,9 +433,22 @@ wb_status wb_wing_state_compute(const double pose[WB_POSE_N], wb_side side,
   wb_status st = load_inputs(pose, NULL, side, hinge, P, NULL, h);
   if (st != WB_OK) return st;
   if (body_at_rest(P))
-    wing_state_plain(P, h, 0, state);
+    wing_state_plain(P, h, 0, 0, state);
   else
-    wing_state_plain(P, h, 1, state);
+    wing_state_plain(P, h, 1, 0, state);
+  return WB_OK;
+}
+
+wb_status wb_wing_state_rates(const double pose[WB_POSE_N], wb_side side,
+                              const double hinge[3], wb_wing_state *state) {
+  if (!pose || !state) return WB_ERR_NULL;
+  double P[WB_POSE_N], h[3];
+  wb_status st = load_inputs(pose, NULL, side, hinge, P, NULL, h);
+  if (st != WB_OK) return st;
+  if (body_at_rest(P))
+    wing_state_plain(P, h, 0, 1, state);
+  else
+    wing_state_plain(P, h, 1, 1, state);
   return WB_OK;
 }
 

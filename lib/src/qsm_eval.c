@@ -983,7 +983,7 @@ wb_status wb_qsm_eval_core(wb_qsm *q, const qsm_source *src, const double hinge[
       if (!shift) {
         st = source_pose(src, (wb_side)side, i, t, T, 1, pose, d, ctx);
         if (st != WB_OK) return st;
-        if (wb_wing_state_compute(pose, (wb_side)side, h, &b->state_eq[i]) != WB_OK)
+        if (wb_wing_state_rates(pose, (wb_side)side, h, &b->state_eq[i]) != WB_OK)
           return wb_fail(ctx, WB_ERR_NONFINITE,
                          "wb_qsm_eval: non-finite %s wing pose at t = %g s",
                          side ? "left" : "right", t - 0.125 * T);

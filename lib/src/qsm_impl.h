@@ -437,6 +437,12 @@ void wb_kinematics_pose_columns(const wb_kinematics *k, wb_side side, double t,
                                 double *dpose, int live[WB_POSE_N], double pt[WB_POSE_N],
                                 double *work);
 
+/* wb_wing_state_compute (frames.c) with only ω_b,w, ω_b, ω_w and v_b set,
+ * the same to the last bit; ψ_w, a_b and R are left as they were. The
+ * Wagner terms read only ω_w and v_b of the state at t_eq. */
+wb_status wb_wing_state_rates(const double pose[WB_POSE_N], wb_side side,
+                              const double hinge[3], wb_wing_state *state);
+
 /* wb_waveform_eval without parameter derivatives, given sin s and cos s
  * (waveform.c; kinematics.c shares one sincos among a wing's angles). */
 void wb_waveform_eval_sc(const wb_waveform *w, double s, double sin_s, double cos_s,
