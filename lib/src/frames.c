@@ -426,30 +426,37 @@ static void evaluate_dual(const double P[WB_POSE_N], const double D[WB_POSE_N],
 
 /* ---- public entry points ------------------------------------------------------ */
 
-wb_status wb_wing_state_compute(const double pose[WB_POSE_N], wb_side side,
-                                const double hinge[3], wb_wing_state *state) {
+/* The plain path from a checked pose, forced inline into both callers: with
+ * a constant rates_only each wing_state_plain call has constant flags (GCC
+ * 12 left a shared copy: 8,437 instead of 8,208 instructions per data-driven
+ * QSM wing step). */
+#if defined(__GNUC__)
+#define PLAIN_INLINE __attribute__((always_inline)) inline
+#else
+#define PLAIN_INLINE inline
+#endif
+static PLAIN_INLINE wb_status plain_state(const double pose[WB_POSE_N], wb_side side,
+                                    const double hinge[3], int rates_only,
+                                    wb_wing_state *state) {
   if (!pose || !state) return WB_ERR_NULL;
   double P[WB_POSE_N], h[3];
   wb_status st = load_inputs(pose, NULL, side, hinge, P, NULL, h);
   if (st != WB_OK) return st;
   if (body_at_rest(P))
-    wing_state_plain(P, h, 0, 0, state);
+    wing_state_plain(P, h, 0, rates_only, state);
   else
-    wing_state_plain(P, h, 1, 0, state);
+    wing_state_plain(P, h, 1, rates_only, state);
   return WB_OK;
+}
+
+wb_status wb_wing_state_compute(const double pose[WB_POSE_N], wb_side side,
+                                const double hinge[3], wb_wing_state *state) {
+  return plain_state(pose, side, hinge, 0, state);
 }
 
 wb_status wb_wing_state_rates(const double pose[WB_POSE_N], wb_side side,
                               const double hinge[3], wb_wing_state *state) {
-  if (!pose || !state) return WB_ERR_NULL;
-  double P[WB_POSE_N], h[3];
-  wb_status st = load_inputs(pose, NULL, side, hinge, P, NULL, h);
-  if (st != WB_OK) return st;
-  if (body_at_rest(P))
-    wing_state_plain(P, h, 0, 1, state);
-  else
-    wing_state_plain(P, h, 1, 1, state);
-  return WB_OK;
+  return plain_state(pose, side, hinge, 1, state);
 }
 
 wb_status wb_wing_state_tangent(const double pose[WB_POSE_N],
