@@ -10,3 +10,8 @@ endforeach()
 # bench_optimize times the optimizer: libwingbeat_optimize (../optimize,
 # added before this directory).
 target_link_libraries(bench_optimize PRIVATE wingbeat_optimize)
+# fit_record: our side of a peer's coefficient-fit comparison, run by
+# peers/qsm_insects.py (a helper, not a benchmark of its own).
+add_executable(fit_record fit_record.c)
+target_link_libraries(fit_record PRIVATE wingbeat wb_build_flags)
+target_include_directories(fit_record PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -43,3 +43,10 @@ if(NOT WB_SANITIZE)
   add_test(NAME install_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh
            ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer)
 endif()
+
+# benchmarks/fit_record, our side of the QSM-insects fit comparison, fits as
+# `wingbeat fit` does (only when the benchmarks are built).
+if(WB_BUILD_BENCHMARKS)
+  add_test(NAME fit_record_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fit_record_test.sh
+           $<TARGET_FILE:wingbeat_cli> $<TARGET_FILE:fit_record>)
+endif()
