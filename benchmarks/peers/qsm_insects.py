@@ -92,8 +92,8 @@ The record both fit is written to WORK/fit/fit-CASE.csv.
     where the reference has in-plane force (CFD) K charges us for it.
   * Checks (agreement.qsm_insects.fit-CASE.*): the reference F_z equals the
     global reference force along its -ez_wing_g (the frame mapping), the
-    samples our fit saw are the record's, and the in-process fit reaches the
-    CLI's error.
+    samples our fit saw are the record's, k_forces of its fit equals its own
+    K_forces, and the in-process fit reaches the CLI's error.
 --quick runs the hawkmoth once, its force fit capped at 1,000 evaluations
 (figures tagged CASE-quick: they check that the comparison runs, nothing
 more).
@@ -354,6 +354,7 @@ def peer_fit(qsm_class, np, names, rows, meta, S, repeats, maxfun=None):
         out["converged"].append(forces[3])
         fz = force * np.einsum("ni,ni->n", q.F_QSM_g, nrm)
         out["quality"].append((fz_nrmse(fz, col("right_Fz_N")), k_forces(q.F_QSM_g, q.F_CFD_g)))
+        out["k_own"] = abs(out["quality"][-1][1] / q.K_forces - 1.0)  # its own K of this fit
     # the mapping check: the reference F_z is the global force along our z_w
     fz_ref = force * np.einsum("ni,ni->n", q.F_CFD_g, nrm)
     out["normal"] = float(np.max(np.abs(fz_ref - col("right_Fz_N")))
@@ -472,12 +473,14 @@ def fit_comparison(args, qsm_class, cn, np, hawk_integrals):
                "1", 1, 0.0)
         median(fig + "k_forces", [q[1] for q in theirs["quality"]], "1")
         # checks: the frame mapping (reference F_z = global force along our
-        # z_w), the same samples in both, the same fit in and out of process
+        # z_w), the same samples in both, our K as its own, the same fit in
+        # and out of process
         agr = "agreement.qsm_insects.fit-%s%s." % (tag, suffix)
         fz_ref = rows[:, names.index("right_Fz_N")]
         report(agr + "reference_fz_normal_rel_max", theirs["normal"], "rel", 1, 0.0)
         report(agr + "reference_fz_samples_rel_max",
                float(np.max(np.abs(ours["ref"] - fz_ref)) / np.max(np.abs(fz_ref))), "rel", 1, 0.0)
+        report(agr + "k_forces_vs_its_K_forces_rel", theirs["k_own"], "rel", 1, 0.0)
         report(agr + "ours_in_process_vs_cli_nrmse_rel",
                abs(ours["inproc"]["fit_record.fz_nrmse"][0] / fz_nrmse(ours["fz"], ours["ref"])
                    - 1.0), "rel", 1, 0.0)
