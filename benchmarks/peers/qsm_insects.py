@@ -70,9 +70,10 @@ The record both fit is written to WORK/fit/fit-CASE.csv.
     fed in WABBIT's units (R = 1, f = 1, rho = 1; see peer_fit): in SI units
     its optimizer stops within ~0.3 s near its random start (K ~ 0.95; K of
     the literature coefficients mapped as above: 0.29), since its tangential
-    added-mass coefficients have no area constant. In
-    these units it runs into scipy's default limit of 15,000 evaluations
-    (force_fit_converged_fraction 0), so its time is that limit's.
+    added-mass coefficients have no area constant. In these units it
+    usually runs into scipy's default limit of 15,000 evaluations before its
+    convergence test passes (force_fit_converged_fraction: the share of
+    repeats that converged), so its time is mostly that limit's.
   * Ours: the conventional model (App. B, every term and Reynolds factor,
     21 coefficients) from the literature start by variable projection, with
     ridge weight lambda = 1e-6 x mean(F_z^2) (one wingbeat at one Reynolds
