@@ -654,10 +654,10 @@ static void test_export(void **state) {
   }
   remove(path);
   free(path);
-  char *bad = wb_write_temp("[extra_terms]\ne1 = no_such_function\n", ".ini");
+  char *bad = wb_write_temp("[extra_terms]\npoint = 0,0,0\ne1 = no_such_function\n", ".ini");
   wb_context *ctx = wb_context_create(1);
   assert_int_equal(wb_extra_terms_read(bad, c, 8, got, &n, q, ctx), WB_ERR_NOT_FOUND);
-  assert_non_null(strstr(wb_context_message(ctx), ":2:"));
+  assert_non_null(strstr(wb_context_message(ctx), ":3: [extra_terms] e1:"));
   remove(bad);
   free(bad);
   wb_context_destroy(ctx);

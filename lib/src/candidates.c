@@ -365,22 +365,26 @@ int wb_candidates_find_id(const wb_candidates *c, long id) {
   return -1;
 }
 
-double wb_candidates_value(const wb_candidates *c, int j, const double e[NE],
-                           const double *de, double *grad) {
-  if (!valid(c, j)) return NAN;
-  const int n = c->order[j];
-  const signed char *f = c->f[j];
+double wb_element_product(int order, const int f[3], const double e[NE], const double *de,
+                          double *grad) {
   double v = 1.0;
-  for (int i = 0; i < n; i++) v *= e[f[i]];
+  for (int i = 0; i < order; i++) v *= e[f[i]];
   if (grad) {
     for (int m = 0; m < NS; m++) grad[m] = 0.0;
     if (de)
-      for (int i = 0; i < n; i++) {
+      for (int i = 0; i < order; i++) {
         double others = 1.0; /* product rule without dividing by e[f[i]] */
-        for (int k = 0; k < n; k++)
+        for (int k = 0; k < order; k++)
           if (k != i) others *= e[f[k]];
         for (int m = 0; m < NS; m++) grad[m] += others * de[f[i] * NS + m];
       }
   }
   return v;
+}
+
+double wb_candidates_value(const wb_candidates *c, int j, const double e[NE],
+                           const double *de, double *grad) {
+  int f[3];
+  const int n = wb_candidates_factors(c, j, f);
+  return n < 0 ? NAN : wb_element_product(n, f, e, de, grad);
 }

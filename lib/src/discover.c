@@ -8,6 +8,8 @@
 #include <cblas.h>
 #include <lapacke.h>
 
+#include "data_source.h"
+#include "extra_terms.h"
 #include "wingbeat/discover.h"
 #include "wingbeat/record.h"
 
@@ -1047,75 +1049,17 @@ wb_status wb_extra_terms_write(FILE *out, const wb_candidates *c, int n, const i
   return ferror(out) ? wb_fail(ctx, WB_ERR_IO, "extra terms: write failed") : WB_OK;
 }
 
-static char *trim(char *s) {
-  while (*s == ' ' || *s == '\t') s++;
-  char *e = s + strlen(s);
-  while (e > s && (e[-1] == ' ' || e[-1] == '\t' || e[-1] == '\n' || e[-1] == '\r')) *--e = 0;
-  return s;
-}
-
 wb_status wb_extra_terms_read(const char *path, const wb_candidates *c, int max, int *cand,
                               int *n, double point[3], wb_context *ctx) {
   if (!path || !c || !cand || !n || !point)
     return wb_fail(ctx, WB_ERR_NULL, "extra terms: NULL argument");
-  FILE *f = fopen(path, "r");
-  if (!f) return wb_fail(ctx, WB_ERR_IO, "%s: cannot open", path);
-  char line[512];
-  int lineno = 0, in = 0, found = 0;
-  wb_status st = WB_OK;
-  *n = 0;
-  point[0] = point[1] = point[2] = 0.0;
-  while (st == WB_OK && fgets(line, sizeof line, f)) {
-    lineno++;
-    char *s = line;
-    for (char *p = s; *p; p++)
-      if (*p == ';' || *p == '#') {
-        *p = 0;
-        break;
-      }
-    s = trim(s);
-    if (!*s) continue;
-    if (*s == '[') {
-      in = strcmp(s, "[extra_terms]") == 0;
-      found |= in;
-      continue;
-    }
-    if (!in) continue;
-    char *eq = strchr(s, '=');
-    if (!eq) {
-      st = wb_fail(ctx, WB_ERR_PARSE, "%s:%d: [extra_terms] expected KEY = VALUE", path, lineno);
-      break;
-    }
-    *eq = 0;
-    char *key = trim(s), *val = trim(eq + 1);
-    if (strcmp(key, "point") == 0) {
-      if (sscanf(val, "%lf,%lf,%lf", &point[0], &point[1], &point[2]) != 3)
-        st = wb_fail(ctx, WB_ERR_PARSE, "%s:%d: [extra_terms] point: expected x,y,z", path, lineno);
-    } else if (strcmp(key, "state") == 0) {
-      if (strcmp(val, "omega_w,psi_w,v_b,a_b") != 0)
-        st = wb_fail(ctx, WB_ERR_PARSE, "%s:%d: [extra_terms] state: unsupported order '%s'",
-                     path, lineno, val);
-    } else if (key[0] == 'e') {
-      int j = wb_candidates_find(c, val);
-      char *end;
-      long id = strtol(key + 1, &end, 10);
-      if (j < 0)
-        st = wb_fail(ctx, WB_ERR_NOT_FOUND, "%s:%d: [extra_terms] %s: unknown candidate '%s'",
-                     path, lineno, key, val);
-      else if (*end || id != wb_candidates_id(c, j))
-        st = wb_fail(ctx, WB_ERR_PARSE, "%s:%d: [extra_terms] %s: id does not match '%s'", path,
-                     lineno, key, val);
-      else if (*n >= max)
-        st = wb_fail(ctx, WB_ERR_SIZE, "%s:%d: [extra_terms] more than %d terms", path, lineno, max);
-      else
-        cand[(*n)++] = j;
-    } else {
-      st = wb_fail(ctx, WB_ERR_UNKNOWN_KEY, "%s:%d: [extra_terms] %s: unknown key", path, lineno,
-                   key);
-    }
-  }
-  fclose(f);
-  if (st == WB_OK && !found)
+  wb_ini *ini = NULL;
+  wb_status st = wb_ini_open(path, &ini, ctx);
+  if (st != WB_OK) return st;
+  if (!wb_ini_has_section(ini, "extra_terms"))
     st = wb_fail(ctx, WB_ERR_MISSING_KEY, "%s: no [extra_terms] section", path);
+  else
+    st = wb_extra_terms_parse(ini, c, max, cand, n, point, ctx);
+  wb_ini_free(ini);
   return st;
 }

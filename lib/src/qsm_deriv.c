@@ -556,6 +556,9 @@ static void term_grad_rep(const wb_qsm *q, const qsm_term_desc *d, const double 
   case QSM_MECH_B0:
     tri_const_grad(T, beta[0], gC, 1.0, yc, -xc);
     return;
+  case QSM_MECH_EXTRA: /* wb_qsm_extra_gradient */
+    tri_const_grad(T, 0.0, gC, 0.0, 0.0, 0.0);
+    return;
   case QSM_MECH_TC:
   case QSM_MECH_TD: {
     const double *I = gc->I[sp][d->part];
@@ -790,7 +793,8 @@ static void terms_grad_be(const wb_qsm *q, const wb_wing_state *s, const wb_wing
       g_zero(g);
       double dens = 0.0;
       switch (d->mech) {
-      case QSM_MECH_B0: continue;
+      case QSM_MECH_B0:
+      case QSM_MECH_EXTRA: continue; /* one-point terms */
       case QSM_MECH_TC: {
         double cl, dcl;
         cl_value(f->alpha, bt[0], bt[1], &cl, &dcl);
@@ -933,7 +937,7 @@ static void step_gradient_planned(const wb_qsm *q, const qsm_plan *pl, const wb_
   for (int t = 0; t < md->term_count; t++) {
     const qsm_term_desc *d = &md->terms[t];
     double *gt = gterm + (size_t)t * QSM_G_N;
-    if (!md->enabled[t]) {
+    if (!md->enabled[t] || d->mech == QSM_MECH_EXTRA) {
       g_zero(gt);
       continue;
     }
@@ -952,6 +956,7 @@ static void step_gradient_planned(const wb_qsm *q, const qsm_plan *pl, const wb_
       g_axpy(gM + QSM_G_N, T[t].val[2], gf);
     }
   }
+  wb_qsm_extra_gradient(q, s, gterm, gM);
 }
 
 void wb_qsm_step_gradient(const wb_qsm *q, const wb_wing_state *s,

@@ -213,6 +213,7 @@ void wb_qsm_plan_init(const wb_qsm *q, qsm_plan *pl) {
       continue;
     }
     const qsm_term_desc *d = &md->terms[t];
+    if (d->mech == QSM_MECH_EXTRA) continue; /* wb_qsm_extra_step */
     pl->term[pl->nterm++] = (qsm_term_plan){d, t, md->term_beta[t], md->term_nbeta[t],
                                             d->group, term_point(d)};
   }
@@ -421,6 +422,7 @@ static inline int term_features_rep(const wb_qsm *q, const qsm_plan *pl,
     out[1] = shape(0.25 * WB_PI * rho * s->psi[1], m->S_xmc, m->S_xmxmc, m->S_xmcy);
     return 2;
   }
+  case QSM_MECH_EXTRA: break; /* not planned: wb_qsm_extra_step */
   }
   return 0;
 }
@@ -457,7 +459,8 @@ static void features_be(const wb_qsm *q, const wb_wing_state *s,
       double dens[2] = {0.0, 0.0};
       int n = 1;
       switch (d->mech) {
-      case QSM_MECH_B0: n = 0; break;
+      case QSM_MECH_B0:
+      case QSM_MECH_EXTRA: n = 0; break; /* one-point terms */
       case QSM_MECH_TC: {
         double qd = 0.5 * rho * quad_at(vb, v, sp, d->part) * f->cos_a;
         dens[0] = qd * cl[0];
@@ -580,6 +583,7 @@ void wb_qsm_step_planned(const wb_qsm *q, const qsm_plan *pl, const wb_wing_stat
     My += f * smy;
     if (term) term[t] = f * sum;
   }
+  wb_qsm_extra_step(q, s, phi, phi_mx, phi_my, term, &F, &Mx, &My);
   *Fz = F;
   if (M) {
     M[0] = Mx;

@@ -32,7 +32,8 @@ typedef enum qsm_mech {
   QSM_MECH_RC,    /* rotational circulation */
   QSM_MECH_RC_WG, /* rotational Wagner effect */
   QSM_MECH_RD,    /* rotational drag */
-  QSM_MECH_AM     /* added mass */
+  QSM_MECH_AM,    /* added mass */
+  QSM_MECH_EXTRA  /* a discovered candidate β g(state) at its point (qsm_extra.c) */
 } qsm_mech;
 
 /* Velocity part of tc, td, rc (App. D bd / cp / fl decomposition). */
@@ -58,6 +59,19 @@ typedef enum qsm_point {
   QSM_PT_COUNT
 } qsm_point;
 
+enum {
+  QSM_MAX_EXTRA = 32, /* [extra_terms] of a model file */
+  QSM_MAX_TERMS = 26 + QSM_MAX_EXTRA,
+  QSM_MAX_BETA = 40 + QSM_MAX_EXTRA,
+  QSM_MAX_GROUPS = 12,
+  QSM_MAX_GAMMA = 2 * QSM_MAX_GROUPS,
+  QSM_NAME_LEN = 32,
+  QSM_EXTRA_NAME_LEN = 96, /* candidate names (discover.h) */
+  QSM_MAX_PROVENANCE = 16,
+  QSM_PROV_KEY_LEN = 32,
+  QSM_PROV_VALUE_LEN = 256
+};
+
 typedef struct qsm_group_desc {
   const char *name;  /* γ names are name "1" and name "2" */
   qsm_factor factor; /* exp(γ1 Re^γ2) or 1 + γ1 Re^γ2 */
@@ -66,7 +80,7 @@ typedef struct qsm_group_desc {
 } qsm_group_desc;
 
 typedef struct qsm_term_desc {
-  const char *name;
+  char name[QSM_NAME_LEN];
   int group; /* index into the model's group table; -1 for b0 */
   qsm_coef coef;
   qsm_mech mech;
@@ -74,22 +88,24 @@ typedef struct qsm_term_desc {
   qsm_part part;
 } qsm_term_desc;
 
-enum {
-  QSM_MAX_TERMS = 32,
-  QSM_MAX_BETA = 48,
-  QSM_MAX_GROUPS = 12,
-  QSM_MAX_GAMMA = 2 * QSM_MAX_GROUPS,
-  QSM_NAME_LEN = 32,
-  QSM_MAX_PROVENANCE = 16,
-  QSM_PROV_KEY_LEN = 32,
-  QSM_PROV_VALUE_LEN = 256
-};
+
+/* A discovered candidate function as a model term (qsm.h "Extra terms"):
+ * the product of elements f[0..order-1] (discover.h) at the model's
+ * extra point. */
+typedef struct qsm_extra {
+  long id;
+  int order, f[3];
+  char function[QSM_EXTRA_NAME_LEN];
+} qsm_extra;
 
 struct wb_model {
   wb_model_kind kind;
   char name[64];
-  const qsm_term_desc *terms;
+  qsm_term_desc terms[QSM_MAX_TERMS]; /* the kind's table, then the extra terms */
   int term_count;
+  int extra_first, extra_count; /* extra terms are terms extra_first .. + count − 1 */
+  double extra_point[3];        /* wing frame, m */
+  qsm_extra extra[QSM_MAX_EXTRA];
   const qsm_group_desc *groups;
   int group_count;
   int enabled[QSM_MAX_TERMS];
@@ -392,6 +408,16 @@ void wb_qsm_step_planned(const wb_qsm *q, const qsm_plan *pl, const wb_wing_stat
                          const wb_wing_state *s_eq, qsm_stepvals *sv, double *phi,
                          double *phi_mx, double *phi_my, double *re, double *term,
                          double *Fz, double M[3], double *power);
+
+/* Extra terms (qsm_extra.c, qsm.h "Extra terms"), the same in both modes:
+ * adds the enabled extra terms' features (phi, phi_mx, phi_my at their β
+ * slots), parts (term) and contributions to F_z, M_x, M_y of state s (any
+ * of phi .. term may be NULL); and writes their rows of gterm (QSM_G_N
+ * each, as wb_qsm_step_gradient) and adds their moment gradients to gM. */
+void wb_qsm_extra_step(const wb_qsm *q, const wb_wing_state *s, double *phi, double *phi_mx,
+                       double *phi_my, double *term, double *F, double *Mx, double *My);
+void wb_qsm_extra_gradient(const wb_qsm *q, const wb_wing_state *s, double *gterm,
+                           double *gM);
 
 /* Local gradients of one step (qsm_deriv.c): with respect to the 18 state
  * scalars (QSM_G_*), gterm[t * QSM_G_N + b] of each term's part of F_z

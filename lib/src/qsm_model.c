@@ -5,9 +5,11 @@
 #include <string.h>
 
 #include "data_source.h"
+#include "extra_terms.h"
 #include "ini_file.h"
 #include "qsm_impl.h"
 #include "wb_math.h"
+#include "wingbeat/discover.h"
 #include "wingbeat/io.h"
 
 /* ---- term tables ------------------------------------------------------------ */
@@ -100,12 +102,12 @@ wb_model *wb_model_create(wb_model_kind kind, wb_context *ctx) {
   }
   m->kind = kind;
   if (kind == WB_MODEL_CONVENTIONAL) {
-    m->terms = conventional_terms;
+    memcpy(m->terms, conventional_terms, sizeof conventional_terms);
     m->term_count = COUNT_OF(conventional_terms);
     m->groups = conventional_groups;
     m->group_count = COUNT_OF(conventional_groups);
   } else {
-    m->terms = data_driven_terms;
+    memcpy(m->terms, data_driven_terms, sizeof data_driven_terms);
     m->term_count = COUNT_OF(data_driven_terms);
     m->groups = data_driven_groups;
     m->group_count = COUNT_OF(data_driven_groups);
@@ -136,6 +138,7 @@ wb_model *wb_model_create(wb_model_kind kind, wb_context *ctx) {
     nb += m->term_nbeta[t];
   }
   m->beta_count = nb;
+  m->extra_first = m->term_count;
   m->gamma_count = 2 * m->group_count;
   for (int g = 0; g < m->group_count; g++) {
     set_name(m->gamma_name[2 * g], QSM_NAME_LEN, m->groups[g].name, "1");
@@ -191,6 +194,15 @@ int wb_model_term_index(const wb_model *m, const char *name) {
     if (strcmp(m->terms[t].name, name) == 0) return t;
   return -1;
 }
+
+int wb_model_extra_count(const wb_model *m) { return m->extra_count; }
+
+const char *wb_model_term_function(const wb_model *m, int term) {
+  const int k = term - m->extra_first;
+  return k >= 0 && k < m->extra_count ? m->extra[k].function : NULL;
+}
+
+const double *wb_model_extra_point(const wb_model *m) { return m->extra_point; }
 
 int wb_model_term_enabled(const wb_model *m, int term) {
   if (term < 0 || term >= m->term_count) return 0;
@@ -372,6 +384,38 @@ static wb_status parse_switch(const wb_ini *ini, const wb_ini_entry *e, int *on,
   return wb_ini_fail_entry(ini, e, WB_ERR_PARSE, "expected on, off, 1 or 0", ctx);
 }
 
+/* The [extra_terms] section (qsm.h "Extra terms"): one term e<id> with one
+ * β e<id> per candidate, after the kind's own terms. Names are looked up in
+ * the library without equivalence rules, which holds every rule set's
+ * candidates. */
+static wb_status read_extra_terms(wb_ini *ini, wb_model *m, wb_context *ctx) {
+  if (!wb_ini_has_section(ini, "extra_terms")) return WB_OK;
+  wb_candidates *c = wb_candidates_create(0u, ctx);
+  if (!c) return wb_context_status(ctx) != WB_OK ? wb_context_status(ctx) : WB_ERR_NOMEM;
+  int cand[QSM_MAX_EXTRA], n = 0;
+  wb_status st = wb_extra_terms_parse(ini, c, QSM_MAX_EXTRA, cand, &n, m->extra_point, ctx);
+  for (int k = 0; st == WB_OK && k < n; k++) {
+    qsm_extra *x = &m->extra[k];
+    const int t = m->term_count, j = m->beta_count;
+    x->id = wb_candidates_id(c, cand[k]);
+    x->order = wb_candidates_factors(c, cand[k], x->f);
+    snprintf(x->function, sizeof x->function, "%s", wb_candidates_name(c, cand[k]));
+    qsm_term_desc *d = &m->terms[t];
+    *d = (qsm_term_desc){"", -1, QSM_COEF_LINEAR, QSM_MECH_EXTRA, 0, QSM_PART_ALL};
+    snprintf(d->name, sizeof d->name, "e%ld", x->id);
+    memcpy(m->beta_name[j], d->name, sizeof d->name);
+    m->enabled[t] = 1;
+    m->term_beta[t] = j;
+    m->term_nbeta[t] = 1;
+    m->beta_term[j] = t;
+    m->term_count++;
+    m->beta_count++;
+    m->extra_count++;
+  }
+  wb_candidates_destroy(c);
+  return st;
+}
+
 static wb_status read_kind(wb_ini *ini, const char *section, const char *key,
                            wb_model_kind *kind, const wb_ini_entry **entry,
                            wb_context *ctx) {
@@ -392,7 +436,7 @@ wb_status wb_model_read(const char *path, wb_model **model, wb_context *ctx) {
   wb_ini *ini = NULL;
   wb_status st = wb_ini_open(path, &ini, ctx);
   if (st != WB_OK) return st;
-  static const char *const sections[] = {"model", "terms", NULL};
+  static const char *const sections[] = {"model", "terms", "extra_terms", NULL};
   wb_model *m = NULL;
   wb_model_kind kind;
   if ((st = wb_ini_check_sections(ini, sections, ctx)) != WB_OK) goto done;
@@ -404,6 +448,7 @@ wb_status wb_model_read(const char *path, wb_model **model, wb_context *ctx) {
   const char *name = NULL;
   if ((st = wb_ini_string(ini, "model", "name", 0, &name, ctx)) != WB_OK) goto done;
   if (name) snprintf(m->name, sizeof m->name, "%s", name);
+  if ((st = read_extra_terms(ini, m, ctx)) != WB_OK) goto done;
   for (int i = 0; i < ini->count; i++) {
     wb_ini_entry *e = &ini->entries[i];
     if (strcmp(e->section, "terms") != 0) continue;

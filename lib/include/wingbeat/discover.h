@@ -175,26 +175,32 @@ int wb_candidates_find_id(const wb_candidates *c, long id);
 double wb_candidates_value(const wb_candidates *c, int j,
                            const double e[WB_ELEMENT_COUNT], const double *de,
                            double *grad);
+/* The same for a product given by its factors f[0..order-1] (element
+ * indices, wb_candidates_factors), without a library. */
+double wb_element_product(int order, const int f[3], const double e[WB_ELEMENT_COUNT],
+                          const double *de, double *grad);
 
 /* ---- extra-term export -------------------------------------------------------
  *
  * Chosen candidates as extra terms of a model file, appended after the
- * model's own sections (the QSM owner wires [extra_terms] into the
- * evaluator; until then wb_model_read rejects the section and the file is
- * read with wb_extra_terms_read):
+ * model's own sections; wb_model_read turns each into a model term with
+ * one linear coefficient (qsm.h "Extra terms"), so the file is what
+ * `wingbeat fit --model` and `wingbeat eval --model` read:
  *   [extra_terms]
  *   point = x,y,z                  ; the discovery point (wing frame, m)
  *   state = omega_w,psi_w,v_b,a_b  ; order of the derivative variables
  *   e<id> = NAME                   ; one line per term, by rank
  * Each term's value and state derivative are wb_candidates_value of the
- * named candidate at the point. */
+ * named candidate at the point. `point` is required; the ids are checked
+ * against the names. */
 wb_status wb_extra_terms_write(FILE *out, const wb_candidates *c, int n,
                                const int *cand, const double point[3],
                                wb_context *ctx) WB_MUST_CHECK;
 /* Reads the [extra_terms] section of a file: the candidate indices of c
  * (cand, room for max entries), their count and the point. Other sections
- * are skipped; unknown keys and unknown candidate names are errors naming
- * FILE:LINE. */
+ * are skipped; a missing or malformed point, unknown keys, unknown
+ * candidate names and ids that are not the name's are errors naming
+ * "FILE:LINE: [extra_terms] KEY". */
 wb_status wb_extra_terms_read(const char *path, const wb_candidates *c,
                               int max, int *cand, int *n, double point[3],
                               wb_context *ctx) WB_MUST_CHECK;

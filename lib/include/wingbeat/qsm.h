@@ -83,6 +83,23 @@
  * rd's x|x| has a kink inside the chord (~1e-3); s(x) is scaled so that the
  * points integrate S_s exactly. b0 is the same in both modes.
  *
+ * Extra terms. A model file's [extra_terms] section (discover.h, written by
+ * `wingbeat discover --export`) appends one term per discovered candidate
+ * function g_k (a product of element functions of the wing state at the
+ * section's point p, wing frame): term and linear coefficient are both
+ * named "e<id>" after the candidate's stable id (wb_model_term_function
+ * gives its function name), and the term adds
+ *     F_z += β_k g_k(ω_w, ψ_w, v_b, a_b; p)
+ * with no Reynolds factor (group −1, like b0): App. D's "coefficient ×
+ * kinematic function". The force acts along z_w at p, so its hinge moment
+ * is (p_y, −p_x, 0) β_k g_k and it enters the power and the force vector
+ * like every other term; ∂F_z/∂β_k = g_k (the feature), and the
+ * kinematic-parameter derivatives follow from g_k's analytic state
+ * gradient (wb_candidates_value) through the chain rule. In the
+ * blade-element mode an extra term is the same one-point term at p (it is
+ * a fitted correction, not an area density). Extra terms can be switched
+ * off in [terms] like the others and set in [beta] of a coefficient file.
+ *
  * Spanwise rotational drag keeps the paper's sign, f_rd,sp = +½ρ β ω_x|ω_x|
  * S_y|y|; a resisting (physical) drag has β_rd_sp < 0, because a rotation
  * ω_x moves the wing along +z at y > 0 while ω_y moves it along −z at x > 0.
@@ -124,6 +141,13 @@ int wb_model_term_index(const wb_model *m, const char *name); /* -1 if none */
 int wb_model_term_enabled(const wb_model *m, int term);
 wb_status wb_model_set_term_enabled(wb_model *m, int term, int enabled,
                                     wb_context *ctx) WB_MUST_CHECK;
+
+/* Extra terms (qsm.h top, "Extra terms"): their count (they are the last
+ * terms), the candidate function of a term ("omega_w,x*v_w,y"; NULL for
+ * the kind's own terms) and the point where they are evaluated. */
+int wb_model_extra_count(const wb_model *m);
+const char *wb_model_term_function(const wb_model *m, int term);
+const double *wb_model_extra_point(const wb_model *m);
 
 /* Linear coefficients β (all terms, enabled or not), nonlinear γ. */
 int wb_model_beta_count(const wb_model *m);
@@ -180,6 +204,9 @@ wb_status wb_model_set_provenance(wb_model *m, const char *key,
  *     [model]  kind = conventional | data_driven   (required)
  *              name = free text                   (optional)
  *     [terms]  TERM = on | off | 1 | 0            (terms not listed stay on)
+ *     [extra_terms]  point = x,y,z                (required in the section)
+ *              state = omega_w,psi_w,v_b,a_b      (optional)
+ *              e<id> = CANDIDATE NAME             (up to 32, discover.h)
  * Coefficient file (INI):
  *     [coefficients]  model = conventional | data_driven  (required; must be
  *                     the model's kind), provenance keys (optional, above)
@@ -187,7 +214,9 @@ wb_status wb_model_set_provenance(wb_model *m, const char *key,
  *     [gamma]  NAME = value      nonlinear coefficients by name
  * Coefficients not listed are set to zero. Unknown sections, keys, terms or
  * coefficient names, malformed values and a wrong model kind are errors
- * naming "FILE:LINE: [section] key: ...". Both readers accept
+ * naming "FILE:LINE: [section] key: ...", and so are, in [extra_terms], a
+ * missing or malformed point, a candidate name not in the library, an id
+ * that is not the name's and more than 32 terms. Both readers accept
  * "embedded:NAME" (io.h), e.g. "embedded:models/conventional.ini",
  * "embedded:coefficients/conventional-literature.ini". The coefficient
  * reader leaves m unchanged on failure. */
