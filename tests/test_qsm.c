@@ -6,6 +6,7 @@
 
 #include "qsm_impl.h"
 #include "wb_math.h"
+#include "wingbeat/discover.h"
 #include "wingbeat/io.h"
 #include "wingbeat/qsm.h"
 
@@ -1465,6 +1466,58 @@ static void test_pose_columns(void **state) {
 /* The local gradients of one step (wb_qsm_step_gradient) against central
  * differences of wb_qsm_step in each of the 18 state scalars, at random
  * states, for both models in both modes. */
+/* Worst relative error of wb_qsm_step_gradient (every term's part and the
+ * moments, 18 state scalars) against central differences of wb_qsm_step
+ * over `trials` random states, in q's current mode. */
+static double step_gradient_worst(wb_qsm *q, wb_context *r, int trials) {
+  const wb_model *m = wb_qsm_model_const(q);
+  const int nt = wb_model_term_count(m), mode = wb_qsm_mode_of(q);
+  double worst = 0;
+  for (int trial = 0; trial < trials; trial++) {
+    wb_wing_state s, se;
+    random_state(r, &s);
+    random_state(r, &se);
+    double gterm[QSM_MAX_TERMS * QSM_G_N], gM[2 * QSM_G_N];
+    wb_qsm_step_gradient(q, &s, &se, gterm, gM);
+    for (int b = 0; b < QSM_G_N; b++) {
+      wb_wing_state *target = b < QSM_G_WE ? &s : &se;
+      double *x = b < QSM_G_WE ? (b < 3 ? &target->omega[b] : b < 6 ? &target->psi[b - 3]
+                                  : b < 9 ? &target->v_b[b - 6] : &target->a_b[b - 9])
+                               : (b < QSM_G_VBE ? &target->omega[b - QSM_G_WE]
+                                                : &target->v_b[b - QSM_G_VBE]);
+      const double x0 = *x, h = 1e-6 * fmax(1.0, fabs(x0));
+      double tp[QSM_MAX_TERMS], tm[QSM_MAX_TERMS], Mp[3], Mm[3], F;
+      *x = x0 + h;
+      wb_qsm_step(q, &s, &se, NULL, NULL, tp, &F, Mp, NULL);
+      *x = x0 - h;
+      wb_qsm_step(q, &s, &se, NULL, NULL, tm, &F, Mm, NULL);
+      *x = x0;
+      /* floors: 1e-4 of the column, and 1e-8 |value| / h (below that a
+       * difference quotient cannot resolve 1e-6), as the checker */
+      double col = 0, t0v[QSM_MAX_TERMS], M0[3];
+      wb_qsm_step(q, &s, &se, NULL, NULL, t0v, &F, M0, NULL);
+      for (int t = 0; t < nt; t++) col = fmax(col, fabs(gterm[t * QSM_G_N + b]));
+      for (int t = 0; t < nt; t++) {
+        double fd = (tp[t] - tm[t]) / (2 * h);
+        double e = wb_rel_err(gterm[t * QSM_G_N + b], fd,
+                              1e-4 * col + 1e-8 * fabs(t0v[t]) / h + 1e-300);
+        if (e > 1e-6 && getenv("WB_TEST_VERBOSE"))
+          print_message("  mode %d term %s, scalar %d: %.10g vs %.10g\n", mode,
+                        wb_model_term_name(m, t), b, gterm[t * QSM_G_N + b], fd);
+        worst = fmax(worst, e);
+      }
+      const double mcol = fmax(fabs(gM[b]), fabs(gM[QSM_G_N + b]));
+      const double mval = fmax(fabs(M0[0]), fabs(M0[1]));
+      for (int c = 0; c < 2; c++) {
+        double fd = (Mp[c] - Mm[c]) / (2 * h);
+        worst = fmax(worst, wb_rel_err(gM[c * QSM_G_N + b], fd,
+                                       1e-4 * mcol + 1e-8 * mval / h + 1e-300));
+      }
+    }
+  }
+  return worst;
+}
+
 static void test_step_gradient(void **state) {
   (void)state;
   wb_context *r = wb_context_create(43);
@@ -1472,52 +1525,10 @@ static void test_step_gradient(void **state) {
   for (int kind = 0; kind < 2; kind++) {
     wb_model *m = random_full_model(r, (wb_model_kind)kind, 1);
     wb_qsm *q = make_qsm(m, w, 8);
-    const int nt = wb_model_term_count(m);
     double worst = 0;
     for (int mode = 0; mode < 2; mode++) {
       assert_int_equal(wb_qsm_set_mode(q, (wb_qsm_mode)mode, NULL), WB_OK);
-      for (int trial = 0; trial < (mode ? 10 : 100); trial++) {
-        wb_wing_state s, se;
-        random_state(r, &s);
-        random_state(r, &se);
-        double gterm[QSM_MAX_TERMS * QSM_G_N], gM[2 * QSM_G_N];
-        wb_qsm_step_gradient(q, &s, &se, gterm, gM);
-        for (int b = 0; b < QSM_G_N; b++) {
-          wb_wing_state *target = b < QSM_G_WE ? &s : &se;
-          double *x = b < QSM_G_WE ? (b < 3 ? &target->omega[b] : b < 6 ? &target->psi[b - 3]
-                                      : b < 9 ? &target->v_b[b - 6] : &target->a_b[b - 9])
-                                   : (b < QSM_G_VBE ? &target->omega[b - QSM_G_WE]
-                                                    : &target->v_b[b - QSM_G_VBE]);
-          const double x0 = *x, h = 1e-6 * fmax(1.0, fabs(x0));
-          double tp[QSM_MAX_TERMS], tm[QSM_MAX_TERMS], Mp[3], Mm[3], F;
-          *x = x0 + h;
-          wb_qsm_step(q, &s, &se, NULL, NULL, tp, &F, Mp, NULL);
-          *x = x0 - h;
-          wb_qsm_step(q, &s, &se, NULL, NULL, tm, &F, Mm, NULL);
-          *x = x0;
-          /* floors: 1e-4 of the column, and 1e-8 |value| / h (below that a
-           * difference quotient cannot resolve 1e-6), as the checker */
-          double col = 0, t0v[QSM_MAX_TERMS], M0[3];
-          wb_qsm_step(q, &s, &se, NULL, NULL, t0v, &F, M0, NULL);
-          for (int t = 0; t < nt; t++) col = fmax(col, fabs(gterm[t * QSM_G_N + b]));
-          for (int t = 0; t < nt; t++) {
-            double fd = (tp[t] - tm[t]) / (2 * h);
-            double e = wb_rel_err(gterm[t * QSM_G_N + b], fd,
-                                  1e-4 * col + 1e-8 * fabs(t0v[t]) / h + 1e-300);
-            if (e > 1e-6 && getenv("WB_TEST_VERBOSE"))
-              print_message("  mode %d term %s, scalar %d: %.10g vs %.10g\n", mode,
-                            wb_model_term_name(m, t), b, gterm[t * QSM_G_N + b], fd);
-            worst = fmax(worst, e);
-          }
-          const double mcol = fmax(fabs(gM[b]), fabs(gM[QSM_G_N + b]));
-          const double mval = fmax(fabs(M0[0]), fabs(M0[1]));
-          for (int c = 0; c < 2; c++) {
-            double fd = (Mp[c] - Mm[c]) / (2 * h);
-            worst = fmax(worst, wb_rel_err(gM[c * QSM_G_N + b], fd,
-                                           1e-4 * mcol + 1e-8 * mval / h + 1e-300));
-          }
-        }
-      }
+      worst = fmax(worst, step_gradient_worst(q, r, mode ? 10 : 100));
     }
     print_message("%s step gradients (18 state scalars) vs central differences: worst %.3g\n",
                   wb_model_kind_name((wb_model_kind)kind), worst);
@@ -1571,59 +1582,69 @@ static void report_worst(const wb_qsm_check_report *rep, double worst[2], char *
  * steps × both wings per model, every parameter; blade-element mode: 4
  * kinematics, a quarter of the parameters, Wagner terms off. Sample times
  * are chosen away from a = 0 at the Wagner points; relative step 1e-7. */
+/* The checker (relative step rel_step) on `trials` random kinematics in
+ * mode `mode` (Wagner terms off in the blade-element mode, see below):
+ * worst errors, kinematic [0] and coefficient [1], printed with `label`. */
+static void check_random_kinematics(wb_qsm *q, wb_context *r, int mode, int trials,
+                                    double rel_step, const char *label, double worst[2]) {
+  wb_context *ctx = wb_context_create(0);
+  assert_int_equal(wb_qsm_set_mode(q, (wb_qsm_mode)mode, NULL), WB_OK);
+  /* Blade elements: some quadrature point always lies near the wing's
+   * a_x = 0 line, where the Wagner density's derivative is singular and
+   * difference quotients fail; the Wagner gradients of this mode are
+   * checked at random states in test_step_gradient. */
+  wb_model *qm = wb_qsm_model(q);
+  for (int t = 0; t < wb_model_term_count(qm); t++)
+    if (strstr(wb_model_term_name(qm, t), "Wg"))
+      assert_int_equal(wb_model_set_term_enabled(qm, t, !mode, NULL), WB_OK);
+  worst[0] = worst[1] = 0;
+  char where[2][256] = {"-", "-"};
+  int states = 0, columns = 0;
+  for (int trial = 0; trial < trials; trial++) {
+    const int body = trial % 3 != 0, asym = trial % 2 == 1;
+    wb_kinematics *k = random_kinematics_all(r, asym, body);
+    const int np = wb_kinematics_param_count(k);
+    double hinge[3] = {urand(r, -0.003, 0.003), urand(r, 0.001, 0.005),
+                       urand(r, -0.002, 0.002)};
+    const int steps = body ? 8 : 16; /* hover at 16 steps: Wagner by table shift */
+    int sel[64], ns = 0;
+    for (int j = 0; j < np && ns < 64; j++)
+      if (!mode || wb_rand_u64(r) % 4 == 0) sel[ns++] = j;
+    if (ns == 0) sel[ns++] = 0;
+    /* stay away from the Wagner scale's singular derivative at a = 0 */
+    double t0 = urand(r, 0, 0.05);
+    for (int tries = 0; tries < 50; tries++) {
+      eval_ok(q, k, hinge, t0, steps, NULL);
+      if (wagner_margin(q) > 0.02) break;
+      t0 = urand(r, 0, 0.05);
+    }
+    wb_qsm_check_report rep;
+    if (wb_qsm_check_derivatives(q, k, hinge, t0, steps, sel, ns, rel_step, &rep, ctx) != WB_OK)
+      fail_msg("checker: %s", wb_context_message(ctx));
+    if (getenv("WB_TEST_VERBOSE")) wb_qsm_check_print(&rep, stdout);
+    report_worst(&rep, worst, where[0], where[1], sizeof where[0]);
+    states += 2 * steps;
+    columns += ns;
+    wb_kinematics_destroy(k);
+  }
+  print_message("%s %s: %d wing states, %d kinematic columns: worst rel. error kinematic "
+                "%.3g [%s], coefficient %.3g [%s]\n",
+                label, mode ? "blade element" : "representative", states, columns, worst[0],
+                where[0], worst[1], where[1]);
+  wb_context_destroy(ctx);
+}
+
 static void test_kinematic_derivatives(void **state) {
   (void)state;
   wb_context *r = wb_context_create(47);
-  wb_context *ctx = wb_context_create(0);
   wb_wing *w = test_wing();
   for (int kind = 0; kind < 2; kind++) {
     wb_model *m = random_full_model(r, (wb_model_kind)kind, 1);
     wb_qsm *q = make_qsm(m, w, 16);
     for (int mode = 0; mode < 2; mode++) {
-      assert_int_equal(wb_qsm_set_mode(q, (wb_qsm_mode)mode, NULL), WB_OK);
-      /* Blade elements: some quadrature point always lies near the wing's
-       * a_x = 0 line, where the Wagner density's derivative is singular and
-       * difference quotients fail; the Wagner gradients of this mode are
-       * checked at random states in test_step_gradient. */
-      wb_model *qm = wb_qsm_model(q);
-      for (int t = 0; t < wb_model_term_count(qm); t++)
-        if (strstr(wb_model_term_name(qm, t), "Wg"))
-          assert_int_equal(wb_model_set_term_enabled(qm, t, !mode, NULL), WB_OK);
-      const int trials = mode ? 4 : 25;
-      double worst[2] = {0, 0};
-      char where[2][256] = {"-", "-"};
-      int states = 0, columns = 0;
-      for (int trial = 0; trial < trials; trial++) {
-        const int body = trial % 3 != 0, asym = trial % 2 == 1;
-        wb_kinematics *k = random_kinematics_all(r, asym, body);
-        const int np = wb_kinematics_param_count(k);
-        double hinge[3] = {urand(r, -0.003, 0.003), urand(r, 0.001, 0.005),
-                           urand(r, -0.002, 0.002)};
-        const int steps = body ? 8 : 16; /* hover at 16 steps: Wagner by table shift */
-        int sel[64], ns = 0;
-        for (int j = 0; j < np && ns < 64; j++)
-          if (!mode || wb_rand_u64(r) % 4 == 0) sel[ns++] = j;
-        if (ns == 0) sel[ns++] = 0;
-        /* stay away from the Wagner scale's singular derivative at a = 0 */
-        double t0 = urand(r, 0, 0.05);
-        for (int tries = 0; tries < 50; tries++) {
-          eval_ok(q, k, hinge, t0, steps, NULL);
-          if (wagner_margin(q) > 0.02) break;
-          t0 = urand(r, 0, 0.05);
-        }
-        wb_qsm_check_report rep;
-        if (wb_qsm_check_derivatives(q, k, hinge, t0, steps, sel, ns, 1e-7, &rep, ctx) != WB_OK)
-          fail_msg("checker: %s", wb_context_message(ctx));
-        if (getenv("WB_TEST_VERBOSE")) wb_qsm_check_print(&rep, stdout);
-        report_worst(&rep, worst, where[0], where[1], sizeof where[0]);
-        states += 2 * steps;
-        columns += ns;
-        wb_kinematics_destroy(k);
-      }
-      print_message("%s %s: %d wing states, %d kinematic columns: worst rel. error kinematic "
-                    "%.3g [%s], coefficient %.3g [%s]\n",
-                    wb_model_kind_name((wb_model_kind)kind), mode ? "blade element" : "representative",
-                    states, columns, worst[0], where[0], worst[1], where[1]);
+      double worst[2];
+      check_random_kinematics(q, r, mode, mode ? 4 : 25, 1e-7,
+                              wb_model_kind_name((wb_model_kind)kind), worst);
       assert_true(worst[0] <= 1e-6);
       assert_true(worst[1] <= 1e-6);
     }
@@ -1631,7 +1652,6 @@ static void test_kinematic_derivatives(void **state) {
     wb_model_destroy(m);
   }
   wb_wing_destroy(w);
-  wb_context_destroy(ctx);
   wb_context_destroy(r);
 }
 
@@ -1761,6 +1781,267 @@ static void test_waveform_shared_sincos(void **state) {
   wb_context_destroy(r);
 }
 
+/* ---- extra terms (qsm.h "Extra terms") ------------------------------------------- */
+
+/* Candidates of every element kind (discover.h): trigonometric functions
+ * of α_x and α_y, components and magnitudes of ω_w, ψ_w, v_b, v_w, a_w,
+ * absolute values; ids (e1+1) + 51 (e2+1) + 51² (e3+1) worked out by hand
+ * (the reader checks them against the names). */
+static const char EXTRA_TERMS[] =
+    "[extra_terms]\n"
+    "point = 0.002,0.03,0\n"
+    "state = omega_w,psi_w,v_b,a_b\n"
+    "e1798 = omega_w,x*v_w,y\n"
+    "e76915 = sin(alpha_y)*v_b,z*v_b,z\n"
+    "e2044 = cos(2alpha_x)*|v_w|\n"
+    "e21 = psi_w,y\n"
+    "e1395 = |omega_w,z|*v_b,x\n"
+    "e43 = a_w,z\n"
+    "e1506 = v_b,x*v_b,z\n";
+enum { N_EXTRA = 7 };
+static const double EXTRA_P[3] = {0.002, 0.03, 0.0};
+
+/* The model of `kind` with EXTRA_TERMS appended (and `more` after it). */
+static wb_model *extra_model(wb_model_kind kind, const char *more) {
+  char text[2048];
+  snprintf(text, sizeof text, "[model]\nkind = %s\n%s%s", wb_model_kind_name(kind), EXTRA_TERMS,
+           more ? more : "");
+  char *path = wb_write_temp(text, ".ini");
+  assert_non_null(path);
+  wb_context *ctx = wb_context_create(0);
+  wb_model *m = NULL;
+  if (wb_model_read(path, &m, ctx) != WB_OK) fail_msg("%s", wb_context_message(ctx));
+  wb_context_destroy(ctx);
+  remove(path);
+  free(path);
+  return m;
+}
+
+/* random_full_model's coefficients on a model with the extra terms, the
+ * extra β of the same order (the checker's steps are relative to
+ * max(1, |β|)). */
+static wb_model *random_extra_model(wb_context *r, wb_model_kind kind) {
+  wb_model *m = extra_model(kind, NULL), *base = random_full_model(r, kind, 1);
+  double b[QSM_MAX_BETA];
+  const int nb0 = wb_model_beta_count(base);
+  memcpy(b, wb_model_beta(base), sizeof(double) * (size_t)nb0);
+  for (int j = nb0; j < wb_model_beta_count(m); j++) b[j] = urand(r, -3, 3) * 1e-3;
+  assert_int_equal(wb_model_set_beta(m, b, NULL), WB_OK);
+  assert_int_equal(wb_model_set_gamma(m, wb_model_gamma(base), NULL), WB_OK);
+  wb_model_destroy(base);
+  return m;
+}
+
+static void test_extra_terms_file(void **state) {
+  (void)state;
+  wb_context *ctx = wb_context_create(0);
+  wb_model *m = extra_model(WB_MODEL_CONVENTIONAL, "[terms]\ne21 = off\nrd = off\n");
+  assert_int_equal(wb_model_extra_count(m), N_EXTRA);
+  assert_int_equal(wb_model_term_count(m), 8 + N_EXTRA);
+  assert_int_equal(wb_model_beta_count(m), 11 + N_EXTRA);
+  const int t = wb_model_term_index(m, "e1798");
+  assert_int_equal(t, 8);
+  assert_string_equal(wb_model_term_function(m, t), "omega_w,x*v_w,y");
+  assert_null(wb_model_term_function(m, 1));
+  assert_int_equal(wb_model_term_group(m, t), -1);
+  int cnt = 0, j = wb_model_term_beta(m, t, &cnt);
+  assert_int_equal(cnt, 1);
+  assert_string_equal(wb_model_beta_name(m, j), "e1798");
+  assert_int_equal(wb_model_beta_term(m, j), t);
+  assert_false(wb_model_term_enabled(m, wb_model_term_index(m, "e21")));
+  assert_false(wb_model_term_enabled(m, wb_model_term_index(m, "rd")));
+  assert_true(wb_model_term_enabled(m, wb_model_term_index(m, "e1506")));
+  for (int c = 0; c < 3; c++) assert_true(wb_model_extra_point(m)[c] == EXTRA_P[c]);
+  /* coefficient files set and write the extra β */
+  char *cf = wb_write_temp("[coefficients]\nmodel = conventional\n[beta]\ntc1 = 1\n"
+                           "e76915 = -2.5\n",
+                           ".ini");
+  assert_int_equal(wb_model_read_coefficients(m, cf, ctx), WB_OK);
+  assert_close(beta_of(m, "e76915"), -2.5, 0, 0);
+  assert_int_equal(wb_model_write_coefficients(m, cf, ctx), WB_OK);
+  wb_model *back = extra_model(WB_MODEL_CONVENTIONAL, NULL);
+  if (wb_model_read_coefficients(back, cf, ctx) != WB_OK) fail_msg("%s", wb_context_message(ctx));
+  assert_close(beta_of(back, "e76915"), -2.5, 0, 0);
+  assert_close(beta_of(back, "tc1"), 1, 0, 0);
+  /* ... which a model without the extra terms rejects */
+  wb_model *plain = wb_model_create(WB_MODEL_CONVENTIONAL, NULL);
+  assert_int_equal(wb_model_read_coefficients(plain, cf, ctx), WB_ERR_UNKNOWN_KEY);
+  remove(cf);
+  free(cf);
+  wb_model_destroy(plain);
+  wb_model_destroy(back);
+  wb_model_destroy(m);
+  /* the export of wb_extra_terms_write is a model file */
+  wb_candidates *c = wb_candidates_create(WB_CAND_DEFAULT, NULL);
+  int chosen[2] = {wb_candidates_find(c, "sin(alpha_y)*v_b,z*v_b,z"),
+                   wb_candidates_find(c, "omega_w,y*sign(a_w,x)sqrt(|a_w,x|)")};
+  assert_true(chosen[0] >= 0 && chosen[1] >= 0);
+  char *path = wb_write_temp("[model]\nkind = data_driven\n", ".ini");
+  FILE *f = fopen(path, "a");
+  assert_int_equal(wb_extra_terms_write(f, c, 2, chosen, EXTRA_P, NULL), WB_OK);
+  fclose(f);
+  if (wb_model_read(path, &m, ctx) != WB_OK) fail_msg("%s", wb_context_message(ctx));
+  assert_int_equal(wb_model_term_count(m), 26 + 2);
+  assert_string_equal(wb_model_term_function(m, 27), "omega_w,y*sign(a_w,x)sqrt(|a_w,x|)");
+  wb_model_destroy(m);
+  remove(path);
+  free(path);
+  wb_candidates_destroy(c);
+
+  /* bad sections: FILE:LINE: [extra_terms] KEY, nothing returned */
+  static const char head[] = "[model]\nkind = conventional\n[extra_terms]\n";
+  static const struct {
+    const char *body;
+    wb_status st;
+    int line;
+    const char *needle;
+  } bad[] = {
+      {"point = 0,0.03,0\ne1798 = omega_w,x*v_w,q\n", WB_ERR_NOT_FOUND, 5,
+       "[extra_terms] e1798: unknown candidate 'omega_w,x*v_w,q'"},
+      {"point = 0,0.03,0\ne1799 = omega_w,x*v_w,y\n", WB_ERR_PARSE, 5,
+       "[extra_terms] e1799: id does not match 'omega_w,x*v_w,y' (its id is 1798)"},
+      {"point = 0,0.03\ne1798 = omega_w,x*v_w,y\n", WB_ERR_PARSE, 4, "[extra_terms] point:"},
+      {"point = 0,zero,0\n", WB_ERR_PARSE, 4, "[extra_terms] point:"},
+      {"point = 0,inf,0\n", WB_ERR_NONFINITE, 4, "[extra_terms] point:"},
+      {"point = 0,0.03,0\nstate = v_b,omega_w\n", WB_ERR_PARSE, 5, "[extra_terms] state:"},
+      {"point = 0,0.03,0\nex = omega_w,x\n", WB_ERR_UNKNOWN_KEY, 5, "[extra_terms] ex:"},
+      {"point = 0,0.03,0\nweight = 2\n", WB_ERR_UNKNOWN_KEY, 5, "[extra_terms] weight:"},
+      {"point = 0,0.03,0\ne13 = omega_w,x\n[terms]\ne14 = off\n", WB_ERR_UNKNOWN_KEY, 7, "e14"},
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    char text[512];
+    snprintf(text, sizeof text, "%s%s", head, bad[i].body);
+    expect_model_error(text, bad[i].st, bad[i].line, bad[i].needle);
+  }
+  /* a section without its point */
+  char *np = wb_write_temp("[model]\nkind = conventional\n[extra_terms]\ne13 = omega_w,x\n", ".ini");
+  assert_int_equal(wb_model_read(np, &m, ctx), WB_ERR_MISSING_KEY);
+  assert_non_null(strstr(wb_context_message(ctx), "[extra_terms]: missing key 'point'"));
+  assert_null(m);
+  remove(np);
+  free(np);
+  /* more than 32 terms */
+  char big[4096];
+  int len = snprintf(big, sizeof big, "%spoint = 0,0.03,0\n", head);
+  for (int e = 0; e < 33; e++)
+    len += snprintf(big + len, sizeof big - (size_t)len, "e%d = %s\n", e + 1, wb_element_name(e));
+  expect_model_error(big, WB_ERR_SIZE, 4 + 33, "more than 32 terms");
+  wb_context_destroy(ctx);
+}
+
+/* Closed form: F_z, the moment about the pivot of a force at p and the
+ * power of one step with only extra terms on, in both modes, and the term
+ * parts and features. */
+static void test_extra_terms_closed_form(void **state) {
+  (void)state;
+  wb_context *r = wb_context_create(61);
+  wb_wing *w = test_wing();
+  wb_model *m = extra_model(WB_MODEL_DATA_DRIVEN, NULL);
+  for (int t = 0; t < wb_model_term_count(m); t++)
+    if (!wb_model_term_function(m, t))
+      assert_int_equal(wb_model_set_term_enabled(m, t, 0, NULL), WB_OK);
+  const double b1798 = 2e-6, b1506 = -3e-4;
+  set_beta(m, "e1798", b1798);
+  set_beta(m, "e1506", b1506);
+  set_beta(m, "tc_ch_bd1", 7.0); /* off: no part */
+  wb_qsm *q = make_qsm(m, w, 8);
+  const double *p = EXTRA_P;
+  for (int trial = 0; trial < 20; trial++) {
+    wb_wing_state s, se;
+    random_state(r, &s);
+    random_state(r, &se);
+    /* v_w,y = v_b,y + (ω × p)_y = v_b,y + ω_z p_x − ω_x p_z */
+    const double vwy = s.v_b[1] + s.omega[2] * p[0] - s.omega[0] * p[2];
+    const double g1 = s.omega[0] * vwy, g2 = s.v_b[0] * s.v_b[2];
+    const double F = b1798 * g1 + b1506 * g2;
+    const double Mx = p[1] * F, My = -p[0] * F;
+    const double P = -(F * s.v_b[2] + Mx * s.omega[0] + My * s.omega[1]);
+    for (int mode = 0; mode < 2; mode++) {
+      assert_int_equal(wb_qsm_set_mode(q, (wb_qsm_mode)mode, NULL), WB_OK);
+      double phi[QSM_MAX_BETA], term[QSM_MAX_TERMS], Fz, M[3], pw;
+      wb_qsm_step(q, &s, &se, phi, NULL, term, &Fz, M, &pw);
+      assert_close(Fz, F, 1e-15 * fabs(b1506 * g2), 1e-13);
+      assert_close(M[0], Mx, 1e-15 * fabs(b1506 * g2), 1e-13);
+      assert_close(M[1], My, 1e-15 * fabs(b1506 * g2), 1e-13);
+      assert_close(M[2], 0, 0, 0);
+      assert_close(pw, P, 1e-12 * fabs(P), 1e-12);
+      const wb_model *qm = wb_qsm_model_const(q);
+      assert_close(phi[wb_model_beta_index(qm, "e1798")], g1, 0, 1e-14);
+      assert_close(phi[wb_model_beta_index(qm, "e1506")], g2, 0, 1e-14);
+      assert_close(term[wb_model_term_index(qm, "e1798")], b1798 * g1, 0, 1e-14);
+      assert_close(term[wb_model_term_index(qm, "tc_ch_bd")], 0, 0, 0);
+      assert_close(phi[wb_model_beta_index(qm, "tc_ch_bd1")], 0, 0, 0);
+    }
+  }
+  /* through a whole evaluation: the extra part of F_z is β g of the
+   * evaluator's own wing states, and the force vector is F_z along z_w */
+  assert_int_equal(wb_qsm_set_mode(q, WB_QSM_REPRESENTATIVE, NULL), WB_OK);
+  wb_kinematics *k = random_kinematics_all(r, 0, 1);
+  eval_ok(q, k, NULL, 0.0, 8, NULL);
+  const qsm_wing_buf *b = &q->wing_buf[WB_RIGHT];
+  for (int i = 0; i < 8; i++) {
+    const wb_wing_state *s = &b->state[i];
+    const double vwy = s->v_b[1] + s->omega[2] * p[0] - s->omega[0] * p[2];
+    const double F = b1798 * s->omega[0] * vwy + b1506 * s->v_b[0] * s->v_b[2];
+    const wb_qsm_wing_output *o = wb_qsm_output(q, WB_RIGHT);
+    assert_close(o->Fz[i], F, 1e-15, 1e-13);
+    double Fg = 0;
+    for (int c = 0; c < 3; c++) Fg += o->F_global[3 * i + c] * o->F_global[3 * i + c];
+    assert_close(sqrt(Fg), fabs(F), 1e-18, 1e-12);
+  }
+  wb_kinematics_destroy(k);
+  wb_qsm_destroy(q);
+  wb_model_destroy(m);
+  wb_wing_destroy(w);
+  wb_context_destroy(r);
+}
+
+/* Derivatives of models with extra terms: step gradients at random states
+ * (both modes) and the checker on random kinematics for the coefficients
+ * and every kinematic parameter, both models, to 1e-6. */
+static void test_extra_terms_derivatives(void **state) {
+  (void)state;
+  wb_context *r = wb_context_create(67);
+  wb_wing *w = test_wing();
+  for (int kind = 0; kind < 2; kind++) {
+    wb_model *m = random_extra_model(r, (wb_model_kind)kind);
+    wb_qsm *q = make_qsm(m, w, 16);
+    double worst = 0;
+    for (int mode = 0; mode < 2; mode++) {
+      assert_int_equal(wb_qsm_set_mode(q, (wb_qsm_mode)mode, NULL), WB_OK);
+      worst = fmax(worst, step_gradient_worst(q, r, mode ? 10 : 100));
+    }
+    print_message("%s + %d extra terms: step gradients vs central differences: worst %.3g\n",
+                  wb_model_kind_name((wb_model_kind)kind), N_EXTRA, worst);
+    assert_true(worst < 1e-6);
+    char label[64];
+    snprintf(label, sizeof label, "%s + %d extra terms", wb_model_kind_name((wb_model_kind)kind),
+             N_EXTRA);
+    /* Representative mode, every term, relative step 3e-8: at 1e-7 the
+     * difference quotient of one draw's td_ch_bd (α of v_b alone, sharply
+     * curved where v_b is small) had a truncation error of 1.1e-6 (1.0e-5
+     * at 3e-7: it scales as h²). Blade elements: the extra terms and b0
+     * only (the kind's own blade-element derivatives are
+     * test_kinematic_derivatives'; their quadrature points near v = 0 made
+     * difference quotients reach 1.4e-6 with the extra terms' draws). */
+    double cw[2];
+    check_random_kinematics(q, r, WB_QSM_REPRESENTATIVE, 10, 3e-8, label, cw);
+    assert_true(cw[0] <= 1e-6);
+    assert_true(cw[1] <= 1e-6);
+    wb_model *qm = wb_qsm_model(q);
+    for (int t = 1; t < wb_model_term_count(qm); t++)
+      if (!wb_model_term_function(qm, t))
+        assert_int_equal(wb_model_set_term_enabled(qm, t, 0, NULL), WB_OK);
+    check_random_kinematics(q, r, WB_QSM_BLADE_ELEMENT, 4, 1e-7, label, cw);
+    assert_true(cw[0] <= 1e-6);
+    assert_true(cw[1] <= 1e-6);
+    wb_qsm_destroy(q);
+    wb_model_destroy(m);
+  }
+  wb_wing_destroy(w);
+  wb_context_destroy(r);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_term_tables),
@@ -1788,6 +2069,9 @@ int main(void) {
       cmocka_unit_test(test_kinematic_derivatives),
       cmocka_unit_test(test_derivative_api),
       cmocka_unit_test(test_waveform_shared_sincos),
+      cmocka_unit_test(test_extra_terms_file),
+      cmocka_unit_test(test_extra_terms_closed_form),
+      cmocka_unit_test(test_extra_terms_derivatives),
   };
   return cmocka_run_group_tests_name("qsm", tests, NULL, NULL);
 }
