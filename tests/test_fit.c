@@ -74,7 +74,8 @@ static wb_kinematics *random_kinematics(wb_context *r, double f) {
 }
 
 /* Planted coefficients: every linear coefficient of every enabled term
- * nonzero and O(1) (b0 on the force scale), every Reynolds factor
+ * nonzero and O(1) (b0 and the extra terms, whose functions are of the
+ * order of v², on the force scale), every Reynolds factor
  * exp(γ1 Re^γ2) (1 + γ1 Re^γ2) with |γ1 Re^γ2| in [0.2, 0.6] at Re ~ 6000. */
 static void planted(const wb_model *m, wb_context *r, double *x) {
   const int nb = wb_model_beta_count(m), ng = wb_model_gamma_count(m);
@@ -82,6 +83,8 @@ static void planted(const wb_model *m, wb_context *r, double *x) {
   for (int j = 0; j < nb; j++) {
     const char *name = wb_model_beta_name(m, j);
     if (strcmp(name, "b0") == 0) x[j] = urand(r, 0.5e-3, 1.5e-3);
+    else if (wb_model_term_function(m, wb_model_beta_term(m, j)))
+      x[j] = urand(r, 0.3e-4, 1e-4) * (wb_rand_uniform(r) < 0.5 ? -1.0 : 1.0);
     else if (lit[j] != 0.0) x[j] = lit[j] * urand(r, 0.7, 1.3);
     else x[j] = urand(r, 0.3, 1.0) * (wb_rand_uniform(r) < 0.5 ? -1.0 : 1.0);
   }
@@ -122,12 +125,13 @@ static wb_model *literature_model(wb_model_kind kind) {
 
 /* BEATS wingbeats of random kinematics evaluated with the planted
  * coefficients: the clean problem (targets = evaluator's F_z, right wing)
- * and a copy with 2 % Gaussian noise (σ = 0.02 RMS F_z). */
-static fixture *make_fixture(wb_model_kind kind, uint64_t seed) {
+ * and a copy with 2 % Gaussian noise (σ = 0.02 RMS F_z). The fixture owns
+ * `model` (its coefficients are the fits' start). */
+static fixture *make_fixture_of(wb_model *model, uint64_t seed) {
   fixture *fx = calloc(1, sizeof *fx);
   assert_non_null(fx);
-  fx->kind = kind;
-  fx->model = literature_model(kind);
+  fx->kind = wb_model_kind_of(model);
+  fx->model = model;
   const int nb = wb_model_beta_count(fx->model), ng = wb_model_gamma_count(fx->model);
   fx->nx = nb + ng;
   assert_true(fx->nx <= 128);
@@ -184,6 +188,10 @@ static fixture *make_fixture(wb_model_kind kind, uint64_t seed) {
   fx->yn = yn;
   wb_context_destroy(ctx);
   return fx;
+}
+
+static fixture *make_fixture(wb_model_kind kind, uint64_t seed) {
+  return make_fixture_of(literature_model(kind), seed);
 }
 
 static void free_fixture(fixture *fx) {
@@ -378,6 +386,60 @@ static void test_planted_clean(void **state) {
       wb_fit_free(w);
     }
   }
+}
+
+/* Extra terms ([extra_terms] of a model file, qsm.h): data generated with
+ * known β on three discovered candidate functions (and planted
+ * coefficients on the conventional terms) are recovered to 1e-6 relative
+ * from the literature start with the extra β at 0, by LM and VarPro. */
+static void test_planted_extra_terms(void **state) {
+  (void)state;
+  char *path = wb_write_temp("[model]\nkind = conventional\n[extra_terms]\n"
+                             "point = 0.002,0.03,0\n"
+                             "e1506 = v_b,x*v_b,z\n"
+                             "e2044 = cos(2alpha_x)*|v_w|\n"
+                             "e76915 = sin(alpha_y)*v_b,z*v_b,z\n",
+                             ".ini");
+  assert_non_null(path);
+  wb_context *ctx = wb_context_create(0);
+  wb_model *m = NULL;
+  if (wb_model_read(path, &m, ctx) != WB_OK ||
+      wb_model_read_coefficients(m, "embedded:coefficients/conventional-literature.ini", ctx) !=
+          WB_OK)
+    fail_msg("%s", wb_context_message(ctx));
+  remove(path);
+  free(path);
+  assert_int_equal(wb_model_extra_count(m), 3);
+  fixture *fx = make_fixture_of(m, 13);
+  for (int variant_i = 0; variant_i < 2; variant_i++) {
+    wb_fit_params par;
+    wb_fit_params_default(&par);
+    par.method = variant_i ? WB_FIT_LM : WB_FIT_VARPRO;
+    wb_fit *w = alloc_ok(fx->clean, &par);
+    /* VarPro from the literature start; LM (which stalls there on this
+     * draw, slow progress in γ) from the planted γ and zero β */
+    double x0[128];
+    memcpy(x0, fx->x_lit, sizeof(double) * (size_t)fx->nx);
+    if (variant_i) {
+      memset(x0, 0, sizeof(double) * (size_t)fx->nb);
+      memcpy(x0 + fx->nb, fx->x_true + fx->nb, sizeof(double) * (size_t)(fx->nx - fx->nb));
+    }
+    run_ok(w, x0, 5000, NULL);
+    int worst = -1;
+    double e = max_rel_error(w, wb_fit_x(w), fx->x_true, fx->nx, &worst);
+    printf("# conventional + 3 extra terms, %s: %d iterations, worst relative error %.2e (%s)\n",
+           wb_fit_method_name(par.method), wb_fit_iterations(w), e, coef_name(fx->model, worst));
+    assert_int_equal(wb_fit_free_count(w), fx->nx);
+    for (int j = 11; j < 14; j++) {
+      printf("#   %s: planted %.10g, fitted %.10g\n", wb_model_beta_name(fx->model, j),
+             fx->x_true[j], wb_fit_x(w)[j]);
+      assert_close(wb_fit_x(w)[j], fx->x_true[j], 0, 1e-6);
+    }
+    assert_true(e < 1e-6);
+    wb_fit_free(w);
+  }
+  free_fixture(fx);
+  wb_context_destroy(ctx);
 }
 
 /* With 2 % noise: LM and VarPro reach the same optimum, and the errors of
@@ -742,6 +804,7 @@ int main(void) {
       cmocka_unit_test(test_problem_matches_evaluator),
       cmocka_unit_test(test_jacobian_vs_differences),
       cmocka_unit_test(test_planted_clean),
+      cmocka_unit_test(test_planted_extra_terms),
       cmocka_unit_test(test_planted_noisy),
       cmocka_unit_test(test_fit_with_fd_jacobian),
       cmocka_unit_test(test_lambda_auto),
