@@ -45,8 +45,11 @@ static const char DISCOVER_DETAILS[] =
     "--out DIR writes ranked.csv (rank,id,name,importance,stability; names\n"
     "quoted: they hold commas), run.json,\n"
     "error-vs-count.dat/.gp and, with gnuplot on PATH, error-vs-count.png.\n"
-    "--export FILE writes the model file with an [extra_terms] section of the\n"
-    "top 24 survivors (read with wb_extra_terms_read until the QSM reads it).\n"
+    "--export FILE writes the model file (--model's sections, or [model] for a\n"
+    "shipped model) with an [extra_terms] section of the top 24 survivors:\n"
+    "one term e<id> with one coefficient e<id> each, F_z += beta g(state) at\n"
+    "the discovery point, which `wingbeat fit --model FILE` fits and\n"
+    "`wingbeat eval --model FILE` evaluates (README \"Extra terms\").\n"
     "\n"
     "Exit status: 0 success, 1 failure, 2 bad usage.";
 
@@ -258,6 +261,12 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
     st = wb_cli_shipped_path("models", o.model ? o.model : "conventional", "model", model_path,
                              sizeof model_path, ctx);
   if (st == WB_OK) st = wb_model_read(model_path, &model, ctx);
+  /* one [extra_terms] section per model file: the export appends one */
+  if (st == WB_OK && o.exportf && wb_model_extra_count(model) > 0)
+    st = wb_fail(ctx, WB_ERR_UNSUPPORTED,
+                 "--export: %s already has [extra_terms] (one section per model file); "
+                 "discover on the model without them",
+                 model_path);
   if (st == WB_OK)
     st = wb_cli_shipped_path("coefficients", wb_model_kind_of(model) == WB_MODEL_DATA_DRIVEN
                                                  ? "data-driven-literature"
