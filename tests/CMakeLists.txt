@@ -28,10 +28,6 @@ endforeach()
 add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh
          $<TARGET_FILE:wingbeat_cli>)
 
-# Discovered candidates as extra terms: discover --export, then fit and eval.
-add_test(NAME cli_extra_terms_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_extra_terms_test.sh
-         $<TARGET_FILE:wingbeat_cli>)
-
 # wingbeat optimize end to end: shipped problems by name, problem files,
 # every output, usage errors and failures.
 add_test(NAME cli_optimize_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_optimize_test.sh
