@@ -956,7 +956,7 @@ static void step_gradient_planned(const wb_qsm *q, const qsm_plan *pl, const wb_
       g_axpy(gM + QSM_G_N, T[t].val[2], gf);
     }
   }
-  wb_qsm_extra_gradient(q, s, gterm, gM);
+  if (md->extra_count) wb_qsm_extra_gradient(q, s, gterm, gM);
 }
 
 void wb_qsm_step_gradient(const wb_qsm *q, const wb_wing_state *s,

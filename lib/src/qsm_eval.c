@@ -583,7 +583,12 @@ void wb_qsm_step_planned(const wb_qsm *q, const qsm_plan *pl, const wb_wing_stat
     My += f * smy;
     if (term) term[t] = f * sum;
   }
-  wb_qsm_extra_step(q, s, phi, phi_mx, phi_my, term, &F, &Mx, &My);
+  if (md->extra_count) {
+    const qsm_extra_sum e = wb_qsm_extra_step(q, s, phi, phi_mx, phi_my, term);
+    F += e.F;
+    Mx += e.Mx;
+    My += e.My;
+  }
   *Fz = F;
   if (M) {
     M[0] = Mx;

@@ -17,10 +17,11 @@ static int any_enabled(const wb_model *md) {
   return 0;
 }
 
-void wb_qsm_extra_step(const wb_qsm *q, const wb_wing_state *s, double *phi, double *phi_mx,
-                       double *phi_my, double *term, double *F, double *Mx, double *My) {
+qsm_extra_sum wb_qsm_extra_step(const wb_qsm *q, const wb_wing_state *s, double *phi,
+                                double *phi_mx, double *phi_my, double *term) {
   const wb_model *md = q->model;
-  if (!any_enabled(md)) return;
+  qsm_extra_sum sum = {0.0, 0.0, 0.0};
+  if (!any_enabled(md)) return sum;
   double e[WB_ELEMENT_COUNT];
   wb_elements_eval(s, md->extra_point, e, NULL);
   const double x = md->extra_point[0], y = md->extra_point[1];
@@ -34,10 +35,11 @@ void wb_qsm_extra_step(const wb_qsm *q, const wb_wing_state *s, double *phi, dou
     if (phi_mx) phi_mx[j] = y * g; /* M = p × (0, 0, F) */
     if (phi_my) phi_my[j] = -x * g;
     if (term) term[t] = part;
-    *F += part;
-    *Mx += y * part;
-    *My -= x * part;
+    sum.F += part;
+    sum.Mx += y * part;
+    sum.My -= x * part;
   }
+  return sum;
 }
 
 void wb_qsm_extra_gradient(const wb_qsm *q, const wb_wing_state *s, double *gterm,

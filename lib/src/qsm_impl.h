@@ -410,12 +410,15 @@ void wb_qsm_step_planned(const wb_qsm *q, const qsm_plan *pl, const wb_wing_stat
                          double *Fz, double M[3], double *power);
 
 /* Extra terms (qsm_extra.c, qsm.h "Extra terms"), the same in both modes:
- * adds the enabled extra terms' features (phi, phi_mx, phi_my at their β
- * slots), parts (term) and contributions to F_z, M_x, M_y of state s (any
- * of phi .. term may be NULL); and writes their rows of gterm (QSM_G_N
- * each, as wb_qsm_step_gradient) and adds their moment gradients to gM. */
-void wb_qsm_extra_step(const wb_qsm *q, const wb_wing_state *s, double *phi, double *phi_mx,
-                       double *phi_my, double *term, double *F, double *Mx, double *My);
+ * writes the enabled extra terms' features (phi, phi_mx, phi_my at their β
+ * slots) and parts (term) of state s (any may be NULL) and returns their
+ * sum of (F_z, M_x, M_y); and writes their rows of gterm (QSM_G_N each, as
+ * wb_qsm_step_gradient) and adds their moment gradients to gM. */
+typedef struct qsm_extra_sum {
+  double F, Mx, My;
+} qsm_extra_sum;
+qsm_extra_sum wb_qsm_extra_step(const wb_qsm *q, const wb_wing_state *s, double *phi,
+                                double *phi_mx, double *phi_my, double *term);
 void wb_qsm_extra_gradient(const wb_qsm *q, const wb_wing_state *s, double *gterm,
                            double *gM);
 
