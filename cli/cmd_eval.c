@@ -52,8 +52,9 @@ static const char EVAL_DETAILS[] =
     "F_g_{x,y,z}_N (global frame), M_hinge_{x,y,z}_Nm (wing frame, about the\n"
     "pivot; the left wing's in its mirrored wing frame) and power_W (rate of\n"
     "work done on the air); --terms adds each enabled term's part of Fz\n"
-    "(right_Fz_tc_N, ...). '-' writes the CSV (or with --summary the JSON) to\n"
-    "stdout instead of the human summary.\n"
+    "(right_Fz_tc_N, ...; a model file's extra terms right_Fz_e<id>_N, their\n"
+    "functions in '# extra_term.e<id>=' lines). '-' writes the CSV (or with\n"
+    "--summary the JSON) to stdout instead of the human summary.\n"
     "\n"
     "--plot writes FILE.gp (gnuplot script) and FILE.dat (data) beside the\n"
     "image and renders Fz of both wings and the right wing's term parts to\n"
@@ -259,6 +260,9 @@ static void write_csv(FILE *f, const eval_run *r, int terms) {
   fprintf(f, "# model=%s\n# model_kind=%s\n# model_file=%s\n", wb_model_name(m),
           wb_model_kind_name(wb_model_kind_of(m)), r->model_path);
   fprintf(f, "# coefficients=%s\n", r->coefficients_path);
+  for (int t = 0; t < nt; t++) /* extra terms (qsm.h): their candidate functions */
+    if (wb_model_term_function(m, t))
+      fprintf(f, "# extra_term.%s=%s\n", wb_model_term_name(m, t), wb_model_term_function(m, t));
   for (int i = 0; i < wb_model_provenance_count(m); i++) {
     const char *key = wb_model_provenance_key(m, i);
     fprintf(f, "# provenance.%s=%s\n", key, wb_model_provenance(m, key));
@@ -447,6 +451,17 @@ static void print_summary(FILE *f, const eval_run *r) {
   fprintf(f, "kinematics    %s, %.6g Hz\n", s->kinematics_path,
           wb_kinematics_frequency(s->kinematics));
   fprintf(f, "model         %s (%s)\n", wb_model_name(m), r->model_path);
+  if (wb_model_extra_count(m) > 0) {
+    const double *p = wb_model_extra_point(m);
+    fprintf(f, "extra terms   %d at (%.4g, %.4g, %.4g) m:", wb_model_extra_count(m), p[0], p[1],
+            p[2]);
+    for (int t = 0; t < wb_model_term_count(m); t++)
+      if (wb_model_term_function(m, t))
+        fprintf(f, "%s %s = %s%s", t == wb_model_term_count(m) - wb_model_extra_count(m) ? "" : ";",
+                wb_model_term_name(m, t), wb_model_term_function(m, t),
+                wb_model_term_enabled(m, t) ? "" : " (off)");
+    fprintf(f, "\n");
+  }
   fprintf(f, "coefficients  %s%s%s%s\n", r->coefficients_path, source ? " (" : "",
           source ? source : "", source ? ")" : "");
   fprintf(f, "evaluation    %s, %d steps of one wingbeat\n", mode_name(r->mode), r->steps);

@@ -276,6 +276,8 @@ expect 0 "$bin" eval --insect fruitfly --model "$tmp/m.ini" --coefficients "$tmp
   --steps 16 --terms --out "$tmp/e.csv"
 contains "$tmp/out" "$first" "eval lists the extra term in the lift by term"
 contains "$tmp/e.csv" "right_Fz_${first}_N" "eval --terms writes the extra term's column"
+contains "$tmp/e.csv" "# extra_term.$first=" "eval CSV names the extra term's function"
+contains "$tmp/out" "extra terms   5 at" "eval summary lists the extra terms"
 # the derivative check with the fitted beta and gamma = 0 (the fitted
 # Reynolds exponents of this tiny fit make difference quotients useless)
 awk '/^\[gamma\]/ { g = 1; print; next } /^\[/ { g = 0 } g && /=/ { sub(/=.*/, "= 0") } { print }' \
