@@ -1898,6 +1898,9 @@ static void test_extra_terms_file(void **state) {
   } bad[] = {
       {"point = 0,0.03,0\ne1798 = omega_w,x*v_w,q\n", WB_ERR_NOT_FOUND, 5,
        "[extra_terms] e1798: unknown candidate 'omega_w,x*v_w,q'"},
+      /* s⁻⁴: in no library */
+      {"point = 0,0.03,0\ne1091 = psi_w,x*psi_w,y\n", WB_ERR_NOT_FOUND, 5,
+       "[extra_terms] e1091: unknown candidate 'psi_w,x*psi_w,y'"},
       {"point = 0,0.03,0\ne1799 = omega_w,x*v_w,y\n", WB_ERR_PARSE, 5,
        "[extra_terms] e1799: id does not match 'omega_w,x*v_w,y' (its id is 1798)"},
       {"point = 0,0.03\ne1798 = omega_w,x*v_w,y\n", WB_ERR_PARSE, 4, "[extra_terms] point:"},
@@ -1972,6 +1975,16 @@ static void test_extra_terms_closed_form(void **state) {
       assert_close(term[wb_model_term_index(qm, "tc_ch_bd")], 0, 0, 0);
       assert_close(phi[wb_model_beta_index(qm, "tc_ch_bd1")], 0, 0, 0);
     }
+    /* switched off like any term: no part, no feature */
+    wb_model *qm = wb_qsm_model(q);
+    const int t1506 = wb_model_term_index(qm, "e1506");
+    assert_int_equal(wb_model_set_term_enabled(qm, t1506, 0, NULL), WB_OK);
+    double phi[QSM_MAX_BETA], term[QSM_MAX_TERMS], Fz;
+    wb_qsm_step(q, &s, &se, phi, NULL, term, &Fz, NULL, NULL);
+    assert_close(Fz, b1798 * g1, 0, 1e-13);
+    assert_close(term[t1506], 0, 0, 0);
+    assert_close(phi[wb_model_beta_index(qm, "e1506")], 0, 0, 0);
+    assert_int_equal(wb_model_set_term_enabled(qm, t1506, 1, NULL), WB_OK);
   }
   /* through a whole evaluation: the extra part of F_z is β g of the
    * evaluator's own wing states, and the force vector is F_z along z_w */
