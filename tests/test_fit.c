@@ -497,6 +497,85 @@ static void test_planted_noisy(void **state) {
   }
 }
 
+/* Calibration of the reported standard errors: K realizations of 2 %
+ * Gaussian noise on a planted problem, each fitted by VarPro from the
+ * truth, z = |fitted − true| / σ pooled over the fitted coefficients
+ * (c = 0 for β, 1 for γ). */
+typedef struct coverage {
+  int in1[2], in3[2], count[2];
+  double z2[2], worst[2];
+} coverage;
+
+static void coverage_run(const fixture *fx, int K, int hold_gamma, uint64_t seed, coverage *cv) {
+  wb_context *rng = wb_context_create(seed);
+  double *yn = malloc(sizeof(double) * (size_t)fx->n), sigma[128];
+  unsigned char fixed[128] = {0};
+  assert_true(rng && yn);
+  for (int k = fx->nb; hold_gamma && k < fx->nx; k++) fixed[k] = 1;
+  memset(cv, 0, sizeof *cv);
+  for (int r = 0; r < K; r++) {
+    for (int i = 0; i < fx->n; i++) yn[i] = fx->y[i] + fx->noise_sigma * wb_rand_normal(rng);
+    wb_fit_problem *p = variant(fx, fx->model, yn, NULL);
+    wb_fit_params par;
+    wb_fit_params_default(&par);
+    par.method = WB_FIT_VARPRO;
+    par.fixed = fixed;
+    wb_fit *w = alloc_ok(p, &par);
+    run_ok(w, fx->x_true, 2000, NULL);
+    assert_int_equal(wb_fit_uncertainty(w, sigma, NULL, NULL), WB_OK);
+    const double *x = wb_fit_x(w);
+    for (int k = 0; k < fx->nx; k++) {
+      if (wb_fit_status_of(w, k) != 1) continue;
+      const int c = k >= fx->nb;
+      const double z = fabs(x[k] - fx->x_true[k]) / sigma[k];
+      cv->in1[c] += z <= 1.0;
+      cv->in3[c] += z <= 3.0;
+      cv->z2[c] += z * z;
+      cv->worst[c] = fmax(cv->worst[c], z);
+      cv->count[c]++;
+    }
+    wb_fit_free(w);
+    wb_fit_problem_destroy(p);
+  }
+  for (int c = 0; c < 2; c++)
+    if (cv->count[c])
+      printf("# %s, %s: %s %d values, within 1 sigma %.3f, 3 sigma %.3f, mean z^2 %.3f, "
+             "worst %.2f sigma\n",
+             wb_model_kind_name(fx->kind), hold_gamma ? "gamma held" : "gamma free",
+             c ? "gamma" : "beta", cv->count[c], (double)cv->in1[c] / cv->count[c],
+             (double)cv->in3[c] / cv->count[c], cv->z2[c] / cv->count[c], cv->worst[c]);
+  free(yn);
+  wb_context_destroy(rng);
+}
+
+/* With γ held at the truth F is linear in β and σ is exact: the pooled
+ * z must look standard normal (68 % within 1σ, 99.7 % within 3σ, mean z²
+ * 1; measured: conventional, 40 realizations, 66.8 %, 99.8 %, 1.04;
+ * data-driven, 8 realizations, 69.3 %, 98.9 %, 1.06). With γ free the
+ * Gauss–Newton σ is a linearization (fit.h): on data whose Reynolds
+ * numbers span a narrow range γ1 and γ2 trade off along a curved valley
+ * and the tails are far heavier than normal (measured: conventional, 20
+ * realizations, β 73 % within 1σ, 96 % within 3σ, worst 6.3σ; γ 72 % and
+ * 91 %, worst 123σ, in the am group). That case is printed and bounded
+ * loosely; the held case strictly. */
+static void test_uncertainty_coverage(void **state) {
+  (void)state;
+  coverage cv;
+  for (int mi = 0; mi < 2; mi++) {
+    coverage_run(FX[mi], mi == 0 ? 40 : 8, 1, 20261212 + mi, &cv);
+    const double f1 = (double)cv.in1[0] / cv.count[0], f3 = (double)cv.in3[0] / cv.count[0];
+    assert_true(cv.count[0] >= 250);
+    assert_true(f1 > 0.62 && f1 < 0.74);
+    assert_true(f3 >= 0.985);
+    assert_true(cv.worst[0] < 4.5);
+    assert_true(cv.z2[0] / cv.count[0] > 0.85 && cv.z2[0] / cv.count[0] < 1.15);
+  }
+  coverage_run(FX[0], 20, 0, 20261212, &cv);
+  assert_true((double)cv.in1[0] / cv.count[0] > 0.6);
+  assert_true((double)cv.in3[0] / cv.count[0] > 0.9);
+  assert_true((double)cv.in1[1] / cv.count[1] > 0.6);
+}
+
 /* GSL's habit: the whole fit with a finite-difference Jacobian reaches the
  * optimum of the analytic one (noisy data: a real nonzero-residual optimum). */
 static void test_fit_with_fd_jacobian(void **state) {
@@ -806,6 +885,7 @@ int main(void) {
       cmocka_unit_test(test_planted_clean),
       cmocka_unit_test(test_planted_extra_terms),
       cmocka_unit_test(test_planted_noisy),
+      cmocka_unit_test(test_uncertainty_coverage),
       cmocka_unit_test(test_fit_with_fd_jacobian),
       cmocka_unit_test(test_lambda_auto),
       cmocka_unit_test(test_fixed_and_excluded),

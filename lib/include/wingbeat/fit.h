@@ -322,7 +322,11 @@ int wb_fit_status_of(const wb_fit *w, int k);
  * coefficients not fitted; cov (NULL allowed): (nb + ng)² values, row-major,
  * zero rows/columns for coefficients not fitted. WB_ERR_NUMERIC when J_w is
  * rank deficient (reciprocal condition < 1e-14): sigma is then NaN for the
- * fitted coefficients. */
+ * fitted coefficients. Calibration (tests/test_fit.c, 2 % noise): exact
+ * for β when γ is held (F linear in β); with γ free it is a linearization,
+ * and when the data's Reynolds numbers span a narrow range γ1 and γ2 trade
+ * off along a curved valley, so the γ (and, less, the β) errors have far
+ * heavier tails than σ suggests -- read σ of γ as an order of magnitude. */
 wb_status wb_fit_uncertainty(wb_fit *w, double *sigma, double *cov,
                              wb_context *ctx) WB_MUST_CHECK;
 
