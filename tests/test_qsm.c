@@ -1228,6 +1228,75 @@ static void test_model_files(void **state) {
   wb_context_destroy(ctx);
 }
 
+/* Standard errors in coefficient files ([beta_sigma], [gamma_sigma]):
+ * written for the known ones only, read back, forgotten when the values
+ * change, rejected when negative, non-numeric or of an unknown name. */
+static void test_coefficient_sigma(void **state) {
+  (void)state;
+  wb_context *ctx = wb_context_create(0);
+  wb_model *a = literature_model(WB_MODEL_CONVENTIONAL);
+  const int nb = wb_model_beta_count(a), ng = wb_model_gamma_count(a);
+  for (int j = 0; j < nb; j++) assert_true(isnan(wb_model_beta_sigma(a)[j]));
+  double bs[64], gs[64];
+  for (int j = 0; j < nb; j++) bs[j] = j == 0 ? NAN : 0.01 * j;
+  for (int j = 0; j < ng; j++) gs[j] = j < 2 ? 1e-3 * (j + 1) : NAN;
+  bs[1] = -1.0;
+  assert_int_equal(wb_model_set_sigma(a, bs, gs, ctx), WB_ERR_DOMAIN);
+  bs[1] = 0.01;
+  assert_int_equal(wb_model_set_sigma(a, bs, gs, ctx), WB_OK);
+  char *out = wb_write_temp("", ".ini");
+  assert_non_null(out);
+  assert_int_equal(wb_model_write_coefficients(a, out, ctx), WB_OK);
+  wb_model *b = wb_model_create(WB_MODEL_CONVENTIONAL, NULL);
+  if (wb_model_read_coefficients(b, out, ctx) != WB_OK) fail_msg("%s", wb_context_message(ctx));
+  for (int j = 0; j < nb; j++) {
+    assert_close(wb_model_beta(b)[j], wb_model_beta(a)[j], 0, 0);
+    if (j == 0) assert_true(isnan(wb_model_beta_sigma(b)[j])); /* not written */
+    else assert_close(wb_model_beta_sigma(b)[j], bs[j], 0, 1e-6);
+  }
+  for (int j = 0; j < ng; j++)
+    if (j < 2) assert_close(wb_model_gamma_sigma(b)[j], gs[j], 0, 1e-6);
+    else assert_true(isnan(wb_model_gamma_sigma(b)[j]));
+  /* the file names each value beside its standard error section */
+  FILE *f = fopen(out, "r");
+  char text[4096];
+  size_t len = fread(text, 1, sizeof text - 1, f);
+  fclose(f);
+  text[len] = '\0';
+  assert_non_null(strstr(text, "[beta_sigma]\ntc1 = 0.01\n"));
+  assert_non_null(strstr(text, "[gamma_sigma]\ntc1 = 0.001\ntc2 = 0.002\n"));
+  /* new values forget the old standard errors; no section is written */
+  assert_int_equal(wb_model_set_beta(b, wb_model_beta(a), ctx), WB_OK);
+  for (int j = 0; j < ng; j++) assert_true(isnan(wb_model_gamma_sigma(b)[j]));
+  assert_int_equal(wb_model_write_coefficients(b, out, ctx), WB_OK);
+  f = fopen(out, "r");
+  len = fread(text, 1, sizeof text - 1, f);
+  fclose(f);
+  text[len] = '\0';
+  assert_null(strstr(text, "sigma"));
+  /* a file without sigma sections reads as "not known" */
+  assert_int_equal(wb_model_set_sigma(b, bs, gs, ctx), WB_OK);
+  assert_int_equal(wb_model_read_coefficients(b, out, ctx), WB_OK);
+  assert_true(isnan(wb_model_beta_sigma(b)[1]));
+  remove(out);
+  free(out);
+  wb_model_destroy(a);
+  wb_model_destroy(b);
+  expect_coef_error(WB_MODEL_CONVENTIONAL,
+                    "[coefficients]\nmodel = conventional\n[beta]\ntd = 1\n[beta_sigma]\ntd = -0.1\n",
+                    WB_ERR_DOMAIN, 6, "td");
+  expect_coef_error(WB_MODEL_CONVENTIONAL,
+                    "[coefficients]\nmodel = conventional\n[gamma_sigma]\ntd1 = 0.1\ntd9 = 1\n",
+                    WB_ERR_UNKNOWN_KEY, 5, "td9");
+  expect_coef_error(WB_MODEL_CONVENTIONAL,
+                    "[coefficients]\nmodel = conventional\n[beta_sigma]\nrc = +-0.2\n",
+                    WB_ERR_PARSE, 4, "rc");
+  expect_coef_error(WB_MODEL_CONVENTIONAL,
+                    "[coefficients]\nmodel = conventional\n[beta_sigma]\nrc = nan\n",
+                    WB_ERR_NONFINITE, 4, "rc");
+  wb_context_destroy(ctx);
+}
+
 static void test_eval_arguments(void **state) {
   (void)state;
   wb_context *ctx = wb_context_create(0);
@@ -2075,6 +2144,7 @@ int main(void) {
       cmocka_unit_test(test_exact_mechanisms_agree),
       cmocka_unit_test(test_hawkmoth_hover_lift),
       cmocka_unit_test(test_model_files),
+      cmocka_unit_test(test_coefficient_sigma),
       cmocka_unit_test(test_eval_arguments),
       cmocka_unit_test(test_state_tangents),
       cmocka_unit_test(test_pose_columns),

@@ -118,6 +118,9 @@ struct wb_model {
   int gamma_count;
   char gamma_name[QSM_MAX_GAMMA][QSM_NAME_LEN];
   double gamma[QSM_MAX_GAMMA];
+  /* standard errors of beta and gamma, NaN where not known (qsm.h) */
+  double beta_sigma[QSM_MAX_BETA];
+  double gamma_sigma[QSM_MAX_GAMMA];
   int provenance_count;
   char prov_key[QSM_MAX_PROVENANCE][QSM_PROV_KEY_LEN];
   char prov_value[QSM_MAX_PROVENANCE][QSM_PROV_VALUE_LEN];

@@ -90,6 +90,11 @@ static int set_name(char *dst, size_t n, const char *a, const char *b) {
   return w > 0 && (size_t)w < n;
 }
 
+static void forget_sigma(wb_model *m) {
+  for (int j = 0; j < QSM_MAX_BETA; j++) m->beta_sigma[j] = NAN;
+  for (int j = 0; j < QSM_MAX_GAMMA; j++) m->gamma_sigma[j] = NAN;
+}
+
 wb_model *wb_model_create(wb_model_kind kind, wb_context *ctx) {
   if (kind != WB_MODEL_CONVENTIONAL && kind != WB_MODEL_DATA_DRIVEN) {
     wb_fail(ctx, WB_ERR_DOMAIN, "wb_model_create: unknown model kind %d", (int)kind);
@@ -140,6 +145,7 @@ wb_model *wb_model_create(wb_model_kind kind, wb_context *ctx) {
   m->beta_count = nb;
   m->extra_first = m->term_count;
   m->gamma_count = 2 * m->group_count;
+  forget_sigma(m);
   for (int g = 0; g < m->group_count; g++) {
     set_name(m->gamma_name[2 * g], QSM_NAME_LEN, m->groups[g].name, "1");
     set_name(m->gamma_name[2 * g + 1], QSM_NAME_LEN, m->groups[g].name, "2");
@@ -279,6 +285,7 @@ wb_status wb_model_set_beta(wb_model *m, const double *beta, wb_context *ctx) {
     if (!isfinite(beta[j]))
       return wb_fail(ctx, WB_ERR_NONFINITE, "beta '%s' is not finite", m->beta_name[j]);
   memcpy(m->beta, beta, sizeof *beta * (size_t)m->beta_count);
+  forget_sigma(m);
   return WB_OK;
 }
 
@@ -289,6 +296,30 @@ wb_status wb_model_set_gamma(wb_model *m, const double *gamma, wb_context *ctx) 
     if (!isfinite(gamma[j]))
       return wb_fail(ctx, WB_ERR_NONFINITE, "gamma '%s' is not finite", m->gamma_name[j]);
   memcpy(m->gamma, gamma, sizeof *gamma * (size_t)m->gamma_count);
+  forget_sigma(m);
+  return WB_OK;
+}
+
+const double *wb_model_beta_sigma(const wb_model *m) { return m->beta_sigma; }
+const double *wb_model_gamma_sigma(const wb_model *m) { return m->gamma_sigma; }
+
+/* A standard error is NaN (not known) or finite and >= 0. */
+static int sigma_ok(double s) { return isnan(s) || (isfinite(s) && s >= 0.0); }
+
+wb_status wb_model_set_sigma(wb_model *m, const double *beta_sigma, const double *gamma_sigma,
+                             wb_context *ctx) {
+  if (!m) return wb_fail(ctx, WB_ERR_NULL, "wb_model_set_sigma: NULL model");
+  for (int j = 0; beta_sigma && j < m->beta_count; j++)
+    if (!sigma_ok(beta_sigma[j]))
+      return wb_fail(ctx, WB_ERR_DOMAIN, "standard error of beta '%s' is %g, not >= 0 or NaN",
+                     m->beta_name[j], beta_sigma[j]);
+  for (int j = 0; gamma_sigma && j < m->gamma_count; j++)
+    if (!sigma_ok(gamma_sigma[j]))
+      return wb_fail(ctx, WB_ERR_DOMAIN, "standard error of gamma '%s' is %g, not >= 0 or NaN",
+                     m->gamma_name[j], gamma_sigma[j]);
+  forget_sigma(m);
+  if (beta_sigma) memcpy(m->beta_sigma, beta_sigma, sizeof(double) * (size_t)m->beta_count);
+  if (gamma_sigma) memcpy(m->gamma_sigma, gamma_sigma, sizeof(double) * (size_t)m->gamma_count);
   return WB_OK;
 }
 
@@ -476,9 +507,10 @@ done:
   return WB_OK;
 }
 
-/* Reads name = value pairs of one section into values[] by name. */
+/* Reads name = value pairs of one section into values[] by name; a
+ * standard-error section (sigma) takes values >= 0 only. */
 static wb_status read_values(wb_ini *ini, const char *section, const wb_model *m,
-                             int is_beta, double *values, wb_context *ctx) {
+                             int is_beta, int sigma, double *values, wb_context *ctx) {
   for (int i = 0; i < ini->count; i++) {
     wb_ini_entry *e = &ini->entries[i];
     if (strcmp(e->section, section) != 0) continue;
@@ -492,6 +524,8 @@ static wb_status read_values(wb_ini *ini, const char *section, const wb_model *m
     }
     wb_status st = wb_ini_double(ini, section, e->key, 1, &values[j], ctx);
     if (st != WB_OK) return st;
+    if (sigma && !(values[j] >= 0.0))
+      return wb_ini_fail_entry(ini, e, WB_ERR_DOMAIN, "a standard error must be >= 0", ctx);
   }
   return WB_OK;
 }
@@ -503,7 +537,8 @@ wb_status wb_model_read_coefficients(wb_model *m, const char *path,
   wb_ini *ini = NULL;
   wb_status st = wb_ini_open(path, &ini, ctx);
   if (st != WB_OK) return st;
-  static const char *const sections[] = {"coefficients", "beta", "gamma", NULL};
+  static const char *const sections[] = {"coefficients", "beta", "gamma", "beta_sigma",
+                                          "gamma_sigma", NULL};
   wb_model tmp = *m;
   const wb_ini_entry *kind_entry = NULL;
   wb_model_kind kind;
@@ -520,6 +555,7 @@ wb_status wb_model_read_coefficients(wb_model *m, const char *path,
   /* Coefficients not in the file are zero. */
   memset(tmp.beta, 0, sizeof tmp.beta);
   memset(tmp.gamma, 0, sizeof tmp.gamma);
+  forget_sigma(&tmp);
   tmp.provenance_count = 0;
   for (int i = 0; provenance_keys[i]; i++) {
     const char *v = NULL;
@@ -531,13 +567,27 @@ wb_status wb_model_read_coefficients(wb_model *m, const char *path,
       goto done;
     }
   }
-  if ((st = read_values(ini, "beta", &tmp, 1, tmp.beta, ctx)) != WB_OK) goto done;
-  if ((st = read_values(ini, "gamma", &tmp, 0, tmp.gamma, ctx)) != WB_OK) goto done;
+  if ((st = read_values(ini, "beta", &tmp, 1, 0, tmp.beta, ctx)) != WB_OK) goto done;
+  if ((st = read_values(ini, "gamma", &tmp, 0, 0, tmp.gamma, ctx)) != WB_OK) goto done;
+  if ((st = read_values(ini, "beta_sigma", &tmp, 1, 1, tmp.beta_sigma, ctx)) != WB_OK) goto done;
+  if ((st = read_values(ini, "gamma_sigma", &tmp, 0, 1, tmp.gamma_sigma, ctx)) != WB_OK)
+    goto done;
   if ((st = wb_ini_check_all_used(ini, ctx)) != WB_OK) goto done;
   *m = tmp;
 done:
   wb_ini_free(ini);
   return st;
+}
+
+/* A standard-error section with the known values (none: no section). */
+static void write_sigma(FILE *f, const char *section, int n, const char (*name)[QSM_NAME_LEN],
+                        const double *sigma) {
+  int known = 0;
+  for (int j = 0; j < n; j++) known += !isnan(sigma[j]);
+  if (!known) return;
+  fprintf(f, "\n[%s]\n", section);
+  for (int j = 0; j < n; j++)
+    if (!isnan(sigma[j])) fprintf(f, "%s = %.6g\n", name[j], sigma[j]);
 }
 
 wb_status wb_model_write_coefficients(const wb_model *m, const char *path,
@@ -557,5 +607,7 @@ wb_status wb_model_write_coefficients(const wb_model *m, const char *path,
   fprintf(f, "\n[gamma]\n");
   for (int j = 0; j < m->gamma_count; j++)
     fprintf(f, "%s = %.17g\n", m->gamma_name[j], m->gamma[j]);
+  write_sigma(f, "beta_sigma", m->beta_count, m->beta_name, m->beta_sigma);
+  write_sigma(f, "gamma_sigma", m->gamma_count, m->gamma_name, m->gamma_sigma);
   return wb_output_commit(out, ctx);
 }

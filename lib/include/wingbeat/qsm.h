@@ -188,6 +188,18 @@ wb_reynolds_factor wb_model_group_factor(const wb_model *m, int g);
 double wb_model_reynolds_factor(const wb_model *m, int g, double re,
                                 double dfactor[2]);
 
+/* Standard errors of the coefficients (β_count / γ_count values, NaN
+ * where not known), as a fit reports them and coefficient files carry them
+ * ([beta_sigma], [gamma_sigma] below). They belong to the values they
+ * were given with: wb_model_set_beta and wb_model_set_gamma forget them
+ * (all NaN). wb_model_set_sigma takes NULL for "none known"; each value
+ * must be NaN or finite and ≥ 0 (WB_ERR_DOMAIN). */
+const double *wb_model_beta_sigma(const wb_model *m);
+const double *wb_model_gamma_sigma(const wb_model *m);
+wb_status wb_model_set_sigma(wb_model *m, const double *beta_sigma,
+                             const double *gamma_sigma,
+                             wb_context *ctx) WB_MUST_CHECK;
+
 /* Provenance of the coefficients (the [coefficients] keys other than
  * `model`): source, data, fitted, date, lambda, cost, rmse, nrmse, method,
  * insect, wing, note. Strings are owned by the model. */
@@ -212,7 +224,9 @@ wb_status wb_model_set_provenance(wb_model *m, const char *key,
  *                     the model's kind), provenance keys (optional, above)
  *     [beta]   NAME = value      linear coefficients by name
  *     [gamma]  NAME = value      nonlinear coefficients by name
- * Coefficients not listed are set to zero. Unknown sections, keys, terms or
+ *     [beta_sigma], [gamma_sigma]  NAME = standard error (≥ 0; optional)
+ * Coefficients not listed are set to zero, standard errors not listed are
+ * not known (NaN). Unknown sections, keys, terms or
  * coefficient names, malformed values and a wrong model kind are errors
  * naming "FILE:LINE: [section] key: ...", and so are, in [extra_terms], a
  * missing or malformed point, a candidate name not in the library, an id
@@ -224,8 +238,9 @@ wb_status wb_model_read(const char *path, wb_model **model,
                         wb_context *ctx) WB_MUST_CHECK;
 wb_status wb_model_read_coefficients(wb_model *m, const char *path,
                                      wb_context *ctx) WB_MUST_CHECK;
-/* Writes a coefficient file (every β and γ, %.17g, with the provenance)
- * atomically; "-" is standard output. */
+/* Writes a coefficient file (every β and γ, %.17g, with the provenance,
+ * then the known standard errors, %.6g) atomically; "-" is standard
+ * output. */
 wb_status wb_model_write_coefficients(const wb_model *m, const char *path,
                                       wb_context *ctx) WB_MUST_CHECK;
 
