@@ -9,6 +9,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cjson/cJSON.h>
+
 #define DEFAULT_INSECT "hawkmoth"
 #define INSECT_FILE "/insect.ini"
 
@@ -256,4 +258,18 @@ void wb_cli_gnuplot_string(FILE *f, const char *s) {
     fputc(*s, f);
   }
   fputc('\'', f);
+}
+
+wb_status wb_cli_write_json(const char *path, cJSON *root, wb_context *ctx) {
+  char *text = root ? cJSON_Print(root) : NULL;
+  cJSON_Delete(root);
+  if (!text) return wb_fail(ctx, WB_ERR_NOMEM, "out of memory for the JSON document");
+  wb_output *out = wb_output_open(path, ctx);
+  wb_status st = out ? WB_OK : wb_context_status(ctx);
+  if (out) {
+    fprintf(wb_output_stream(out), "%s\n", text);
+    st = wb_output_commit(out, ctx);
+  }
+  cJSON_free(text);
+  return st;
 }

@@ -103,6 +103,11 @@ wb_status wb_cli_shipped_path(const char *dir, const char *name, const char *wha
 /* Is `name` an executable file in a directory of PATH? Its path goes to
  * found (n bytes). */
 int wb_cli_on_path(const char *name, char *found, size_t n);
+
+/* Writes a cJSON document (printed, one trailing newline) atomically
+ * (wb_output_open / commit) and deletes it, also on failure. */
+struct cJSON;
+wb_status wb_cli_write_json(const char *path, struct cJSON *root, wb_context *ctx);
 /* Writes s as a gnuplot single-quoted string (' doubled). */
 void wb_cli_gnuplot_string(FILE *f, const char *s);
 

@@ -408,18 +408,7 @@ static cJSON *summary_json(const eval_run *r, const check_report *check) {
 
 static wb_status write_summary_json(const char *path, const eval_run *r,
                                     const check_report *check, wb_context *ctx) {
-  cJSON *root = summary_json(r, check);
-  char *text = root ? cJSON_Print(root) : NULL;
-  cJSON_Delete(root);
-  if (!text) return wb_fail(ctx, WB_ERR_NOMEM, "out of memory for the JSON summary");
-  wb_output *out = wb_output_open(path, ctx);
-  wb_status st = out ? WB_OK : wb_context_status(ctx);
-  if (out) {
-    fprintf(wb_output_stream(out), "%s\n", text);
-    st = wb_output_commit(out, ctx);
-  }
-  cJSON_free(text);
-  return st;
+  return wb_cli_write_json(path, summary_json(r, check), ctx);
 }
 
 /* Forces print in one unit chosen from the body weight (N, mN or uN), and

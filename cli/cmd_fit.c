@@ -15,6 +15,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <cjson/cJSON.h>
+
 #include "cli_common.h"
 #include "wingbeat/fit.h"
 #include "wingbeat/record.h"
@@ -61,7 +63,7 @@ static const char FIT_DETAILS[] =
 
 typedef struct options {
   const char *model, *init, *validate, *lambda, *method, *out, *plot, *seed, *insect,
-      *max_iter, *train_wb, *valid_wb;
+      *max_iter, *train_wb, *valid_wb, *json;
 } options;
 
 typedef struct fit_run {
@@ -128,7 +130,7 @@ static wb_status record_qsm(const options *opt, const wb_record *rec, int max_st
   if (st == WB_OK) st = wb_record_meta_double(rec, WB_META_NU, 0, &nu, ctx);
   if (st == WB_OK) {
     const wb_wing *w = insect ? insect->wing : wing;
-    *axis = -1.0;
+    *axis = wb_fit_axis_fraction(w);
     *q = wb_qsm_create(model, w, rho, nu, max_steps, ctx);
     if (!*q) st = wb_context_status(ctx) != WB_OK ? wb_context_status(ctx) : WB_ERR_NOMEM;
   }
@@ -391,6 +393,127 @@ static wb_status list_split(const options *opt, fit_run *r, int nwb, wb_context 
   return WB_OK;
 }
 
+/* ---- report ------------------------------------------------------------------------------ */
+
+/* The paper's normalized RMSE of one record (or of all, pooled): F_z normal
+ * to the wing and the global vertical force of both wings, each on the
+ * training [0] and validation [1] wingbeats; NaN when not available (no
+ * validation split, no global reference columns). */
+typedef struct fit_errors {
+  double fz[2], vertical[2];
+} fit_errors;
+
+static void errors_of(const fit_run *r, const double *x, int record, fit_errors *e) {
+  wb_context *quiet = wb_context_create(0);
+  for (int s = 0; s < 2; s++) {
+    const wb_fit_problem *p = s ? r->valid : r->train;
+    e->fz[s] = e->vertical[s] = NAN;
+    if (!p) continue;
+    if (wb_fit_problem_error(p, x, record, NULL, &e->fz[s], quiet) != WB_OK) e->fz[s] = NAN;
+    if (wb_fit_vertical_error(r->qsm, r->data, x, r->flag, (unsigned char)s, record,
+                              &e->vertical[s], quiet) != WB_OK)
+      e->vertical[s] = NAN;
+  }
+  wb_context_destroy(quiet);
+}
+
+static void print_percent(double v) {
+  if (isnan(v)) printf(" %9s", "-");
+  else printf(" %8.2f%%", 100 * v);
+}
+
+static void print_errors(const fit_run *r, const fit_errors *err) {
+  printf("normalized RMSE (RMSE / half the reference amplitude); F_z normal to the wing,\n"
+         "vertical = global vertical force of both wings summed:\n");
+  printf("  %-40s %9s %9s %9s %9s\n", "record", "Fz train", "Fz valid", "vert train",
+         "vert valid");
+  for (int i = 0; i <= r->nrec; i++) {
+    if (i == r->nrec && r->nrec == 1) break;
+    printf("  %-40s", i < r->nrec ? wb_record_label(wb_dataset_record(r->data, i))
+                                  : "all records (pooled)");
+    print_percent(err[i].fz[0]);
+    print_percent(err[i].fz[1]);
+    print_percent(err[i].vertical[0]);
+    print_percent(err[i].vertical[1]);
+    putchar('\n');
+  }
+}
+
+/* NaN (not available) as JSON null. */
+static void add_number(cJSON *o, const char *key, double v) {
+  if (isnan(v)) cJSON_AddNullToObject(o, key);
+  else cJSON_AddNumberToObject(o, key, v);
+}
+
+static cJSON *errors_json(const fit_errors *e) {
+  cJSON *o = cJSON_CreateObject();
+  if (!o) return NULL;
+  add_number(o, "fz_train", e->fz[0]);
+  add_number(o, "fz_validation", e->fz[1]);
+  add_number(o, "vertical_train", e->vertical[0]);
+  add_number(o, "vertical_validation", e->vertical[1]);
+  return o;
+}
+
+/* The report as JSON: fit figures, errors per record and pooled, every
+ * coefficient with its standard error and status, the sanity figures. */
+static cJSON *report_json(const fit_run *r, const wb_fit *w, double lambda, int info,
+                          const fit_errors *err, const wb_fit_sanity *san) {
+  const wb_model *m = r->model;
+  const int nb = wb_model_beta_count(m), nx = nb + wb_model_gamma_count(m);
+  cJSON *root = cJSON_CreateObject();
+  if (!root) return NULL;
+  cJSON_AddStringToObject(root, "program", "wingbeat fit " WB_VERSION_STRING);
+  cJSON_AddStringToObject(root, "model_kind", wb_model_kind_name(wb_model_kind_of(m)));
+  cJSON_AddStringToObject(root, "model_file", r->model_path);
+  cJSON_AddStringToObject(root, "init", r->init_path);
+  cJSON_AddNumberToObject(root, "lambda", lambda);
+  cJSON_AddNumberToObject(root, "iterations", wb_fit_iterations(w));
+  cJSON_AddStringToObject(root, "converged_by", wb_fit_info_name(info));
+  cJSON_AddNumberToObject(root, "cost", wb_fit_cost(w));
+  cJSON_AddNumberToObject(root, "training_rmse_N", sqrt(wb_fit_mse(w)));
+  cJSON_AddStringToObject(root, "error_metric",
+                          "RMSE / half the reference amplitude; fz: normal to the wing, "
+                          "vertical: global vertical force of both wings summed");
+  cJSON *recs = cJSON_AddArrayToObject(root, "records");
+  for (int i = 0; recs && i < r->nrec; i++) {
+    cJSON *e = errors_json(&err[i]);
+    if (!e) break;
+    cJSON_AddStringToObject(e, "record", wb_record_label(wb_dataset_record(r->data, i)));
+    cJSON_AddItemToArray(recs, e);
+  }
+  cJSON_AddItemToObject(root, "pooled", errors_json(&err[r->nrec]));
+  const double *x = wb_fit_x(w);
+  cJSON *coefs = cJSON_AddArrayToObject(root, "coefficients");
+  for (int k = 0; coefs && k < nx; k++) {
+    cJSON *c = cJSON_CreateObject();
+    if (!c) break;
+    const int s = wb_fit_status_of(w, k);
+    const double sd = k < nb ? wb_model_beta_sigma(m)[k] : wb_model_gamma_sigma(m)[k - nb];
+    cJSON_AddStringToObject(c, "kind", k < nb ? "beta" : "gamma");
+    cJSON_AddStringToObject(c, "name", coef_name(m, k));
+    cJSON_AddNumberToObject(c, "value", x[k]);
+    add_number(c, "sigma", sd);
+    cJSON_AddStringToObject(c, "status", s == 1 ? "fitted" : s == 2 ? "held" : "not fitted");
+    cJSON_AddItemToArray(coefs, c);
+  }
+  if (san) {
+    cJSON *o = cJSON_AddObjectToObject(root, "sanity");
+    if (o) {
+      cJSON_AddNumberToObject(o, "cl_peak", san->cl_peak);
+      cJSON_AddNumberToObject(o, "cl_peak_deg", san->cl_peak_deg);
+      cJSON_AddNumberToObject(o, "cd90", san->cd90);
+      cJSON_AddNumberToObject(o, "c_rot", san->c_rot);
+      cJSON_AddNumberToObject(o, "reynolds", san->re);
+      add_number(o, "cl_peak_at_re", san->re > 0.0 ? san->cl_peak_re : NAN);
+      add_number(o, "cd90_at_re", san->re > 0.0 ? san->cd90_re : NAN);
+      add_number(o, "c_rot_at_re", san->re > 0.0 ? san->c_rot_re : NAN);
+      add_number(o, "axis_fraction", r->axis[0] >= 0.0 ? r->axis[0] : NAN);
+    }
+  }
+  return root;
+}
+
 /* ---- run ------------------------------------------------------------------------------ */
 
 static wb_status run(const options *opt, int ndata, const char *const *data, fit_run *r,
@@ -497,26 +620,19 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
   const double *x = wb_fit_x(w);
   printf("converged after %d iterations (%s): cost %.10g, training RMSE %.6g N\n",
          wb_fit_iterations(w), wb_fit_info_name(info), wb_fit_cost(w), sqrt(wb_fit_mse(w)));
-  /* per record: the paper's normalized RMSE */
-  printf("normalized RMSE of F_z (RMSE / half the reference amplitude):\n");
-  printf("  %-40s %10s %10s\n", "record", "training", "validation");
-  for (int i = 0; i < r->nrec; i++) {
-    double et = NAN, ev = NAN;
-    wb_context *c2 = wb_context_create(0);
-    if (wb_fit_problem_error(r->train, x, i, NULL, &et, c2) != WB_OK) et = NAN;
-    if (r->valid && wb_fit_problem_error(r->valid, x, i, NULL, &ev, c2) != WB_OK) ev = NAN;
-    wb_context_destroy(c2);
-    printf("  %-40s %9.2f%% %9.2f%%\n", wb_record_label(wb_dataset_record(r->data, i)),
-           100 * et, 100 * ev);
-  }
-  double pooled = NAN;
-  if (wb_fit_problem_error(r->train, x, -1, NULL, &pooled, ctx) != WB_OK) pooled = NAN;
-  /* uncertainty */
+  fit_errors *err = calloc((size_t)r->nrec + 1, sizeof *err); /* per record, then pooled */
+  if (!err) st = wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
+  for (int i = 0; st == WB_OK && i <= r->nrec; i++)
+    errors_of(r, x, i < r->nrec ? i : -1, &err[i]);
+  if (st == WB_OK) print_errors(r, err);
+  /* uncertainty: standard errors of the fitted coefficients, NaN for the others */
   wb_status us = wb_fit_uncertainty(w, sigma, NULL, ctx);
   if (us != WB_OK) {
     fprintf(stderr, "wingbeat fit: warning: %s\n", wb_context_message(ctx));
     wb_context_clear(ctx);
   }
+  for (int k = 0; k < nx; k++)
+    if (wb_fit_status_of(w, k) != 1) sigma[k] = NAN;
   printf("coefficients (Gauss-Newton standard error sigma^2 (J^T J)^-1 at the optimum):\n");
   for (int k = 0; k < nx; k++) {
     int s = wb_fit_status_of(w, k);
@@ -524,20 +640,35 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
     if (s == 1) printf("  +- %.3g\n", sigma[k]);
     else printf("  (%s)\n", s == 2 ? "held" : "not fitted: off or no data");
   }
-  /* sanity */
-  st = wb_model_set_beta(r->model, x, ctx);
+  if (st == WB_OK) st = wb_model_set_beta(r->model, x, ctx);
   if (st == WB_OK) st = wb_model_set_gamma(r->model, x + nb, ctx);
-  if (st == WB_OK) { /* raw coefficients (no Reynolds factor applied) */
-    wb_fit_sanity san;
-    if (wb_fit_sanity_compute(r->model, 0.0, &san, ctx) == WB_OK)
-      wb_fit_sanity_print(&san, r->axis[0], stdout);
+  if (st == WB_OK) st = wb_model_set_sigma(r->model, sigma, sigma + nb, ctx);
+  wb_fit_sanity san;
+  int have_sanity = 0;
+  if (st == WB_OK) { /* at the Reynolds number typical of the C_L group's data */
+    const int g_cl = wb_model_beta_group(r->model, wb_model_beta_index(
+                         r->model, wb_model_kind_of(r->model) == WB_MODEL_DATA_DRIVEN ? "tc_ch_fl1"
+                                                                                      : "tc1"));
+    double lo = 0.0, hi = 0.0;
+    const double re = wb_fit_reynolds(w, g_cl, &lo, &hi);
+    if (re > 0.0) printf("Reynolds number of the %s group: %.4g (range %.4g - %.4g)\n",
+                         wb_model_group_name(r->model, g_cl), re, lo, hi);
+    have_sanity = wb_fit_sanity_compute(r->model, re, &san, ctx) == WB_OK;
+    if (have_sanity) wb_fit_sanity_print(&san, r->axis[0], stdout);
   }
   if (st == WB_OK)
-    st = provenance(r->model, ndata, data, lambda, w, pooled, wb_fit_method_name(par.method),
-                    info, ctx);
+    st = provenance(r->model, ndata, data, lambda, w, err[r->nrec].fz[0],
+                    wb_fit_method_name(par.method), info, ctx);
   if (st == WB_OK) st = wb_model_write_coefficients(r->model, opt->out, ctx);
   if (st == WB_OK) printf("wrote %s\n", opt->out);
+  if (st == WB_OK && opt->json) {
+    st = wb_cli_write_json(opt->json,
+                           report_json(r, w, lambda, info, err, have_sanity ? &san : NULL),
+                           ctx);
+    if (st == WB_OK) printf("wrote %s\n", opt->json);
+  }
   if (st == WB_OK && opt->plot) st = plot(opt->plot, r, x, ctx);
+  free(err);
   wb_fit_free(w);
   free(x0);
   return st;
@@ -583,6 +714,7 @@ int wb_cmd_fit(int argc, char **argv) {
       {"max-iter", "N", "iterations before failing (default 500)", &opt.max_iter, NULL},
       {"seed", "S", "seed of the validation split (default 1)", &opt.seed, NULL},
       {"out", "C.ini", "coefficient file to write (required)", &opt.out, NULL},
+      {"json", "FILE.json", "the report (errors, coefficients with standard errors, sanity) as JSON", &opt.json, NULL},
       {"plot", "[FILE.png]", "reference vs fitted F_z through gnuplot (default fit-Fz.png)", &opt.plot, NULL},
       {NULL, NULL, NULL, NULL, NULL}};
   const wb_cli_command cmd = {"fit", FIT_SUMMARY, FIT_DETAILS, table};

@@ -241,6 +241,9 @@ expect 0 "$bin" fit --model conventional --data "$tmp/fit-ref.csv" --train-wingb
   --validate-wingbeats 3 --lambda auto --out "$tmp/fit-coef.ini"
 contains "$tmp/out" "3 training (0-2), 1 validation (3)" "fit --train-wingbeats split"
 [ -s "$tmp/fit-coef.ini" ] || fail "fit --train-wingbeats wrote no coefficient file"
+# the evaluator reads the fitted coefficient file
+expect 0 "$bin" eval --insect fruitfly --model conventional --coefficients "$tmp/fit-coef.ini" \
+  --steps 16 --out "$tmp/fit-eval.csv"
 expect 2 "$bin" fit --data "$tmp/fit-ref.csv" --validate 0.25 --train-wingbeats 0 \
   --validate-wingbeats 1 --out "$tmp/x.ini"
 expect 2 "$bin" fit --data "$tmp/fit-ref.csv" --train-wingbeats 0 --out "$tmp/x.ini"
@@ -305,23 +308,44 @@ contains "$tmp/err" "$tmp/bad.ini:$line:" "fit names the bad extra term"
 expect 1 "$bin" discover --insect fruitfly --model "$tmp/m.ini" --synthetic 2 --steps 16 \
   --max-candidates 20 --keep 2 --seeds 1 --baseline 0 --quiet --out "$tmp/d2" --export "$tmp/m2.ini"
 contains "$tmp/err" "already has [extra_terms]" "discover --export refuses a model with extra terms"
+# in_range FILE PATTERN FIELD LO HI WHAT: field FIELD (a percentage like
+# "2.04%") of the first line of FILE containing PATTERN lies in [LO, HI].
+in_range() {
+  local v
+  v=$(grep -F -- "$2" "$1" | grep -F '%' | head -1 | awk -v f="$3" '{gsub("%", "", $f); print $f}')
+  awk -v v="$v" -v lo="$4" -v hi="$5" 'BEGIN { exit !(v != "" && v + 0 >= lo && v + 0 <= hi) }' ||
+    fail "$6: '$v' not in [$4, $5]"
+}
 
 # The paper's bumblebee protocol on the WABBIT run (shared data beside the
 # repository): train on wingbeat 1, predict wingbeat 2 (wingbeat 0 is the
-# start-up transient). Measured: conventional F_z 2.04 % / 2.18 %,
-# data-driven 0.25 % / 1.20 % (the conventional VarPro fit needs ~850
+# start-up transient). The normalized RMSE of F_z normal to the wing and of
+# the global vertical force (both wings summed, as the CFD reports it),
+# training / validation, measured: conventional F_z 2.04 / 2.18 %, vertical
+# 5.73 / 5.99 %; data-driven F_z 0.25 / 1.20 %, vertical 5.34 / 5.76 % (the
+# public Python QSM: 6.3-7.2 % on the vertical, in-sample). The bounds
+# leave about 15 % of the value (the conventional VarPro fit needs ~850
 # iterations, hence --max-iter).
 bbdir="$(dirname "$0")/../../shared/data/wabbit-bumblebee"
 if [ -d "$bbdir" ]; then
   expect 0 "$bin" dataset import-wabbit "$bbdir" --out "$tmp/bb.csv" --wing-out "$tmp/bb-wing.ini"
-  for bbmodel in conventional:conventional-literature data_driven:data-driven-literature; do
-    rm -f "$tmp/bb-coef.ini"
-    expect 0 "$bin" fit --model "${bbmodel%%:*}" --init "${bbmodel#*:}" --data "$tmp/bb.csv" \
+  for bb in "conventional conventional-literature 1.7 2.4 1.8 2.5 4.9 6.6 5.1 6.9" \
+    "data_driven data-driven-literature 0.2 0.3 1.0 1.4 4.5 6.2 4.9 6.6"; do
+    set -- $bb
+    rm -f "$tmp/bb-coef.ini" "$tmp/bb-report.json"
+    expect 0 "$bin" fit --model "$1" --init "$2" --data "$tmp/bb.csv" \
       --train-wingbeats 1 --validate-wingbeats 2 --lambda 1e-6 --max-iter 2000 \
-      --out "$tmp/bb-coef.ini"
-    [ -s "$tmp/bb-coef.ini" ] || fail "fit on the bumblebee (${bbmodel%%:*}) wrote no coefficient file"
-    echo "cli_test: bumblebee ${bbmodel%%:*} normalized RMSE of F_z (training, validation):" \
-      "$(grep -F 'bb.csv' "$tmp/out" | grep -F '%' | head -1 | awk '{print $2, $3}')"
+      --out "$tmp/bb-coef.ini" --json "$tmp/bb-report.json"
+    [ -s "$tmp/bb-coef.ini" ] || fail "fit on the bumblebee ($1) wrote no coefficient file"
+    echo "cli_test: bumblebee $1 normalized RMSE (F_z train, valid; vertical train, valid):" \
+      "$(grep -F 'bb.csv' "$tmp/out" | grep -F '%' | head -1 | awk '{print $2, $3, $4, $5}')"
+    in_range "$tmp/out" "bb.csv" 2 "$3" "$4" "bumblebee $1 F_z training"
+    in_range "$tmp/out" "bb.csv" 3 "$5" "$6" "bumblebee $1 F_z validation"
+    in_range "$tmp/out" "bb.csv" 4 "$7" "$8" "bumblebee $1 vertical training"
+    in_range "$tmp/out" "bb.csv" 5 "$9" "${10}" "bumblebee $1 vertical validation"
+    contains "$tmp/bb-report.json" '"vertical_validation"' "fit --json reports the vertical force"
+    contains "$tmp/bb-report.json" '"sigma"' "fit --json reports standard errors"
+    contains "$tmp/out" "at Re" "sanity report at the data's Reynolds number"
   done
 else
   echo "cli_test: note: $bbdir is absent; skipping the bumblebee fit"

@@ -378,6 +378,33 @@ wb_status wb_fit_sanity_compute(const wb_model *m, double re, wb_fit_sanity *s,
  * x̂0 = axis_fraction; < 0: not shown). */
 void wb_fit_sanity_print(const wb_fit_sanity *s, double axis_fraction, FILE *out);
 
+/* The paper's normalized RMSE (wb_metric_nrmse, unweighted) of the global
+ * vertical force, both wings summed as CFD reports it: the model's
+ * F_global,z of the right plus the left wing (the wing-normal F_z turned
+ * into the global frame, qsm.h) against right_Fz_g_N + left_Fz_g_N, over
+ * the rows of the dataset wingbeats k with flag[k] == keep (flag NULL:
+ * all) of record `record` (< 0: all records, pooled). Each wingbeat is
+ * evaluated by its record's evaluator qsm[record] as in
+ * wb_fit_problem_add_dataset, with coefficients x (nb + ng), which are
+ * left set in those evaluators' models. WB_ERR_MISSING_KEY names a record
+ * without both reference columns; WB_ERR_DOMAIN when nothing is selected. */
+wb_status wb_fit_vertical_error(wb_qsm *const *qsm, const wb_dataset *d, const double *x,
+                                const unsigned char *flag, unsigned char keep, int record,
+                                double *nrmse, wb_context *ctx) WB_MUST_CHECK;
+
+/* Reynolds numbers of group g that the fit saw (samples with Re > 0 and
+ * positive weight): returns Re_ref, their geometric mean (the engine's
+ * scaling above), and the range in *lo, *hi (NULL allowed); 0 for a group
+ * without such samples or a bad g. The Reynolds factors of fitted γ are
+ * only meaningful within that range: pass Re_ref to wb_fit_sanity_compute. */
+double wb_fit_reynolds(const wb_fit *w, int g, double *lo, double *hi);
+/* The feathering-axis position x̂0 of Sane & Dickinson's C_rot = π(0.75 −
+ * x̂0), as a fraction of the chord from the leading edge, for a whole wing:
+ * each strip's −x_LE(y)/c(y) weighted by c² y (a rotational force ∝ c² U
+ * with U ∝ y). −1 for NULL. 0.25 for an elliptic wing made with axis
+ * fraction 0.25. */
+double wb_fit_axis_fraction(const wb_wing *wing);
+
 /* FNV-1a 64-bit hash of a file's bytes (a fingerprint for provenance, not
  * a cryptographic hash). */
 wb_status wb_fit_hash_file(const char *path, uint64_t *hash,
