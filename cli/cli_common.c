@@ -273,3 +273,9 @@ wb_status wb_cli_write_json(const char *path, cJSON *root, wb_context *ctx) {
   cJSON_free(text);
   return st;
 }
+
+const char *const wb_cli_mode_choices[] = {"representative", "blade-element", NULL};
+
+const char *wb_cli_mode_name(wb_qsm_mode mode) {
+  return mode == WB_QSM_BLADE_ELEMENT ? wb_cli_mode_choices[1] : wb_cli_mode_choices[0];
+}

@@ -104,6 +104,11 @@ wb_status wb_cli_shipped_path(const char *dir, const char *name, const char *wha
  * found (n bytes). */
 int wb_cli_on_path(const char *name, char *found, size_t n);
 
+/* Evaluation modes by name (qsm.h wb_qsm_mode, in its order): the choices
+ * of --mode, and the name of a mode. */
+extern const char *const wb_cli_mode_choices[];
+const char *wb_cli_mode_name(wb_qsm_mode mode);
+
 /* Writes a cJSON document (printed, one trailing newline) atomically
  * (wb_output_open / commit) and deletes it, also on failure. */
 struct cJSON;

@@ -31,7 +31,6 @@ extern char **environ;
  * a derivative that is exactly zero (fruitfly td_ch_bd in hover). */
 #define CHECK_STEP 3e-7
 
-static const char *const MODE_CHOICES[] = {"representative", "blade-element", NULL};
 static const char *const SIDE_NAMES[2] = {"right", "left"};
 
 static const char EVAL_SUMMARY[] =
@@ -245,10 +244,6 @@ static wb_status evaluate(eval_run *r, wb_context *ctx) {
 
 /* ---- outputs ------------------------------------------------------------ */
 
-static const char *mode_name(wb_qsm_mode mode) {
-  return mode == WB_QSM_BLADE_ELEMENT ? "blade-element" : "representative";
-}
-
 static void write_csv(FILE *f, const eval_run *r, int terms) {
   const wb_cli_setup *s = &r->setup;
   const wb_model *m = wb_qsm_model_const(r->qsm);
@@ -274,7 +269,7 @@ static void write_csv(FILE *f, const eval_run *r, int terms) {
       first = 0;
     }
   fprintf(f, "\n# frequency_hz=%.15g\n# steps=%d\n# mode=%s\n",
-          wb_kinematics_frequency(s->kinematics), steps, mode_name(r->mode));
+          wb_kinematics_frequency(s->kinematics), steps, wb_cli_mode_name(r->mode));
   fprintf(f, "# density_kg_m3=%.15g\n# viscosity_m2_s=%.15g\n", s->insect->density,
           s->insect->viscosity);
   fprintf(f, "# frames=F_g global; M_hinge wing frame about the pivot (left wing: its "
@@ -331,7 +326,7 @@ static cJSON *summary_json(const eval_run *r, const check_report *check) {
     const char *key = wb_model_provenance_key(m, i);
     cJSON_AddStringToObject(prov, key, wb_model_provenance(m, key));
   }
-  cJSON_AddStringToObject(root, "mode", mode_name(r->mode));
+  cJSON_AddStringToObject(root, "mode", wb_cli_mode_name(r->mode));
   cJSON_AddNumberToObject(root, "frequency_Hz", wb_kinematics_frequency(s->kinematics));
   cJSON_AddNumberToObject(root, "steps", r->steps);
   cJSON_AddNumberToObject(root, "body_mass_kg", mass);
@@ -453,7 +448,7 @@ static void print_summary(FILE *f, const eval_run *r) {
   }
   fprintf(f, "coefficients  %s%s%s%s\n", r->coefficients_path, source ? " (" : "",
           source ? source : "", source ? ")" : "");
-  fprintf(f, "evaluation    %s, %d steps of one wingbeat\n", mode_name(r->mode), r->steps);
+  fprintf(f, "evaluation    %s, %d steps of one wingbeat\n", wb_cli_mode_name(r->mode), r->steps);
   fprintf(f, "mean over the wingbeat, both wings:\n");
   fprintf(f, "  %-26s %.4g %s", "lift (+z_g)", q->lift * u.per_newton, u.name);
   if (r->weight > 0.0) fprintf(f, " = %.3f body weight", q->lift / r->weight);
@@ -555,7 +550,7 @@ static void write_plot_script(FILE *f, const eval_run *r, const plot_files *p,
           p->svg ? "set terminal svg size 1000,600 dynamic noenhanced font 'sans,11'"
                  : "set terminal pngcairo size 1000,600 noenhanced font 'sans,10'");
   fprintf(f, "set title \"%s, %s, %s: F_z over one wingbeat (%.6g Hz)\"\n",
-          r->setup.insect->name, wb_model_name(m), mode_name(r->mode),
+          r->setup.insect->name, wb_model_name(m), wb_cli_mode_name(r->mode),
           wb_kinematics_frequency(r->setup.kinematics));
   fprintf(f, "set xlabel 't / T'\nset ylabel 'F_z (N, along z_w)'\n");
   fprintf(f, "set xrange [0:1]\nset grid\nset key outside right top\n");
@@ -784,7 +779,7 @@ int wb_cmd_eval(int argc, char **argv) {
   int mode = 0;
   if (opt.steps && wb_cli_int(&cmd, "steps", opt.steps, 1, MAX_STEPS, &r.steps))
     return WB_EXIT_USAGE;
-  if (opt.mode && wb_cli_choice(&cmd, "mode", opt.mode, MODE_CHOICES, &mode))
+  if (opt.mode && wb_cli_choice(&cmd, "mode", opt.mode, wb_cli_mode_choices, &mode))
     return WB_EXIT_USAGE;
   r.mode = mode ? WB_QSM_BLADE_ELEMENT : WB_QSM_REPRESENTATIVE;
   if (opt.out && !*opt.out) return wb_cli_usage_error(&cmd, "--out: empty file name");

@@ -1,9 +1,11 @@
 /* wingbeat fit: the QSM coefficients fitted to the reference forces of
  * flight records (wingbeat/fit.h): regularized Levenberg–Marquardt or
  * variable projection, λ fixed or chosen on a validation split by whole
- * wingbeats (random, or given by wingbeat index), a coefficient file with provenance, the paper's normalized
- * RMSE per record, coefficient uncertainties, a sanity report against the
- * literature, and a gnuplot plot of reference against fitted F_z. */
+ * wingbeats (random, or given by wingbeat index), a coefficient file with
+ * provenance and standard errors, the paper's normalized RMSE per record of
+ * F_z and of the global vertical force, a sanity report against the
+ * literature, a JSON report, and a gnuplot plot of reference against fitted
+ * F_z. */
 #include <errno.h>
 #include <math.h>
 #include <spawn.h>
@@ -49,21 +51,29 @@ static const char FIT_DETAILS[] =
     "projection, beta solved exactly for each gamma) or lm (plain\n"
     "Levenberg-Marquardt on beta and gamma).\n"
     "\n"
-    "Prints per record the paper's normalized RMSE of F_z (RMSE over half the\n"
-    "reference amplitude) on training and validation wingbeats, every\n"
-    "coefficient with its Gauss-Newton standard error, and a sanity report\n"
-    "(C_L peak, C_D(90 deg), rotational coefficient) beside the literature.\n"
-    "--out receives the coefficients with provenance (data files with FNV-1a\n"
-    "64-bit hashes, lambda, cost, iterations, date); it is only written when\n"
-    "the fit converged. --plot writes FILE.gp and FILE.dat (reference and\n"
-    "fitted F_z of every sample) and renders FILE.png when gnuplot is on PATH.\n"
+    "--mode blade-element evaluates the model over the whole wing instead of\n"
+    "at the representative points.\n"
+    "\n"
+    "Prints per record the paper's normalized RMSE (RMSE over half the\n"
+    "reference amplitude) on training and validation wingbeats of F_z normal\n"
+    "to the wing and of the global vertical force of both wings summed\n"
+    "(against right_Fz_g_N + left_Fz_g_N), every coefficient with its\n"
+    "Gauss-Newton standard error, and a sanity report (C_L peak, C_D(90 deg),\n"
+    "rotational coefficient, raw and at the data's Reynolds number) beside\n"
+    "the literature; --json writes that report as JSON. --out receives the\n"
+    "coefficients with provenance (data files with FNV-1a 64-bit hashes,\n"
+    "lambda, cost, iterations, date) and standard errors ([beta_sigma],\n"
+    "[gamma_sigma]); it is only written when the fit converged. --plot\n"
+    "writes FILE.gp and FILE.dat (reference and fitted F_z of every sample)\n"
+    "and renders FILE.png when gnuplot is on PATH.\n"
     "\n"
     "Exit status: 0 success, 1 failure (including a fit that did not\n"
     "converge), 2 bad usage.";
 
 typedef struct options {
   const char *model, *init, *validate, *lambda, *method, *out, *plot, *seed, *insect,
-      *max_iter, *train_wb, *valid_wb, *json;
+      *max_iter, *train_wb, *valid_wb, *json, *mode_name;
+  wb_qsm_mode mode; /* from mode_name */
 } options;
 
 typedef struct fit_run {
@@ -133,6 +143,7 @@ static wb_status record_qsm(const options *opt, const wb_record *rec, int max_st
     *axis = wb_fit_axis_fraction(w);
     *q = wb_qsm_create(model, w, rho, nu, max_steps, ctx);
     if (!*q) st = wb_context_status(ctx) != WB_OK ? wb_context_status(ctx) : WB_ERR_NOMEM;
+    else st = wb_qsm_set_mode(*q, opt->mode, ctx);
   }
   wb_insect_destroy(insect);
   wb_wing_destroy(wing);
@@ -417,8 +428,10 @@ static void errors_of(const fit_run *r, const double *x, int record, fit_errors 
   wb_context_destroy(quiet);
 }
 
+/* Two decimals, or two significant digits below 0.01 % (fits to rounding). */
 static void print_percent(double v) {
   if (isnan(v)) printf(" %9s", "-");
+  else if (100 * v < 0.005) printf(" %8.1e%%", 100 * v);
   else printf(" %8.2f%%", 100 * v);
 }
 
@@ -467,6 +480,7 @@ static cJSON *report_json(const fit_run *r, const wb_fit *w, double lambda, int 
   cJSON_AddStringToObject(root, "model_kind", wb_model_kind_name(wb_model_kind_of(m)));
   cJSON_AddStringToObject(root, "model_file", r->model_path);
   cJSON_AddStringToObject(root, "init", r->init_path);
+  cJSON_AddStringToObject(root, "mode", wb_cli_mode_name(wb_qsm_mode_of(r->qsm[0])));
   cJSON_AddNumberToObject(root, "lambda", lambda);
   cJSON_AddNumberToObject(root, "iterations", wb_fit_iterations(w));
   cJSON_AddStringToObject(root, "converged_by", wb_fit_info_name(info));
@@ -586,8 +600,8 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
   if (!x0) return wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
   memcpy(x0, wb_model_beta(r->model), sizeof(double) * (size_t)nb);
   memcpy(x0 + nb, wb_model_gamma(r->model), sizeof(double) * (size_t)(nx - nb));
-  printf("fit: %s model, %d records, %d wingbeats (%d samples): %d training%s, method %s\n",
-         wb_model_kind_name(wb_model_kind_of(r->model)), r->nrec, nwb,
+  printf("fit: %s model (%s), %d records, %d wingbeats (%d samples): %d training%s, method %s\n",
+         wb_model_kind_name(wb_model_kind_of(r->model)), wb_cli_mode_name(opt->mode), r->nrec, nwb,
          wb_fit_problem_sample_count(r->all), wb_fit_problem_sample_count(r->train),
          r->valid ? (lists ? ", validation as listed" : ", the rest validation") : "",
          wb_fit_method_name(par.method));
@@ -711,6 +725,7 @@ int wb_cmd_fit(int argc, char **argv) {
       {"validate-wingbeats", "LIST", "validate on these wingbeats of each record (e.g. 4,5)", &opt.valid_wb, NULL},
       {"lambda", "X|auto", "ridge weight (default 0); auto: chosen on the validation split", &opt.lambda, NULL},
       {"method", "lm|varpro", "plain LM or variable projection (default varpro)", &opt.method, NULL},
+      {"mode", "MODE", "QSM evaluation: representative (points p^, default) or blade-element", &opt.mode_name, NULL},
       {"max-iter", "N", "iterations before failing (default 500)", &opt.max_iter, NULL},
       {"seed", "S", "seed of the validation split (default 1)", &opt.seed, NULL},
       {"out", "C.ini", "coefficient file to write (required)", &opt.out, NULL},
@@ -727,6 +742,12 @@ int wb_cmd_fit(int argc, char **argv) {
     free(rest);
     return wb_cli_usage_error(&cmd, "--data FILE is required");
   }
+  int mode = 0;
+  if (opt.mode_name && wb_cli_choice(&cmd, "mode", opt.mode_name, wb_cli_mode_choices, &mode)) {
+    free(rest);
+    return WB_EXIT_USAGE;
+  }
+  opt.mode = mode ? WB_QSM_BLADE_ELEMENT : WB_QSM_REPRESENTATIVE;
   if (!opt.out || !*opt.out) {
     free(rest);
     return wb_cli_usage_error(&cmd, "--out C.ini is required");

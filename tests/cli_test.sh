@@ -308,6 +308,7 @@ contains "$tmp/err" "$tmp/bad.ini:$line:" "fit names the bad extra term"
 expect 1 "$bin" discover --insect fruitfly --model "$tmp/m.ini" --synthetic 2 --steps 16 \
   --max-candidates 20 --keep 2 --seeds 1 --baseline 0 --quiet --out "$tmp/d2" --export "$tmp/m2.ini"
 contains "$tmp/err" "already has [extra_terms]" "discover --export refuses a model with extra terms"
+
 # in_range FILE PATTERN FIELD LO HI WHAT: field FIELD (a percentage like
 # "2.04%") of the first line of FILE containing PATTERN lies in [LO, HI].
 in_range() {
@@ -316,6 +317,41 @@ in_range() {
   awk -v v="$v" -v lo="$4" -v hi="$5" 'BEGIN { exit !(v != "" && v + 0 >= lo && v + 0 <= hi) }' ||
     fail "$6: '$v' not in [$4, $5]"
 }
+
+# Synthetic protocol: the paper's training kinematics (dataset generate)
+# with reference forces of the data module's generator (blade-element
+# integration of the data-driven truth, dataset reference), one record of
+# 50 wingbeats, 20 % of them held out. The data-driven model evaluated as
+# the generator (--mode blade-element) contains its mechanisms and fits to
+# rounding (measured 7.5e-05 % / 7.8e-05 % F_z, 5.5e-05 % / 8.1e-05 %
+# vertical, training / held out) and recovers the truth's coefficients
+# (C_D(90) 3.391, beta_rc 1.571 = pi/2); the conventional model (App. B,
+# representative points) cannot: 4.59 % / 3.97 % F_z, 4.67 % / 5.52 %
+# vertical (lambda 1e-15 N^2; without it the fit drifts to the gamma bounds).
+expect 0 "$bin" dataset generate --insect fruitfly --out "$tmp/train-ff"
+expect 0 "$bin" dataset reference --data "$tmp/train-ff/fruitfly_v1_d3.csv" --out "$tmp/syn.csv"
+expect 0 "$bin" fit --model data_driven --mode blade-element --data "$tmp/syn.csv" --validate 0.2 \
+  --max-iter 2000 --out "$tmp/syn-dd.ini" --json "$tmp/syn-dd.json"
+echo "cli_test: synthetic data_driven normalized RMSE (F_z train, valid; vertical train, valid):" \
+  "$(grep -F 'syn.csv' "$tmp/out" | grep -F '%' | head -1 | awk '{print $2, $3, $4, $5}')"
+for f in 2 3 4 5; do in_range "$tmp/out" "syn.csv" "$f" 0 0.001 "synthetic data_driven error field $f"; done
+awk '/^  C_D\(90 deg\)/ { exit !($3 > 3.38 && $3 < 3.42) }' "$tmp/out" ||
+  fail "synthetic data_driven: C_D(90) not the truth's 3.4"
+awk '/^  rotational \(beta_rc\)/ { exit !($3 > 1.56 && $3 < 1.58) }' "$tmp/out" ||
+  fail "synthetic data_driven: beta_rc not the truth's pi/2"
+contains "$tmp/syn-dd.ini" "[beta_sigma]" "fit writes standard errors"
+contains "$tmp/syn-dd.ini" "[gamma_sigma]" "fit writes gamma standard errors"
+contains "$tmp/syn-dd.json" '"sigma"' "fit --json reports standard errors"
+expect 0 "$bin" eval --insect fruitfly --model data_driven --coefficients "$tmp/syn-dd.ini" \
+  --steps 16 --out "$tmp/syn-eval.csv"
+expect 0 "$bin" fit --model conventional --data "$tmp/syn.csv" --validate 0.2 --lambda 1e-15 \
+  --max-iter 2000 --out "$tmp/syn-c.ini"
+echo "cli_test: synthetic conventional normalized RMSE (F_z train, valid; vertical train, valid):" \
+  "$(grep -F 'syn.csv' "$tmp/out" | grep -F '%' | head -1 | awk '{print $2, $3, $4, $5}')"
+in_range "$tmp/out" "syn.csv" 2 3.5 5.5 "synthetic conventional F_z training"
+in_range "$tmp/out" "syn.csv" 3 3.0 5.0 "synthetic conventional F_z held out"
+in_range "$tmp/out" "syn.csv" 5 4.5 6.5 "synthetic conventional vertical held out"
+expect 2 "$bin" fit --model conventional --data "$tmp/syn.csv" --mode exact --out "$tmp/x.ini"
 
 # The paper's bumblebee protocol on the WABBIT run (shared data beside the
 # repository): train on wingbeat 1, predict wingbeat 2 (wingbeat 0 is the
