@@ -10,6 +10,7 @@
 #include "wb_math.h"
 #include "wingbeat/fit.h"
 #include "wingbeat/qsm.h"
+#include "wingbeat/reference.h"
 
 #define RHO 1.225
 #define NU 1.5e-5
@@ -851,6 +852,94 @@ static void test_weights(void **state) {
   wb_fit_problem_destroy(pd);
 }
 
+/* The global vertical force report (wb_fit_vertical_error) on reference
+ * forces of the blade-element truth (reference.h): zero at the truth,
+ * and for all β scaled by (1 + ε) the closed form ε RMS(ref) / (half the
+ * amplitude), F being linear in β. Wingbeat 0 (whose first T/8 sees a frozen
+ * Wagner history on the record path) is flagged out. Also the Reynolds
+ * range a fit saw and the feathering-axis position of the sanity report. */
+static void test_vertical_error(void **state) {
+  (void)state;
+  const fixture *fx = FX[0];
+  wb_context *ctx = wb_context_create(5);
+  wb_wing *wing = wb_wing_create_elliptic(0.05, 0.018, 0.25, 0.004, NULL);
+  wb_model *truth = wb_model_copy(fx->model);
+  assert_true(wing && truth);
+  assert_int_equal(wb_model_set_beta(truth, fx->x_true, ctx), WB_OK);
+  assert_int_equal(wb_model_set_gamma(truth, fx->x_true + fx->nb, ctx), WB_OK);
+  wb_reference *g = wb_reference_create(truth, wing, RHO, NU, STEPS, NULL, ctx);
+  if (!g) fail_msg("%s", wb_context_message(ctx));
+  wb_kinematics *k = random_kinematics(ctx, 25.0);
+  wb_record *rec = NULL;
+  if (wb_reference_eval_kinematics(g, k, NULL, STEPS, 3, &rec, ctx) != WB_OK)
+    fail_msg("%s", wb_context_message(ctx));
+  wb_dataset *d = wb_dataset_create(ctx);
+  assert_non_null(d);
+  assert_int_equal(wb_dataset_add(d, rec, 1.0, ctx), WB_OK);
+  assert_int_equal(wb_dataset_wingbeat_count(d), 3);
+  wb_qsm *q = wb_qsm_create(truth, wing, RHO, NU, STEPS, ctx);
+  assert_non_null(q);
+  assert_int_equal(wb_qsm_set_mode(q, WB_QSM_BLADE_ELEMENT, ctx), WB_OK);
+  const unsigned char flag[3] = {1, 0, 0};
+  double e = -1.0;
+  if (wb_fit_vertical_error(&q, d, fx->x_true, flag, 0, -1, &e, ctx) != WB_OK)
+    fail_msg("%s", wb_context_message(ctx));
+  printf("# vertical force at the truth: normalized RMSE %.3g\n", e);
+  assert_true(e >= 0.0 && e < 1e-6);
+  /* closed form for β (1 + ε) */
+  const double eps = 0.01;
+  double x[128];
+  memcpy(x, fx->x_true, sizeof(double) * (size_t)fx->nx);
+  for (int j = 0; j < fx->nb; j++) x[j] *= 1.0 + eps;
+  const wb_record *r = wb_dataset_record(d, 0);
+  const double *yr = wb_record_column_by_name(r, WB_COL_RIGHT_FZ_G);
+  const double *yl = wb_record_column_by_name(r, WB_COL_LEFT_FZ_G);
+  size_t b = 0, end = 0;
+  int ri = 0;
+  double ss = 0.0, lo = HUGE_VAL, hi = -HUGE_VAL, n = 0;
+  for (int w = 1; w < 3; w++) {
+    assert_int_equal(wb_dataset_wingbeat(d, w, &ri, &b, &end, NULL), WB_OK);
+    for (size_t i = b; i < end; i++, n++) {
+      const double v = yr[i] + yl[i];
+      ss += v * v;
+      lo = fmin(lo, v);
+      hi = fmax(hi, v);
+    }
+  }
+  const double expect = eps * sqrt(ss / n) / (0.5 * (hi - lo));
+  assert_int_equal(wb_fit_vertical_error(&q, d, x, flag, 0, 0, &e, ctx), WB_OK);
+  printf("# vertical force, beta x (1 + %g): %.6g, closed form %.6g\n", eps, e, expect);
+  assert_close(e, expect, 0, 1e-4);
+  /* nothing selected; no such record */
+  const unsigned char none[3] = {1, 1, 1};
+  assert_int_equal(wb_fit_vertical_error(&q, d, x, none, 0, -1, &e, NULL), WB_ERR_DOMAIN);
+  assert_int_equal(wb_fit_vertical_error(&q, d, x, flag, 0, 3, &e, NULL), WB_ERR_DOMAIN);
+  assert_int_equal(wb_fit_vertical_error(NULL, d, x, flag, 0, -1, &e, NULL), WB_ERR_NULL);
+  /* Reynolds numbers a fit saw; the feathering axis of the planform */
+  wb_fit_params par;
+  wb_fit_params_default(&par);
+  wb_fit *fw = alloc_ok(fx->clean, &par);
+  double rlo = 0.0, rhi = 0.0;
+  const double ref = wb_fit_reynolds(fw, 0, &rlo, &rhi);
+  printf("# Reynolds number of group 0: %.4g (%.4g - %.4g)\n", ref, rlo, rhi);
+  assert_true(rlo > 0.0 && rlo < ref && ref < rhi);
+  assert_true(wb_fit_reynolds(fw, 99, &rlo, &rhi) == 0.0 && rlo == 0.0 && rhi == 0.0);
+  wb_fit_free(fw);
+  assert_close(wb_fit_axis_fraction(wing), 0.25, 0, 1e-12);
+  wb_wing *w30 = wb_wing_create_beta(0.05, 0.018, 0.55, 0.0, 0.3, 0.0, NULL);
+  assert_non_null(w30);
+  assert_close(wb_fit_axis_fraction(w30), 0.3, 0, 1e-12);
+  assert_true(wb_fit_axis_fraction(NULL) == -1.0);
+  wb_wing_destroy(w30);
+  wb_qsm_destroy(q);
+  wb_dataset_destroy(d);
+  wb_kinematics_destroy(k);
+  wb_reference_destroy(g);
+  wb_model_destroy(truth);
+  wb_wing_destroy(wing);
+  wb_context_destroy(ctx);
+}
+
 static void test_sanity_and_hash(void **state) {
   (void)state;
   wb_fit_sanity s;
@@ -892,6 +981,7 @@ int main(void) {
       cmocka_unit_test(test_gamma_bounds),
       cmocka_unit_test(test_failures),
       cmocka_unit_test(test_weights),
+      cmocka_unit_test(test_vertical_error),
       cmocka_unit_test(test_sanity_and_hash),
   };
   return cmocka_run_group_tests(tests, group_setup, group_teardown);
