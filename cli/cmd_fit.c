@@ -639,7 +639,9 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
   for (int i = 0; st == WB_OK && i <= r->nrec; i++)
     errors_of(r, x, i < r->nrec ? i : -1, &err[i]);
   if (st == WB_OK) print_errors(r, err);
-  /* uncertainty: standard errors of the fitted coefficients, NaN for the others */
+  /* uncertainty: standard errors of the fitted coefficients, NaN for the
+   * others and when it cannot be computed */
+  for (int k = 0; k < nx; k++) sigma[k] = NAN;
   wb_status us = wb_fit_uncertainty(w, sigma, NULL, ctx);
   if (us != WB_OK) {
     fprintf(stderr, "wingbeat fit: warning: %s\n", wb_context_message(ctx));
