@@ -33,6 +33,10 @@ add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh
 add_test(NAME cli_optimize_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_optimize_test.sh
          $<TARGET_FILE:wingbeat_cli> ${PROJECT_SOURCE_DIR})
 
+# wingbeat discover end to end: outputs, usage errors, bad data files.
+add_test(NAME cli_discover_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_discover_test.sh
+         $<TARGET_FILE:wingbeat_cli>)
+
 # README.md's examples are tests (STYLE.md rule 10).
 add_test(NAME readme_examples COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_examples.sh
          $<TARGET_FILE:wingbeat_cli> ${PROJECT_SOURCE_DIR}/README.md)

@@ -1,0 +1,140 @@
+#!/usr/bin/env bash
+# `wingbeat discover` end to end on a small flight record: eight wingbeats
+# of the App. C fruit-fly training kinematics (`dataset generate`) with
+# reference forces (`dataset reference`, 2 % noise), 120 candidates down to
+# 10 over 3 seeds. Checks the ranked CSV (columns rank, id, name,
+# importance, stability), the JSON run record, the error-against-count table
+# (the schedule of wingbeat/discover.h), --magnitude, usage errors (exit 2)
+# and bad data files (exit 1, FILE:LINE:FIELD, no outputs written, earlier
+# outputs left alone). The CSV and JSON checks need python3; without it
+# they are skipped (with a note).
+# Usage: cli_discover_test.sh WINGBEAT
+set -u
+wb=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+if command -v python3 >/dev/null; then
+  have_python=1
+else
+  have_python=0
+  echo "note: python3 not found: the CSV and JSON checks are skipped"
+fi
+py_check() { # py_check WHAT < python script: runs it when python3 is there
+  if [ "$have_python" -eq 1 ]; then
+    python3 - || fail "$1"
+  else
+    cat >/dev/null
+    echo "skipped (no python3): $1"
+  fi
+}
+expect() { # expect CODE CMD...: runs CMD, checks its exit status
+  local want=$1; shift
+  "$@" >"$tmp/stdout" 2>"$tmp/stderr"
+  local got=$?
+  [ "$got" -eq "$want" ] || { cat "$tmp/stdout" "$tmp/stderr" >&2; fail "exit $got, expected $want: $*"; }
+}
+cd "$tmp"
+
+# data: the first 8 wingbeats (800 rows after the 18 header lines) of one
+# training record, with forces
+expect 0 "$wb" dataset generate --insect fruitfly --out gen
+head -818 gen/fruitfly_v0_d1.csv >kin.csv
+expect 0 "$wb" dataset reference --data kin.csv --noise 0.02 --seed 3 --out ref.csv
+
+run=(--max-candidates 120 --keep 10 --seeds 3 --baseline 2 --groups 4 --quiet)
+expect 0 "$wb" discover --data ref.csv "${run[@]}" --out out
+for f in ranked.csv run.json error-vs-count.dat error-vs-count.gp; do
+  [ -s "out/$f" ] || fail "missing out/$f"
+done
+grep -q "^discover: 800 rows, 120 candidates + 10 conventional columns, 10 survivors, 3 seeds" \
+  "$tmp/stdout" || fail "summary line"
+
+py_check "ranked.csv, run.json, error-vs-count.dat" <<'PY'
+import csv, json, math
+rows = list(csv.reader(open("out/ranked.csv")))
+assert rows[0] == ["rank", "id", "name", "importance", "stability"], rows[0]
+body = rows[1:]
+assert len(body) == 10, len(body)
+assert [int(r[0]) for r in body] == list(range(1, 11))
+imp = [float(r[3]) for r in body]
+assert imp == sorted(imp, reverse=True), imp
+for r in body:
+    ident = int(r[1])
+    # id = (e1+1) + 51 (e2+1) + 51^2 (e3+1): factor count = name's factors
+    f = [ident % 51, ident // 51 % 51, ident // 2601]
+    assert 1 <= f[0] and ident < 51 ** 3, r
+    assert len(r[2].split("*")) == sum(1 for x in f if x), r
+    s = float(r[4])
+    assert s in (1 / 3, 2 / 3, 1.0) or abs(3 * s - round(3 * s)) < 2e-3, r
+assert sum(float(r[4]) == 1.0 for r in body) >= 1
+# the name column is quoted (names hold commas)
+line2 = open("out/ranked.csv").read().splitlines()[1]
+assert line2.split(",", 2)[2].startswith('"'), line2
+
+j = json.load(open("out/run.json"))
+for k, v in {"rows": 800, "candidates": 120, "conventional_columns": 10, "keep": 10,
+             "seeds": 3, "importance": "signed"}.items():
+    assert j[k] == v, (k, j[k])
+assert [s["name"] for s in j["survivors"]] == [r[2] for r in body]
+assert [s["id"] for s in j["survivors"]] == [int(r[1]) for r in body]
+assert all(abs(s["importance"] - float(r[3])) <= 1e-8 * max(1, abs(s["importance"]))
+           for s, r in zip(j["survivors"], body))
+assert j["survivors_kept_by_every_seed"] == sum(float(r[4]) == 1.0 for r in body)
+assert len(j["point_m"]) == 3 and all(math.isfinite(x) for x in j["point_m"])
+models = j["random_models"]
+assert [m["model"] for m in models] == ["random", "random", "chosen"], models
+for m in models:
+    assert 0 <= m["train_nrmse"] < 1 and 0 <= m["validation_nrmse"] < 1, m
+    assert 1e-15 <= m["lambda"] <= 10, m
+
+# error against count: 120 -> 10 by max(1, floor(0.01 N)) per step
+lines = [l for l in open("out/error-vs-count.dat") if not l.startswith("#")]
+cols = [l.split() for l in lines]
+remaining = [int(c[0]) for c in cols]
+assert remaining == list(range(120, 9, -1)), remaining[:5]
+for c in cols:
+    et, ev, lam = float(c[1]), float(c[2]), float(c[3])
+    assert 0 <= et < 1 and 0 <= ev < 1 and 1e-15 <= lam <= 10, c
+PY
+
+# --magnitude: recorded, still a full ranking
+expect 0 "$wb" discover --data ref.csv "${run[@]}" --magnitude --out mag
+grep -q '"importance":[[:space:]]*"magnitude"' mag/run.json || fail "--magnitude not recorded"
+[ "$(wc -l <mag/ranked.csv)" -eq 11 ] || fail "--magnitude ranking"
+
+# usage errors: exit 2, nothing written
+for args in "--keep 0" "--groups 3" "--seeds x" "--bogus" "--max-candidates -1" \
+    "--data ref.csv"; do
+  # shellcheck disable=SC2086
+  expect 2 "$wb" discover $args --synthetic 4 --out usage
+  [ ! -e usage ] || fail "usage error wrote output: $args"
+done
+expect 2 "$wb" discover --quiet --out usage
+grep -q "give --data FILES or --synthetic N" "$tmp/stderr" || fail "no data: message"
+
+# bad data: exit 1, FILE:LINE:FIELD (or FILE and the missing column), no
+# outputs, and an earlier run's outputs left as they were
+cp -r out keep
+awk -F, -v OFS=, 'NR == 40 { $22 = "abc" } 1' ref.csv >bad-number.csv
+awk -F, -v OFS=, 'NR == 41 { $1 = "0" } 1' ref.csv >bad-time.csv
+check_bad() { # check_bad FILE MESSAGE-PATTERN
+  expect 1 "$wb" discover --data "$1" "${run[@]}" --out bad
+  grep -q -- "$2" "$tmp/stderr" || { cat "$tmp/stderr" >&2; fail "$1: message"; }
+  [ ! -e bad ] || fail "$1: output written"
+  expect 1 "$wb" discover --data "$1" "${run[@]}" --out out
+  diff -r keep out >/dev/null || fail "$1: earlier outputs changed"
+}
+[ "$(sed -n 25p ref.csv | cut -d, -f22)" = right_Fz_N ] || fail "fixture: column 22"
+check_bad bad-number.csv "bad-number.csv:40:right_Fz_N: not a number 'abc'"
+check_bad bad-time.csv "bad-time.csv:41:t_s: time 0 is not greater"
+check_bad kin.csv "kin.csv: no right_Fz_N column"
+check_bad missing.csv "missing.csv: cannot open"
+# a second, bad record after a good one: still nothing written
+expect 1 "$wb" discover --data ref.csv bad-number.csv "${run[@]}" --out bad
+[ ! -e bad ] || fail "good + bad record: output written"
+# an output directory that cannot be created
+: >plainfile
+expect 1 "$wb" discover --data ref.csv "${run[@]}" --out plainfile/sub
+[ -f plainfile ] && [ ! -s plainfile ] || fail "plain file changed"
+echo "cli_discover_test: all checks passed"
