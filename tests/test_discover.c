@@ -376,11 +376,68 @@ static void test_ridge_direct(void **state) {
     for (int i = 0; i < m; i++) assert_close(beta[i], b[i], 1e-10, 1e-10);
     free(A);
   }
-  /* λ selection returns one of the grid values and finite errors */
+  /* λ selection (one tridiagonal reduction for the grid) against the
+   * direct computation: for every grid λ the fixed-λ solution and its
+   * validation error on the dense validation rows (training μ, σ and
+   * mean of y); the chosen λ has the lowest, its β is the fixed solve at
+   * that λ, and both errors match the dense residuals */
   double beta[64], lam, et, ev;
   assert_int_equal(wb_discover_ridge(w, m, cols, train, beta, &lam, &et, &ev, NULL), WB_OK);
-  assert_true(lam >= 1e-15 && lam <= 10.0);
-  assert_true(isfinite(et) && isfinite(ev) && et >= 0.0 && ev >= 0.0);
+  double mu[64], sd[64], ymin = HUGE_VAL, ymax = -HUGE_VAL;
+  for (int k = 0; k < m; k++) { /* training statistics, raw units */
+    double a = 0.0, q = 0.0;
+    for (long i = 0; i < N; i++) {
+      if (!train[group_of_block[wb_discover_data_block(s.data, i)]]) continue;
+      const double *e = wb_discover_data_elements(s.data, i), *cv = wb_discover_data_conv(s.data, i);
+      double v = cols[k] < nc ? cv[cols[k]] : wb_candidates_value(s.cand, cols[k] - nc, e, NULL, NULL);
+      a += v;
+      q += v * v;
+    }
+    mu[k] = a / mt;
+    sd[k] = sqrt(q / mt - mu[k] * mu[k]);
+  }
+  for (long i = 0; i < N; i++) {
+    ymin = fmin(ymin, wb_discover_data_y(s.data, i));
+    ymax = fmax(ymax, wb_discover_data_y(s.data, i));
+  }
+  const double halfrange = 0.5 * (ymax - ymin);
+  double best = HUGE_VAL, best_lam = 0.0;
+  for (int l = 0; l < 10; l++) {
+    const double lg = exp(log(1e-15) + (log(10.0) - log(1e-15)) * l / 9.0);
+    double bl[64], sse = 0.0;
+    assert_int_equal(wb_discover_ridge_fixed(w, m, cols, train, lg, bl, NULL), WB_OK);
+    long nv = 0;
+    for (long i = 0; i < N; i++) {
+      if (train[group_of_block[wb_discover_data_block(s.data, i)]]) continue;
+      const double *e = wb_discover_data_elements(s.data, i), *cv = wb_discover_data_conv(s.data, i);
+      double f = ym;
+      for (int k = 0; k < m; k++) {
+        double v = cols[k] < nc ? cv[cols[k]] : wb_candidates_value(s.cand, cols[k] - nc, e, NULL, NULL);
+        f += bl[k] * (v - mu[k]) / sd[k];
+      }
+      double res = f - wb_discover_data_y(s.data, i);
+      sse += res * res;
+      nv++;
+    }
+    double err = sqrt(sse / nv) / halfrange;
+    if (err < best) {
+      best = err;
+      best_lam = lg;
+    }
+    if (fabs(lg - lam) <= 1e-12 * lam) {
+      for (int k = 0; k < m; k++) assert_close(beta[k], bl[k], 1e-8, 1e-8);
+      assert_close(ev, err, 1e-7, 1e-12);
+      double tse = 0.0; /* training residuals of the dense system */
+      for (long q = 0; q < mt; q++) {
+        double f = 0.0;
+        for (int k = 0; k < m; k++) f += Z[(size_t)k * mt + q] * bl[k];
+        tse += (f - yc[q]) * (f - yc[q]);
+      }
+      assert_close(et, sqrt(tse / mt) / halfrange, 1e-7, 1e-12);
+    }
+  }
+  assert_close(lam, best_lam, 1e-12, 0.0);
+  assert_close(ev, best, 1e-7, 1e-12);
   free(Z);
   free(yc);
   wb_discover_destroy(w);

@@ -283,6 +283,8 @@ int wb_discover_elim_count(int n) {
 
 /* ---- Gram accumulation ------------------------------------------------------------ */
 
+enum { HALF_VECTORS = 15 }; /* vectors of length n per half (half_bind) */
+
 struct wb_discover {
   const wb_candidates *cand;
   const wb_discover_data *data;
@@ -295,9 +297,9 @@ struct wb_discover {
   double *sy, *syy;          /* G */
   long *grows;               /* G */
   /* workspaces, sized for n columns */
-  double *A, *R, *V, *w, *work, *vec;
-  lapack_int *iwork;
-  lapack_int lwork, liwork;
+  double *A, *R, *V, *work, *vec;
+  int *runs;                 /* column runs of a gather, 2 n + 1 */
+  lapack_int lwork;
   double *lambdas;
   int blas_orig;             /* OpenBLAS threads before wb_discover_run */
 };
@@ -312,10 +314,9 @@ void wb_discover_destroy(wb_discover *w) {
   free(w->A);
   free(w->R);
   free(w->V);
-  free(w->w);
   free(w->work);
   free(w->vec);
-  free(w->iwork);
+  free(w->runs);
   free(w->lambdas);
   free(w);
 }
@@ -556,28 +557,30 @@ static wb_discover *discover_create(const wb_candidates *c, const wb_discover_da
     }
     if (opt.progress) fprintf(opt.progress, "\n");
   }
-  /* workspaces: A (training Gram), R (correlation / eigenvectors), V
-   * (validation Gram), eigenvalues, dsyevd work (queried once) */
+  /* workspaces: A (training Gram), R (correlation, then its tridiagonal
+   * reduction), V (validation Gram), vectors (half_bind), the dsytrd and
+   * dormtr work (queried once, for all column counts up to n) */
   w->A = malloc(sizeof(double) * n * n);
   w->R = malloc(sizeof(double) * n * n);
   w->V = malloc(sizeof(double) * n * n);
-  w->w = malloc(sizeof(double) * n);
-  w->vec = malloc(sizeof(double) * 12 * n);
-  if (!w->A || !w->R || !w->V || !w->w || !w->vec) goto nomem;
+  w->vec = malloc(sizeof(double) * HALF_VECTORS * n);
+  w->runs = malloc(sizeof(int) * (2 * n + 1));
+  if (!w->A || !w->R || !w->V || !w->vec || !w->runs) goto nomem;
   {
-    double wq;
-    lapack_int iq;
-    lapack_int info = LAPACKE_dsyevd_work(LAPACK_COL_MAJOR, 'V', 'U', (lapack_int)n, w->R,
-                                          (lapack_int)n, w->w, &wq, -1, &iq, -1);
+    double q1 = 0.0, q2 = 0.0;
+    const lapack_int ln = (lapack_int)n;
+    lapack_int info = LAPACKE_dsytrd_work(LAPACK_COL_MAJOR, 'U', ln, w->R, ln, w->vec,
+                                          w->vec + n, w->vec + 2 * n, &q1, -1);
+    if (info == 0)
+      info = LAPACKE_dormtr_work(LAPACK_COL_MAJOR, 'L', 'U', 'N', ln, 1, w->R, ln,
+                                 w->vec + 2 * n, w->vec + 3 * n, ln, &q2, -1);
     if (info != 0) {
-      wb_fail(ctx, WB_ERR_NUMERIC, "discover: dsyevd workspace query failed (%d)", (int)info);
+      wb_fail(ctx, WB_ERR_NUMERIC, "discover: LAPACK workspace query failed (%d)", (int)info);
       goto fail;
     }
-    w->lwork = (lapack_int)wq;
-    w->liwork = iq;
+    w->lwork = (lapack_int)fmax(fmax(q1, q2), 1.0);
     w->work = malloc(sizeof(double) * (size_t)w->lwork);
-    w->iwork = malloc(sizeof(lapack_int) * (size_t)w->liwork);
-    if (!w->work || !w->iwork) goto nomem;
+    if (!w->work) goto nomem;
   }
   free(idx);
   free(grp_of_row);
@@ -601,42 +604,79 @@ fail:
 
 /* ---- ridge on a column subset ------------------------------------------------------- */
 
-/* Sums of the selected groups' statistics restricted to cols (ascending):
- * Gram into M (na × na, upper), sums into S, T; returns the row count. */
-static long gather(const wb_discover *w, const unsigned char *sel, int want, int na,
-                   const int *cols, double *M, double *S, double *T, double *sy,
-                   double *syy) {
-  const size_t n = (size_t)w->n, m = (size_t)na;
-  long rows = 0;
-  int first = 1;
-  *sy = *syy = 0.0;
-  for (int g = 0; g < w->G; g++) {
-    if ((sel[g] != 0) != (want != 0)) continue;
-    const double *Gg = w->gram + (size_t)g * n * n;
-    const double *cs = w->colsum + (size_t)g * n, *xy = w->xty + (size_t)g * n;
-    for (size_t j = 0; j < m; j++) {
-      const double *src = Gg + (size_t)cols[j] * n;
-      double *dst = M + j * m;
-      if (first)
-        for (size_t i = 0; i <= j; i++) dst[i] = src[cols[i]];
-      else
-        for (size_t i = 0; i <= j; i++) dst[i] += src[cols[i]];
-      S[j] = (first ? 0.0 : S[j]) + cs[cols[j]];
-      T[j] = (first ? 0.0 : T[j]) + xy[cols[j]];
+/* Runs of consecutive columns in cols (ascending): run r starts at
+ * position run[2r] and ends before run[2r + 2] (run[2 nr] = na); its
+ * first column is run[2r + 1]. Returns nr. Eliminations remove a few
+ * columns at a time, so a handful of runs cover the survivors and the
+ * Gram gathers below copy contiguous stretches. */
+static int column_runs(int na, const int *cols, int *run) {
+  int nr = 0;
+  for (int i = 0; i < na; i++)
+    if (i == 0 || cols[i] != cols[i - 1] + 1) {
+      run[2 * nr] = i;
+      run[2 * nr + 1] = cols[i];
+      nr++;
     }
-    *sy += w->sy[g];
-    *syy += w->syy[g];
-    rows += w->grows[g];
-    first = 0;
-  }
-  return rows;
+  run[2 * nr] = na;
+  return nr;
 }
 
-/* Training standardization and validation statistics of one half. */
+/* Column j's upper part (positions 0..j) of the Gram column src restricted
+ * to the columns of the runs: copied (first) or added into dst. */
+static void gather_column(const double *src, const int *run, int j, int first,
+                          double *restrict dst) {
+  for (int r = 0; run[2 * r] <= j; r++) {
+    const int i0 = run[2 * r], i1 = run[2 * r + 2] <= j + 1 ? run[2 * r + 2] : j + 1;
+    const double *restrict s = src + run[2 * r + 1] - i0;
+    if (first)
+      for (int i = i0; i < i1; i++) dst[i] = s[i];
+    else
+      for (int i = i0; i < i1; i++) dst[i] += s[i];
+    if (i1 == j + 1) break;
+  }
+}
+
+/* Sums of the group statistics restricted to cols (ascending), in one pass
+ * over the group Grams: training groups (train[g] != 0) into A, S, T, sy,
+ * syy, the others into V, Sv, Tv, syv, syyv (Grams na × na, upper;
+ * columns outermost, so each output column stays in cache while the groups
+ * are added, in ascending group order). Row counts into rows[0]
+ * (training) and rows[1]. */
+static void gather(const wb_discover *w, const unsigned char *train, int na, const int *cols,
+                   double *A, double *S, double *T, double *sy, double *syy, double *V,
+                   double *Sv, double *Tv, double *syv, double *syyv, long rows[2]) {
+  const size_t n = (size_t)w->n, m = (size_t)na;
+  int *run = w->runs;
+  column_runs(na, cols, run);
+  for (size_t j = 0; j < m; j++) {
+    int first[2] = {1, 1};
+    for (int g = 0; g < w->G; g++) {
+      const int t = train[g] != 0;
+      const double *src = w->gram + (size_t)g * n * n + (size_t)cols[j] * n;
+      gather_column(src, run, (int)j, first[t], (t ? A : V) + j * m);
+      double *s = t ? S : Sv, *x = t ? T : Tv;
+      s[j] = (first[t] ? 0.0 : s[j]) + w->colsum[(size_t)g * n + (size_t)cols[j]];
+      x[j] = (first[t] ? 0.0 : x[j]) + w->xty[(size_t)g * n + (size_t)cols[j]];
+      first[t] = 0;
+    }
+  }
+  *sy = *syy = *syv = *syyv = 0.0;
+  rows[0] = rows[1] = 0;
+  for (int g = 0; g < w->G; g++) {
+    const int t = train[g] != 0;
+    *(t ? sy : syv) += w->sy[g];
+    *(t ? syy : syyv) += w->syy[g];
+    rows[!t] += w->grows[g];
+  }
+}
+
+/* Training standardization and validation statistics of one half, and
+ * the vectors of the λ selection (select_tridiag). */
 typedef struct half {
   int na;
   long mt, mv;
   double *mu, *sig, *b, *Sv, *Tv, *beta, *wv, *tmp, *c;
+  double *tau, *td, *te, *dl, *el, *z;
   double muy, vary, syv, syyv;
 } half;
 
@@ -644,15 +684,10 @@ static void half_bind(const wb_discover *w, half *h, int na) {
   double *v = w->vec;
   const size_t m = (size_t)na;
   h->na = na;
-  h->mu = v;
-  h->sig = v + m;
-  h->b = v + 2 * m;
-  h->Sv = v + 3 * m;
-  h->Tv = v + 4 * m;
-  h->beta = v + 5 * m;
-  h->wv = v + 6 * m;
-  h->tmp = v + 7 * m;
-  h->c = v + 8 * m;
+  double **slot[HALF_VECTORS] = {&h->mu, &h->sig, &h->b,   &h->Sv, &h->Tv,
+                                 &h->beta, &h->wv, &h->tmp, &h->c,  &h->tau,
+                                 &h->td, &h->te, &h->dl,  &h->el, &h->z};
+  for (int k = 0; k < HALF_VECTORS; k++) *slot[k] = v + (size_t)k * m;
 }
 
 /* Builds A (training raw Gram), R (correlation), b, μ, σ, and the
@@ -662,8 +697,11 @@ static void half_setup(wb_discover *w, half *h, int na, const int *cols,
   half_bind(w, h, na);
   const size_t m = (size_t)na;
   double sy, syy;
-  h->mt = gather(w, train, 1, na, cols, w->A, h->mu, h->b, &sy, &syy);
-  h->mv = gather(w, train, 0, na, cols, w->V, h->Sv, h->Tv, &h->syv, &h->syyv);
+  long rows[2];
+  gather(w, train, na, cols, w->A, h->mu, h->b, &sy, &syy, w->V, h->Sv, h->Tv, &h->syv,
+         &h->syyv, rows);
+  h->mt = rows[0];
+  h->mv = rows[1];
   const double im = 1.0 / (double)h->mt;
   h->muy = sy * im;
   h->vary = syy * im - h->muy * h->muy;
@@ -705,39 +743,55 @@ static double half_sse(const half *h, const double *M, const double *S, const do
 
 static double nrmse(const wb_discover *w, double mse) { return sqrt(mse) / w->yhalfrange; }
 
-/* λ selection by eigendecomposition of R: fills h->beta, returns λ and the
- * errors. R is overwritten by the eigenvectors. */
-static wb_status select_eig(wb_discover *w, half *h, double *lambda, double *etrain,
-                            double *eval, wb_context *ctx) {
+/* λ selection (discover.h "Scale"): one tridiagonal reduction
+ * R = Q T Qᵀ (dsytrd) serves the whole grid, β(λ) = Q (T + λI)⁻¹ Qᵀ b:
+ * per λ a tridiagonal Cholesky solve (dpttrf/dpttrs, O(m)), one
+ * application of Q (dormtr, O(m²)) and the validation error from the
+ * validation Gram (O(m²)). R is positive semidefinite up to rounding: a λ
+ * at which T + λI is not positive definite is skipped. The training error
+ * follows from T: mean (y_c − Zβ)² = var y − 2 uᵀz + zᵀTz with u = Qᵀb,
+ * z = (T + λI)⁻¹u. Fills h->beta; R is overwritten. */
+static wb_status select_tridiag(wb_discover *w, half *h, double *lambda, double *etrain,
+                                double *eval, wb_context *ctx) {
   const int m = h->na;
-  lapack_int info = LAPACKE_dsyevd_work(LAPACK_COL_MAJOR, 'V', 'U', m, w->R, m, w->w,
-                                        w->work, w->lwork, w->iwork, w->liwork);
-  if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "discover: dsyevd failed (%d)", (int)info);
-  cblas_dgemv(CblasColMajor, CblasTrans, m, m, 1.0, w->R, m, h->b, 1, 0.0, h->c, 1);
-  double best = HUGE_VAL;
-  int lbest = 0;
-  double *d = h->tmp + 3 * (size_t)m; /* room: vec has 12 m */
+  lapack_int info = LAPACKE_dsytrd_work(LAPACK_COL_MAJOR, 'U', m, w->R, m, h->td, h->te,
+                                        h->tau, w->work, w->lwork);
+  if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "discover: dsytrd failed (%d)", (int)info);
+  memcpy(h->c, h->b, sizeof *h->c * (size_t)m);
+  info = LAPACKE_dormtr_work(LAPACK_COL_MAJOR, 'L', 'U', 'T', m, 1, w->R, m, h->tau, h->c, m,
+                             w->work, w->lwork);
+  if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "discover: dormtr failed (%d)", (int)info);
+  double best = HUGE_VAL, uz = 0.0, zTz = 0.0;
+  int lbest = -1;
   for (int l = 0; l < w->opt.n_lambda; l++) {
     const double lam = w->lambdas[l];
-    for (int k = 0; k < m; k++) d[k] = h->c[k] / (fmax(w->w[k], 0.0) + lam);
-    cblas_dgemv(CblasColMajor, CblasNoTrans, m, m, 1.0, w->R, m, d, 1, 0.0, h->beta, 1);
-    double ev = half_sse(h, w->V, h->Sv, h->Tv, h->syv, h->syyv, h->mv, h->beta, h->wv,
-                         h->tmp);
+    for (int k = 0; k < m; k++) h->dl[k] = h->td[k] + lam;
+    memcpy(h->el, h->te, sizeof *h->el * (size_t)(m > 1 ? m - 1 : 0));
+    if (LAPACKE_dpttrf_work(m, h->dl, h->el) != 0) continue;
+    memcpy(h->z, h->c, sizeof *h->z * (size_t)m);
+    if (LAPACKE_dpttrs_work(LAPACK_COL_MAJOR, m, 1, h->dl, h->el, h->z, m) != 0) continue;
+    memcpy(h->tmp, h->z, sizeof *h->tmp * (size_t)m);
+    info = LAPACKE_dormtr_work(LAPACK_COL_MAJOR, 'L', 'U', 'N', m, 1, w->R, m, h->tau, h->tmp,
+                               m, w->work, w->lwork);
+    if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "discover: dormtr failed (%d)", (int)info);
+    /* h->tmp holds β(λ); half_sse's scratch is h->dl (free after the solve) */
+    double ev = half_sse(h, w->V, h->Sv, h->Tv, h->syv, h->syyv, h->mv, h->tmp, h->wv, h->dl);
     if (ev < best) {
       best = ev;
       lbest = l;
+      memcpy(h->beta, h->tmp, sizeof *h->beta * (size_t)m);
+      uz = zTz = 0.0;
+      for (int k = 0; k < m; k++) {
+        uz += h->c[k] * h->z[k];
+        zTz += h->td[k] * h->z[k] * h->z[k];
+      }
+      for (int k = 0; k + 1 < m; k++) zTz += 2.0 * h->te[k] * h->z[k] * h->z[k + 1];
     }
   }
-  const double lam = w->lambdas[lbest];
-  double bb = 0.0, bRb = 0.0;
-  for (int k = 0; k < m; k++) {
-    d[k] = h->c[k] / (fmax(w->w[k], 0.0) + lam);
-    bb += h->c[k] * d[k];
-    bRb += fmax(w->w[k], 0.0) * d[k] * d[k];
-  }
-  cblas_dgemv(CblasColMajor, CblasNoTrans, m, m, 1.0, w->R, m, d, 1, 0.0, h->beta, 1);
-  *lambda = lam;
-  if (etrain) *etrain = nrmse(w, fmax(h->vary - 2.0 * bb + bRb, 0.0));
+  if (lbest < 0)
+    return wb_fail(ctx, WB_ERR_NUMERIC, "discover: ridge matrix not positive definite at any λ");
+  *lambda = w->lambdas[lbest];
+  if (etrain) *etrain = nrmse(w, fmax(h->vary - 2.0 * uz + zTz, 0.0));
   if (eval) *eval = nrmse(w, best);
   return WB_OK;
 }
@@ -810,7 +864,7 @@ static wb_status discover_ridge(const wb_discover *wc, int ncols, const int *col
   half h;
   half_setup(w, &h, ncols, cols, train);
   double lam, et, ev;
-  st = select_eig(w, &h, &lam, &et, &ev, ctx);
+  st = select_tridiag(w, &h, &lam, &et, &ev, ctx);
   if (st != WB_OK) return st;
   if (beta) memcpy(beta, h.beta, sizeof *beta * (size_t)ncols);
   if (lambda) *lambda = lam;
@@ -886,7 +940,7 @@ static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const i
     half_setup(w, &h, na, cols, train);
     double lam = lam0, et = 0.0, ev = 0.0;
     wb_status st;
-    if (l == 0 || na <= w->opt.eig_all_limit) st = select_eig(w, &h, &lam, &et, &ev, ctx);
+    if (l == 0 || na <= w->opt.eig_all_limit) st = select_tridiag(w, &h, &lam, &et, &ev, ctx);
     else st = solve_chol(w, &h, &lam, &et, &ev, ctx);
     if (st != WB_OK) return st;
     if (l == 0) {

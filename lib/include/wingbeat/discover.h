@@ -94,14 +94,21 @@
  * and standard deviations from a first pass (so that centring the Grams
  * loses no precision). A random half is a random half of the groups; its
  * Grams are sums of group Grams restricted to the surviving columns.
- * λ selection: one symmetric eigendecomposition (dsyevd) of the training
- * correlation matrix serves all λ (β(λ) = Q (Λ + λ)⁻¹ Qᵀ b, validation
- * error from the validation Grams in O(n²) per λ). Above `eig_all_limit`
- * columns, only the first half of each elimination step is decomposed; the
- * other halves take its λ and a Cholesky solve (λ moved up the grid if the
- * factorization fails) -- one eigendecomposition per step instead of n_ave,
- * the difference between hours and minutes at full size. Memory: groups ×
- * n² doubles for the group Grams plus about 4 n² for the working matrices.
+ * A half's Grams are gathered in one pass over the group Grams, column by
+ * column, copying the runs of consecutive surviving columns.
+ * λ selection: one tridiagonal reduction R = Q T Qᵀ (dsytrd) of the
+ * training correlation matrix serves all λ: β(λ) = Q (T + λI)⁻¹ Qᵀ b is a
+ * tridiagonal solve and one application of Q per λ (O(n²)), the validation
+ * error comes from the validation Grams in O(n²) per λ (a λ at which
+ * T + λI is not positive definite -- R is semidefinite only up to
+ * rounding -- is skipped). This costs about 0.4 of a full
+ * eigendecomposition with eigenvectors (dsyevd), which it replaced. Above
+ * `eig_all_limit` columns, only the first half of each elimination step
+ * selects λ; the other halves take its λ and a Cholesky solve (λ moved up
+ * the grid if the factorization fails) -- one reduction per step instead
+ * of n_ave, the difference between hours and minutes at full size.
+ * Memory: groups × n² doubles for the group Grams plus 3 n² for the
+ * working matrices.
  */
 #ifndef WINGBEAT_DISCOVER_H
 #define WINGBEAT_DISCOVER_H
@@ -267,8 +274,9 @@ typedef struct wb_discover_options {
   int n_lambda;        /* λ grid size (10) */
   double lambda_min, lambda_max; /* 1e-15, 1e1 */
   int magnitude;       /* 1: I_j from |β|; 0: signed (paper) */
-  int eig_all_limit;   /* decompose every half at or below this many columns
-                          (800); above, one per step (see top) */
+  int eig_all_limit;   /* select λ in every half at or below this many
+                          columns (800); above, in the first half of each
+                          step only (see top) */
   int block_rows;      /* rows per Gram block (1024) */
   uint64_t data_seed;  /* group assignment (1) */
   FILE *progress;      /* a progress line per step, NULL for none */
