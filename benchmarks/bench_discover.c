@@ -18,7 +18,25 @@
  *                                   FILE.survivors (our seed-1 result), and
  *                                   prints our time for it
  *                                   (discover_loop_ROWSxCANDIDATES_to_KEEP,
- *                                   Gram pass included)
+ *                                   Gram pass included; _cpu_: process CPU
+ *                                   time, all threads)
+ *   bench_discover --families CANDIDATES KEEP SEEDS RECORD...
+ *                                   synthetic verification (paper Table 4)
+ *                                   on flight records with reference forces
+ *                                   (e.g. `wingbeat dataset generate` +
+ *                                   `dataset reference`, whose default truth
+ *                                   holds the advance-ratio, spanwise and
+ *                                   rotational-Wagner mechanisms): from the
+ *                                   conventional QSM, an evenly spread
+ *                                   CANDIDATES subset plus Table 4's nine
+ *                                   functions, KEEP survivors, seeds 1..SEEDS,
+ *                                   signed and magnitude importance. Per
+ *                                   Table 4 function its rank (survivor) or
+ *                                   the remaining count at which it was
+ *                                   dropped (seed 1), and how many seeds kept
+ *                                   it; the stability of seed 1's survivors;
+ *                                   the overlap of the signed and magnitude
+ *                                   survivors; time per seed
  * BENCH_PROGRESS=1 prints the progress lines of wb_discover.
  *
  * Export layout (little-endian): "WBDISC01", then int64 rows, cols (Θ's
@@ -134,9 +152,9 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
     fprintf(stderr, "bench_discover: cannot write %s\n", export);
     return 1;
   }
-  double t0 = bench_now();
+  double t0 = bench_now(), c0 = bench_cpu_now();
   wb_discover *w = wb_discover_create(c, d, &o, ctx);
-  double t1 = bench_now();
+  double t1 = bench_now(), c1 = bench_cpu_now();
   if (!w) return fail(ctx);
   char fig[128];
   snprintf(fig, sizeof fig, "gram_%ldx%d", rows, ncand);
@@ -144,15 +162,17 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   bench_report("gram_rate", (double)rows * (ncand + 10.0) * (ncand + 10.0) / 2 / (t1 - t0) / 1e9,
                "Gflop/s", 1, 0.0);
   wb_discover_result r;
-  double t2 = bench_now();
+  double t2 = bench_now(), c2 = bench_cpu_now();
   if (wb_discover_run(w, 1, &r, ctx) != WB_OK) return fail(ctx);
-  double t3 = bench_now();
+  double t3 = bench_now(), c3 = bench_cpu_now();
   snprintf(fig, sizeof fig, "eliminate_%ldx%d_to_%d", rows, ncand, keep);
   bench_report(fig, t3 - t2, "s", 1, 0.0);
   bench_report("elimination_steps", r.steps, "steps", 1, 0.0);
   if (export) {
     snprintf(fig, sizeof fig, "discover_loop_%ldx%d_to_%d", rows, ncand, keep);
     bench_report(fig, (t1 - t0) + (t3 - t2), "s", 1, 0.0);
+    snprintf(fig, sizeof fig, "discover_loop_cpu_%ldx%d_to_%d", rows, ncand, keep);
+    bench_report(fig, (c1 - c0) + (c3 - c2), "s", 1, 0.0);
     char spath[1024];
     snprintf(spath, sizeof spath, "%s.survivors", export);
     FILE *f = fopen(spath, "w");
@@ -175,14 +195,161 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   return 0;
 }
 
+/* Paper Table 4 (rank in the paper, function) */
+static const struct {
+  int paper_rank;
+  const char *name;
+} TABLE4[] = {{3, "sin(alpha_y)*v_b,z*v_b,z"},
+              {10, "omega_w,x*v_w,y"},
+              {11, "sin(alpha_y)*omega_w,y*v_w,z"},
+              {35, "sin(alpha_x)*omega_w,z*v_b,x"},
+              {42, "omega_w,y*sign(a_w,x)sqrt(|a_w,x|)"},
+              {43, "omega_w,x*v_b,y"},
+              {64, "sin(alpha_x)*omega_w,x*v_w,z"},
+              {74, "sin^3(alpha_y)*omega_w,y*v_b,z"},
+              {78, "sin(alpha_x)*v_b,z*v_w,z"}};
+enum { TABLE4_N = sizeof TABLE4 / sizeof TABLE4[0] };
+
+/* Rank of candidate j in r (1-based), or minus the remaining count at which
+ * it was dropped. */
+static long rank_of(const wb_discover_result *r, int j) {
+  for (int i = 0; i < r->count; i++)
+    if (r->survivor[i] == j) return i + 1;
+  return -r->eliminated_at[j];
+}
+
+static int run_families(int ncand, int keep, int seeds, int nrec, char **recs) {
+  wb_context *ctx = wb_context_create(1);
+  wb_model *m = NULL;
+  wb_insect *ins = NULL;
+  wb_record *r0 = NULL;
+  if (wb_record_read(recs[0], &r0, ctx) != WB_OK) return fail(ctx);
+  const char *insect = wb_record_meta(r0, WB_META_INSECT);
+  if (wb_insect_read(insect ? insect : "embedded:hawkmoth/insect.ini", &ins, ctx) != WB_OK ||
+      wb_model_read("embedded:models/conventional.ini", &m, ctx) != WB_OK ||
+      wb_model_read_coefficients(m, "embedded:coefficients/conventional-literature.ini", ctx) !=
+          WB_OK)
+    return fail(ctx);
+  wb_record_destroy(r0);
+  wb_qsm *q = wb_qsm_create(m, ins->wing, ins->density, ins->viscosity, 4096, ctx);
+  wb_candidates *all = wb_candidates_create(WB_CAND_DEFAULT, ctx);
+  if (!q || !all) return fail(ctx);
+  /* subset: evenly spread (as wingbeat discover --max-candidates) + Table 4 */
+  const int total = wb_candidates_count(all);
+  unsigned char *in = calloc((size_t)total, 1);
+  int *idx = malloc(sizeof *idx * (size_t)(total));
+  for (int i = 0; i < ncand && i < total; i++) in[(long)i * total / ncand] = 1;
+  for (int t = 0; t < TABLE4_N; t++) {
+    int j = wb_candidates_find(all, TABLE4[t].name);
+    if (j < 0) {
+      fprintf(stderr, "bench_discover: %s is not in the library\n", TABLE4[t].name);
+      return 1;
+    }
+    in[j] = 1;
+  }
+  int n = 0;
+  for (int j = 0; j < total; j++)
+    if (in[j]) idx[n++] = j;
+  wb_candidates *c = wb_candidates_subset(all, n, idx, ctx);
+  wb_discover_data *d = wb_discover_data_create(m, NULL, ctx);
+  if (!c || !d) return fail(ctx);
+  for (int i = 0, block = 0; i < nrec; i++) {
+    wb_record *r = NULL;
+    if (wb_record_read(recs[i], &r, ctx) != WB_OK ||
+        wb_discover_data_add_record(d, q, r, WB_RIGHT, block, ctx) != WB_OK)
+      return fail(ctx);
+    block += wb_record_wingbeat_count(r);
+    wb_record_destroy(r);
+  }
+  printf("# %ld rows, %d candidates (%d spread + Table 4), keep %d, %d seeds\n",
+         wb_discover_data_rows(d), n, ncand, keep, seeds);
+  wb_discover_result *res[2];
+  for (int mag = 0; mag < 2; mag++) {
+    wb_discover_options o;
+    wb_discover_options_default(&o);
+    o.keep = keep;
+    o.magnitude = mag;
+    o.progress = getenv("BENCH_PROGRESS") ? stderr : NULL;
+    wb_discover *w = wb_discover_create(c, d, &o, ctx);
+    if (!w) return fail(ctx);
+    res[mag] = calloc((size_t)seeds, sizeof *res[mag]);
+    int *kept = calloc((size_t)n, sizeof *kept);
+    double t0 = bench_now();
+    for (int s = 0; s < seeds; s++) {
+      if (wb_discover_run(w, (uint64_t)s + 1, &res[mag][s], ctx) != WB_OK) return fail(ctx);
+      for (int i = 0; i < res[mag][s].count; i++) kept[res[mag][s].survivor[i]]++;
+    }
+    const char *how = mag ? "magnitude" : "signed";
+    char fig[160];
+    snprintf(fig, sizeof fig, "families_seed_time_%s", how);
+    bench_report(fig, (bench_now() - t0) / seeds, "s", seeds, 0.0);
+    const wb_discover_result *r1 = &res[mag][0];
+    for (int t = 0; t < TABLE4_N; t++) {
+      int j = wb_candidates_find(c, TABLE4[t].name);
+      long rk = rank_of(r1, j);
+      snprintf(fig, sizeof fig, "table4_%02d_%s_%s", TABLE4[t].paper_rank,
+               rk > 0 ? "rank" : "dropped_at", how);
+      bench_report(fig, (double)(rk > 0 ? rk : -rk), rk > 0 ? "rank" : "remaining", 1, 0.0);
+      snprintf(fig, sizeof fig, "table4_%02d_kept_%s", TABLE4[t].paper_rank, how);
+      bench_report(fig, kept[j], "seeds", seeds, 0.0);
+      printf("# %-8s paper #%-3d %-40s seed 1: %s %ld, kept by %d/%d seeds\n", how,
+             TABLE4[t].paper_rank, TABLE4[t].name, rk > 0 ? "rank" : "dropped at", rk > 0 ? rk : -rk,
+             kept[j], seeds);
+    }
+    int all_kept = 0, hist[11] = {0};
+    double mean = 0.0;
+    for (int i = 0; i < r1->count; i++) {
+      int k = kept[r1->survivor[i]];
+      all_kept += k == seeds;
+      mean += (double)k / seeds / r1->count;
+      hist[k * 10 / seeds]++;
+    }
+    snprintf(fig, sizeof fig, "stability_mean_%s", how);
+    bench_report(fig, mean, "fraction", seeds, 0.0);
+    snprintf(fig, sizeof fig, "survivors_kept_by_every_seed_%s", how);
+    bench_report(fig, all_kept, "survivors", seeds, 0.0);
+    printf("# %s: seed-1 survivors by stability decile (0.0 .. 1.0):", how);
+    for (int k = 0; k <= 10; k++) printf(" %d", hist[k]);
+    printf("\n# %s: seed-1 top 30:", how);
+    for (int i = 0; i < r1->count && i < 30; i++)
+      printf("%s %s (%d/%d)", i ? ";" : "", wb_candidates_name(c, r1->survivor[i]),
+             kept[r1->survivor[i]], seeds);
+    printf("\n");
+    free(kept);
+    wb_discover_destroy(w);
+  }
+  int common = 0;
+  for (int i = 0; i < res[0][0].count; i++)
+    for (int k = 0; k < res[1][0].count; k++) common += res[0][0].survivor[i] == res[1][0].survivor[k];
+  bench_report("survivor_overlap_signed_magnitude", (double)common / res[0][0].count, "fraction",
+               1, 0.0);
+  for (int mag = 0; mag < 2; mag++) {
+    for (int s = 0; s < seeds; s++) wb_discover_result_free(&res[mag][s]);
+    free(res[mag]);
+  }
+  free(in);
+  free(idx);
+  wb_discover_data_destroy(d);
+  wb_candidates_destroy(c);
+  wb_candidates_destroy(all);
+  wb_qsm_destroy(q);
+  wb_insect_destroy(ins);
+  wb_model_destroy(m);
+  wb_context_destroy(ctx);
+  return 0;
+}
+
 int main(int argc, char **argv) {
+  if (argc >= 6 && strcmp(argv[1], "--families") == 0)
+    return run_families(atoi(argv[2]), atoi(argv[3]), atoi(argv[4]), argc - 5, argv + 5);
   if (argc == 5 && strcmp(argv[1], "--size") == 0)
     return run_size(atol(argv[2]), atoi(argv[3]), atoi(argv[4]), NULL);
   if (argc == 6 && strcmp(argv[1], "--export") == 0)
     return run_size(atol(argv[3]), atoi(argv[4]), atoi(argv[5]), argv[2]);
   if (argc > 2 || (argc == 2 && argv[1][0] == '-')) {
     fprintf(stderr, "usage: bench_discover [REPEATS] | --size ROWS CANDIDATES KEEP |\n"
-                    "       --export FILE ROWS CANDIDATES KEEP\n");
+                    "       --export FILE ROWS CANDIDATES KEEP |\n"
+                    "       --families CANDIDATES KEEP SEEDS RECORD...\n");
     return 2;
   }
   const int quick = getenv("WB_BENCH_QUICK") != NULL;

@@ -1,4 +1,4 @@
-/* Timing helpers for the benchmark programs: monotonic clock, median and
+/* Timing helpers for the benchmark programs: monotonic and CPU clocks, median and
  * spread of repeated runs, peak memory, one CSV line per figure. */
 #ifndef WB_BENCH_UTIL_H
 #define WB_BENCH_UTIL_H
@@ -11,6 +11,14 @@
 static inline double bench_now(void) {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* CPU time of the process (all threads): on a shared, loaded machine the
+ * better measure of work than wall time when the BLAS runs one thread. */
+static inline double bench_cpu_now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 

@@ -20,8 +20,11 @@ candidates + noise), which also prints our time for the same loop and
 writes our survivors.
 
 Figures: discover_loop_ROWSxCANDxKEEP (seconds, same name as ours: the
-report gives the ratio), agreement.discover_survivor_overlap (fraction of
-our survivors among the peer's), and the eliminated-set difference in the
+report gives the ratio), discover_loop_cpu_ROWSxCANDxKEEP (process CPU
+time, all threads: steadier than wall time on a loaded machine, and the
+measure of work when OPENBLAS_NUM_THREADS=1),
+agreement.discover_survivor_overlap (fraction of our survivors among the
+peer's), and the eliminated-set difference in the
 log with the importance margins of the differing candidates (ties).
 
 Protocol of benchmarks/run peers: prints "figure,value,unit,repeats,spread"
@@ -194,10 +197,13 @@ def main():
     out = subprocess.run([bench, "--export", path, str(rows), str(cand), str(keep)],
                          check=True, capture_output=True, text=True).stdout
     fig = "discover_loop_%dx%d_to_%d" % (rows, cand, keep)
-    ours_time = None
+    cpu_fig = "discover_loop_cpu_%dx%d_to_%d" % (rows, cand, keep)
+    ours_time = ours_cpu = None
     for line in out.splitlines():
         if line.startswith(fig + ","):
             ours_time = float(line.split(",")[1])
+        if line.startswith(cpu_fig + ","):
+            ours_cpu = float(line.split(",")[1])
     ours = []
     with open(path + ".survivors") as f:
         next(f)
@@ -205,17 +211,21 @@ def main():
             r, c, v = line.strip().split(",")
             ours.append(int(c))
     p = read_problem(path)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     ranked, eliminated = eliminate(p, lambda s: print(s, file=sys.stderr))
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.process_time()
     os.remove(path)
     peer = [c for _, c in ranked]
     common = set(ours) & set(peer)
     overlap = len(common) / max(1, len(ours))
     print("%s,%.6g,s,1,0.000" % (fig, t1 - t0))
+    print("%s,%.6g,s,1,0.000" % (cpu_fig, c1 - c0))
     print("agreement.discover_survivor_overlap,%.6g,fraction,1,0.000" % overlap)
     if ours_time:
         print("# ours %.3f s, peer %.3f s, ratio %.1f" % (ours_time, t1 - t0, (t1 - t0) / ours_time))
+    if ours_cpu:
+        print("# CPU time (all threads): ours %.3f s, peer %.3f s, ratio %.1f"
+              % (ours_cpu, c1 - c0, (c1 - c0) / ours_cpu))
     rank_ours = {c: i for i, c in enumerate(ours)}
     for c in sorted(set(ours) - set(peer)):
         at, v, thr = eliminated[c]

@@ -690,6 +690,24 @@ static void half_bind(const wb_discover *w, half *h, int na) {
   for (int k = 0; k < HALF_VECTORS; k++) *slot[k] = v + (size_t)k * m;
 }
 
+/* R (upper triangle) from the training Gram A and the training μ, σ: the
+ * correlation matrix of the standardized columns (a constant column, σ = 0,
+ * gets a unit diagonal and zeros). */
+static void correlation_from_gram(wb_discover *w, const half *h) {
+  const size_t m = (size_t)h->na;
+  const double im = 1.0 / (double)h->mt;
+  for (size_t j = 0; j < m; j++) {
+    const double sj = h->sig[j];
+    for (size_t i = 0; i <= j; i++) {
+      const double si = h->sig[i];
+      double v;
+      if (sj == 0.0 || si == 0.0) v = i == j ? 1.0 : 0.0;
+      else v = (w->A[j * m + i] * im - h->mu[i] * h->mu[j]) / (si * sj);
+      w->R[j * m + i] = v;
+    }
+  }
+}
+
 /* Builds A (training raw Gram), R (correlation), b, μ, σ, and the
  * validation sums (V Gram). train[g] != 0 marks training groups. */
 static void half_setup(wb_discover *w, half *h, int na, const int *cols,
@@ -710,15 +728,9 @@ static void half_setup(wb_discover *w, half *h, int na, const int *cols,
     double var = w->A[j * m + j] * im - h->mu[j] * h->mu[j];
     h->sig[j] = var > 1e-24 ? sqrt(var) : 0.0; /* 0 marks a constant column */
   }
+  correlation_from_gram(w, h);
   for (size_t j = 0; j < m; j++) {
     const double sj = h->sig[j];
-    for (size_t i = 0; i <= j; i++) {
-      const double si = h->sig[i];
-      double v;
-      if (sj == 0.0 || si == 0.0) v = i == j ? 1.0 : 0.0;
-      else v = (w->A[j * m + i] * im - h->mu[i] * h->mu[j]) / (si * sj);
-      w->R[j * m + i] = v;
-    }
     h->b[j] = sj == 0.0 ? 0.0 : (h->b[j] * im - h->mu[j] * h->muy) / sj;
   }
 }
@@ -804,12 +816,9 @@ static wb_status solve_chol(wb_discover *w, half *h, double *lambda, double *etr
   int l = 0;
   while (l < w->opt.n_lambda && w->lambdas[l] < *lambda * (1.0 - 1e-12)) l++;
   for (; l < w->opt.n_lambda; l++) {
-    /* the strictly lower triangle of R is free: back up the diagonal only
-     * and restore the upper triangle from the lower copy after a failure */
+    /* a failed factorization leaves R partly overwritten: it is rebuilt
+     * from A (rare: λ below the rounding level of R's eigenvalues) */
     const double lam = w->lambdas[l];
-    for (int j = 0; j < m; j++)
-      for (int i = 0; i < j; i++) w->R[(size_t)i * m + j] = w->R[(size_t)j * m + i];
-    for (int j = 0; j < m; j++) h->tmp[j] = w->R[(size_t)j * m + j];
     for (int j = 0; j < m; j++) w->R[(size_t)j * m + j] += lam;
     lapack_int info = LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'U', m, w->R, m);
     if (info == 0) {
@@ -832,10 +841,7 @@ static wb_status solve_chol(wb_discover *w, half *h, double *lambda, double *etr
       }
       return WB_OK;
     }
-    /* restore R's upper triangle from the lower copy and its diagonal */
-    for (int j = 0; j < m; j++)
-      for (int i = 0; i < j; i++) w->R[(size_t)j * m + i] = w->R[(size_t)i * m + j];
-    for (int j = 0; j < m; j++) w->R[(size_t)j * m + j] = h->tmp[j];
+    correlation_from_gram(w, h);
   }
   return wb_fail(ctx, WB_ERR_NUMERIC, "discover: ridge matrix not positive definite at any λ");
 }
