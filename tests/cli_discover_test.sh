@@ -7,33 +7,13 @@
 # (the schedule of wingbeat/discover.h), --magnitude, usage errors (exit 2)
 # and bad data files (exit 1, FILE:LINE:FIELD, no outputs written, earlier
 # outputs left alone). The CSV and JSON checks need python3; without it
-# they are skipped (with a note).
+# they are skipped (with a note, tests/cli_lib.sh).
 # Usage: cli_discover_test.sh WINGBEAT
 set -u
 wb=$1
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
-if command -v python3 >/dev/null; then
-  have_python=1
-else
-  have_python=0
-  echo "note: python3 not found: the CSV and JSON checks are skipped"
-fi
-py_check() { # py_check WHAT < python script: runs it when python3 is there
-  if [ "$have_python" -eq 1 ]; then
-    python3 - || fail "$1"
-  else
-    cat >/dev/null
-    echo "skipped (no python3): $1"
-  fi
-}
-expect() { # expect CODE CMD...: runs CMD, checks its exit status
-  local want=$1; shift
-  "$@" >"$tmp/stdout" 2>"$tmp/stderr"
-  local got=$?
-  [ "$got" -eq "$want" ] || { cat "$tmp/stdout" "$tmp/stderr" >&2; fail "exit $got, expected $want: $*"; }
-}
+. "$(dirname "$0")/cli_lib.sh"
 cd "$tmp"
 
 # data: the first 8 wingbeats (800 rows after the 18 header lines) of one
@@ -43,16 +23,16 @@ head -818 gen/fruitfly_v0_d1.csv >kin.csv
 expect 0 "$wb" dataset reference --data kin.csv --noise 0.02 --seed 3 --out ref.csv
 
 run=(--max-candidates 120 --keep 10 --seeds 3 --baseline 2 --groups 4 --quiet)
-expect 0 "$wb" discover --data ref.csv "${run[@]}" --out out
+expect 0 "$wb" discover --data ref.csv "${run[@]}" --out res
 for f in ranked.csv run.json error-vs-count.dat error-vs-count.gp; do
-  [ -s "out/$f" ] || fail "missing out/$f"
+  [ -s "res/$f" ] || fail "missing res/$f"
 done
 grep -q "^discover: 800 rows, 120 candidates + 10 conventional columns, 10 survivors, 3 seeds" \
-  "$tmp/stdout" || fail "summary line"
+  "$tmp/out" || fail "summary line"
 
-py_check "ranked.csv, run.json, error-vs-count.dat" <<'PY'
+json_check "ranked.csv, run.json, error-vs-count.dat" <<'PY'
 import csv, json, math
-rows = list(csv.reader(open("out/ranked.csv")))
+rows = list(csv.reader(open("res/ranked.csv")))
 assert rows[0] == ["rank", "id", "name", "importance", "stability"], rows[0]
 body = rows[1:]
 assert len(body) == 10, len(body)
@@ -69,10 +49,10 @@ for r in body:
     assert s in (1 / 3, 2 / 3, 1.0) or abs(3 * s - round(3 * s)) < 2e-3, r
 assert sum(float(r[4]) == 1.0 for r in body) >= 1
 # the name column is quoted (names hold commas)
-line2 = open("out/ranked.csv").read().splitlines()[1]
+line2 = open("res/ranked.csv").read().splitlines()[1]
 assert line2.split(",", 2)[2].startswith('"'), line2
 
-j = json.load(open("out/run.json"))
+j = json.load(open("res/run.json"))
 for k, v in {"rows": 800, "candidates": 120, "conventional_columns": 10, "keep": 10,
              "seeds": 3, "importance": "signed"}.items():
     assert j[k] == v, (k, j[k])
@@ -89,7 +69,7 @@ for m in models:
     assert 1e-15 <= m["lambda"] <= 10, m
 
 # error against count: 120 -> 10 by max(1, floor(0.01 N)) per step
-lines = [l for l in open("out/error-vs-count.dat") if not l.startswith("#")]
+lines = [l for l in open("res/error-vs-count.dat") if not l.startswith("#")]
 cols = [l.split() for l in lines]
 remaining = [int(c[0]) for c in cols]
 assert remaining == list(range(120, 9, -1)), remaining[:5]
@@ -111,19 +91,19 @@ for args in "--keep 0" "--groups 3" "--seeds x" "--bogus" "--max-candidates -1" 
   [ ! -e usage ] || fail "usage error wrote output: $args"
 done
 expect 2 "$wb" discover --quiet --out usage
-grep -q "give --data FILES or --synthetic N" "$tmp/stderr" || fail "no data: message"
+grep -q "give --data FILES or --synthetic N" "$tmp/err" || fail "no data: message"
 
 # bad data: exit 1, FILE:LINE:FIELD (or FILE and the missing column), no
 # outputs, and an earlier run's outputs left as they were
-cp -r out keep
+cp -r res keep
 awk -F, -v OFS=, 'NR == 40 { $22 = "abc" } 1' ref.csv >bad-number.csv
 awk -F, -v OFS=, 'NR == 41 { $1 = "0" } 1' ref.csv >bad-time.csv
 check_bad() { # check_bad FILE MESSAGE-PATTERN
   expect 1 "$wb" discover --data "$1" "${run[@]}" --out bad
-  grep -q -- "$2" "$tmp/stderr" || { cat "$tmp/stderr" >&2; fail "$1: message"; }
+  grep -q -- "$2" "$tmp/err" || { cat "$tmp/err" >&2; fail "$1: message"; }
   [ ! -e bad ] || fail "$1: output written"
-  expect 1 "$wb" discover --data "$1" "${run[@]}" --out out
-  diff -r keep out >/dev/null || fail "$1: earlier outputs changed"
+  expect 1 "$wb" discover --data "$1" "${run[@]}" --out res
+  diff -r keep res >/dev/null || fail "$1: earlier outputs changed"
 }
 [ "$(sed -n 25p ref.csv | cut -d, -f22)" = right_Fz_N ] || fail "fixture: column 22"
 check_bad bad-number.csv "bad-number.csv:40:right_Fz_N: not a number 'abc'"

@@ -3,34 +3,15 @@
 # the optimal kinematics read back by `wingbeat eval`, overrides, usage
 # errors (exit 2), failures (exit 1, no result files). Shipped problems run
 # by name from the copy built into the library, in a scratch directory.
-# The JSON checks need python3; without it they are skipped (with a note).
+# The JSON checks need python3; without it they are skipped (with a note,
+# tests/cli_lib.sh).
 # Usage: cli_optimize_test.sh WINGBEAT SOURCE_DIR
 set -u
 wb=$1
 src=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
-if command -v python3 >/dev/null; then
-  have_python=1
-else
-  have_python=0
-  echo "note: python3 not found: the JSON summary checks are skipped"
-fi
-json_check() { # json_check WHAT < python script: runs it when python3 is there
-  if [ "$have_python" -eq 1 ]; then
-    python3 - || fail "$1"
-  else
-    cat >/dev/null
-    echo "skipped (no python3): $1"
-  fi
-}
-expect() { # expect CODE CMD...: runs CMD, checks its exit status
-  local want=$1; shift
-  "$@" >"$tmp/out" 2>"$tmp/err"
-  local got=$?
-  [ "$got" -eq "$want" ] || { cat "$tmp/out" "$tmp/err" >&2; fail "exit $got, expected $want: $*"; }
-}
+. "$(dirname "$0")/cli_lib.sh"
 
 # no argument: problem 1 from the problems library
 expect 0 "$wb" optimize
