@@ -80,7 +80,11 @@
  * error on the other half. The conventional features are never eliminated
  * (they are what the candidates are to complement); only candidates count
  * toward N_pred. Importance I_j = Σ_l β_l,j / ‖β_l‖₁ over n_ave random
- * halves (signed, as the paper; |β_l,j| with `magnitude`); the N_elim
+ * halves (signed, as the paper; |β_l,j| with `magnitude`: the signed sum
+ * removes strongly negative coefficients first, which depends on each
+ * candidate's arbitrary sign -- on the synthetic check of README
+ * "wingbeat discover" it loses the advance-ratio and rotational-Wagner
+ * functions that `magnitude` keeps); the N_elim
  * candidates with the lowest I_j are removed, N_elim = max(1, ⌊0.02 N⌋) for
  * N > 1000 and max(1, ⌊0.01 N⌋) otherwise (floor: the paper does not say;
  * floor never overshoots), never below `keep`. wb_discover_elim_count gives
