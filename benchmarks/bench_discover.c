@@ -39,9 +39,10 @@
  *                                   survivors; time per seed
  * BENCH_PROGRESS=1 prints the progress lines of wb_discover.
  *
- * Export layout (little-endian): "WBDISC01", then int64 rows, cols (Θ's
+ * Export layout (little-endian): "WBDISC02", then int64 rows, cols (Θ's
  * columns: conventional then candidates), nc (conventional columns),
- * groups, n_ave, n_lambda, eig_all_limit, keep; float64 lambda_min,
+ * groups, n_ave, n_lambda, eig_all_limit, keep, magnitude (the importance
+ * rule: 1 |β|, 0 signed); float64 lambda_min,
  * lambda_max; uint64 data_seed, run_seed; int32 block[rows]; float64
  * X[rows × cols] row-major (raw, unscaled values); float64 y[rows]. The peer
  * reproduces the block → group assignment and the random halves from the
@@ -100,9 +101,9 @@ static int export_problem(const char *path, const wb_candidates *c, const wb_dis
   const long rows = wb_discover_data_rows(d);
   const int nc = wb_discover_data_conv_count(d), ncand = wb_candidates_count(c),
             cols = nc + ncand;
-  int ok = fwrite("WBDISC01", 1, 8, f) == 8;
+  int ok = fwrite("WBDISC02", 1, 8, f) == 8;
   const int64_t head[] = {rows, cols, nc, o->groups, o->n_ave, o->n_lambda, o->eig_all_limit,
-                          o->keep};
+                          o->keep,       o->magnitude};
   for (size_t i = 0; i < sizeof head / sizeof head[0]; i++) ok &= put_i64(f, head[i]);
   ok &= fwrite(&o->lambda_min, sizeof(double), 1, f) == 1;
   ok &= fwrite(&o->lambda_max, sizeof(double), 1, f) == 1;

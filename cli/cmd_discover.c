@@ -56,7 +56,7 @@ static const char DISCOVER_DETAILS[] =
 typedef struct options {
   const char *model, *data, *insect, *keep, *seeds, *out, *exportf, *synthetic, *maxc,
       *steps, *baseline, *plant, *groups;
-  int magnitude, quiet;
+  int signed_importance, quiet;
 } options;
 
 static wb_status synthetic_rows(wb_discover_data *d, wb_qsm *q, const wb_cli_setup *s,
@@ -183,7 +183,8 @@ int wb_cmd_discover(int argc, char **argv) {
       {"baseline", "K", "random models of conventional + 24 candidates (default 20)", &o.baseline, NULL},
       {"out", "DIR", "output directory (default discover-out)", &o.out, NULL},
       {"export", "FILE", "model file with the top survivors as extra terms", &o.exportf, NULL},
-      {"magnitude", NULL, "importance from |beta| instead of the signed sum", NULL, &o.magnitude},
+      {"signed", NULL, "importance from the signed beta (the paper's formula) instead of |beta|",
+       NULL, &o.signed_importance},
       {"quiet", NULL, "no progress lines", NULL, &o.quiet},
       {NULL, NULL, NULL, NULL, NULL}};
   const wb_cli_command cmd = {"discover", DISCOVER_SUMMARY, DISCOVER_DETAILS, opts};
@@ -308,7 +309,7 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
   wb_discover_options dop;
   wb_discover_options_default(&dop);
   dop.keep = keep;
-  dop.magnitude = o.magnitude;
+  dop.magnitude = !o.signed_importance;
   dop.groups = groups;
   dop.progress = o.quiet ? NULL : stderr;
   if (st == WB_OK) {
@@ -419,7 +420,7 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
     cJSON_AddNumberToObject(json, "conventional_columns", nc);
     cJSON_AddNumberToObject(json, "keep", keep);
     cJSON_AddNumberToObject(json, "seeds", seeds);
-    cJSON_AddStringToObject(json, "importance", o.magnitude ? "magnitude" : "signed");
+    cJSON_AddStringToObject(json, "importance", o.signed_importance ? "signed" : "magnitude");
     const double *pt = wb_discover_data_point(data);
     cJSON *pp = cJSON_AddArrayToObject(json, "point_m");
     for (int i = 0; i < 3; i++) cJSON_AddItemToArray(pp, cJSON_CreateNumber(pt[i]));

@@ -4,7 +4,7 @@
 # reference forces (`dataset reference`, 2 % noise), 120 candidates down to
 # 10 over 3 seeds. Checks the ranked CSV (columns rank, id, name,
 # importance, stability), the JSON run record, the error-against-count table
-# (the schedule of wingbeat/discover.h), --magnitude, usage errors (exit 2)
+# (the schedule of wingbeat/discover.h), --signed, usage errors (exit 2)
 # and bad data files (exit 1, FILE:LINE:FIELD, no outputs written, earlier
 # outputs left alone). The CSV and JSON checks need python3; without it
 # they are skipped (with a note, tests/cli_lib.sh).
@@ -54,7 +54,7 @@ assert line2.split(",", 2)[2].startswith('"'), line2
 
 j = json.load(open("res/run.json"))
 for k, v in {"rows": 800, "candidates": 120, "conventional_columns": 10, "keep": 10,
-             "seeds": 3, "importance": "signed"}.items():
+             "seeds": 3, "importance": "magnitude"}.items():
     assert j[k] == v, (k, j[k])
 assert [s["name"] for s in j["survivors"]] == [r[2] for r in body]
 assert [s["id"] for s in j["survivors"]] == [int(r[1]) for r in body]
@@ -78,10 +78,10 @@ for c in cols:
     assert 0 <= et < 1 and 0 <= ev < 1 and 1e-15 <= lam <= 10, c
 PY
 
-# --magnitude: recorded, still a full ranking
-expect 0 "$wb" discover --data ref.csv "${run[@]}" --magnitude --out mag
-grep -q '"importance":[[:space:]]*"magnitude"' mag/run.json || fail "--magnitude not recorded"
-[ "$(wc -l <mag/ranked.csv)" -eq 11 ] || fail "--magnitude ranking"
+# --signed (the paper's formula): recorded, still a full ranking; the default is magnitude
+expect 0 "$wb" discover --data ref.csv "${run[@]}" --signed --out signed
+grep -q '"importance":[[:space:]]*"signed"' signed/run.json || fail "--signed not recorded"
+[ "$(wc -l <signed/ranked.csv)" -eq 11 ] || fail "--signed ranking"
 
 # usage errors: exit 2, nothing written
 for args in "--keep 0" "--groups 3" "--seeds x" "--bogus" "--max-candidates -1" \

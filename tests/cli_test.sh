@@ -282,11 +282,14 @@ contains "$tmp/e.csv" "right_Fz_${first}_N" "eval --terms writes the extra term'
 contains "$tmp/e.csv" "# extra_term.$first=" "eval CSV names the extra term's function"
 contains "$tmp/out" "extra terms   5 at" "eval summary lists the extra terms"
 # the derivative check with the fitted beta and gamma = 0 (the fitted
-# Reynolds exponents of this tiny fit make difference quotients useless)
+# Reynolds exponents of this tiny fit make difference quotients useless), on
+# 17 steps: an even count samples the stroke reversals, where extra terms
+# with |omega_w,x| or |v_w,z| have a kink (one-sided analytic derivative,
+# central differences average both sides)
 awk '/^\[gamma\]/ { g = 1; print; next } /^\[/ { g = 0 } g && /=/ { sub(/=.*/, "= 0") } { print }' \
   "$tmp/c.ini" >"$tmp/c0.ini"
 expect 0 "$bin" eval --insect fruitfly --model "$tmp/m.ini" --coefficients "$tmp/c0.ini" \
-  --steps 16 --check-derivatives
+  --steps 17 --check-derivatives
 contains "$tmp/out" "passed" "eval --check-derivatives passes with extra terms"
 # switched off in [terms] like the other terms
 printf '[terms]\n%s = off\n' "$first" >>"$tmp/m.ini"

@@ -4,7 +4,8 @@
 Ridge: per elimination step, N_ave random halves; per half, the training rows
 standardized (StandardScaler statistics of the training rows), Ridge fitted
 for every lambda of the grid and scored on the validation rows; the
-importance I_j = sum_l beta_lj / ||beta_l||_1; the N_elim lowest candidates
+importance I_j = sum_l |beta_lj| / ||beta_l||_1 (signed beta_lj when the
+export says so); the N_elim lowest candidates
 removed. Rules shared with wingbeat so that the survivors can be compared:
   * the conventional columns are always in the regression, never removed;
   * lambda minimizes the validation MSE of (1/N)||Z b - y_c||^2 + lambda
@@ -73,16 +74,17 @@ def shuffle(rng, n):
 
 def read_problem(path):
     with open(path, "rb") as f:
-        if f.read(8) != b"WBDISC01":
+        if f.read(8) != b"WBDISC02":
             raise ValueError("%s: not a bench_discover export" % path)
-        rows, cols, nc, groups, n_ave, n_lambda, eig_all, keep = struct.unpack("<8q", f.read(64))
+        rows, cols, nc, groups, n_ave, n_lambda, eig_all, keep, magnitude = struct.unpack(
+            "<9q", f.read(72))
         lmin, lmax = struct.unpack("<2d", f.read(16))
         data_seed, run_seed = struct.unpack("<2Q", f.read(16))
         block = np.frombuffer(f.read(4 * rows), dtype="<i4")
         X = np.frombuffer(f.read(8 * rows * cols), dtype="<f8").reshape(rows, cols)
         y = np.frombuffer(f.read(8 * rows), dtype="<f8")
     return dict(rows=rows, cols=cols, nc=nc, G=groups, n_ave=n_ave, n_lambda=n_lambda,
-                eig_all=eig_all, keep=keep, lmin=lmin, lmax=lmax, data_seed=data_seed,
+                eig_all=eig_all, keep=keep, magnitude=bool(magnitude), lmin=lmin, lmax=lmax, data_seed=data_seed,
                 run_seed=run_seed, block=block, X=X, y=y)
 
 
@@ -161,7 +163,7 @@ def eliminate(p, log):
                 lam0 = lam
             n1 = np.abs(beta).sum()
             if n1 > 0:
-                imp += beta / n1
+                imp += (np.abs(beta) if p["magnitude"] else beta) / n1
         items = sorted(((imp[j], cols[j]) for j in range(nc, na)))
         if remaining <= keep:
             ranked = list(reversed(items))

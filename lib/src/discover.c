@@ -250,7 +250,7 @@ void wb_discover_options_default(wb_discover_options *o) {
   o->n_lambda = 10;
   o->lambda_min = 1e-15;
   o->lambda_max = 1e1;
-  o->magnitude = 0;
+  o->magnitude = 1;
   o->eig_all_limit = 800;
   o->block_rows = 1024;
   o->data_seed = 1;

@@ -79,12 +79,13 @@
  * chosen from n_lambda log-spaced values in [lambda_min, lambda_max] by the
  * error on the other half. The conventional features are never eliminated
  * (they are what the candidates are to complement); only candidates count
- * toward N_pred. Importance I_j = Σ_l β_l,j / ‖β_l‖₁ over n_ave random
- * halves (signed, as the paper; |β_l,j| with `magnitude`: the signed sum
- * removes strongly negative coefficients first, which depends on each
- * candidate's arbitrary sign -- on the synthetic check of README
+ * toward N_pred. Importance I_j = Σ_l |β_l,j| / ‖β_l‖₁ over n_ave random
+ * halves (by default, `magnitude` = 1). The paper writes the signed sum
+ * Σ_l β_l,j / ‖β_l‖₁ (`magnitude` = 0): it removes strongly negative
+ * coefficients first, so a function's fate depends on its arbitrary sign
+ * (f and −f are the same mechanism) -- on the synthetic check of README
  * "wingbeat discover" it loses the advance-ratio and rotational-Wagner
- * functions that `magnitude` keeps); the N_elim
+ * functions that the magnitude keeps; the N_elim
  * candidates with the lowest I_j are removed, N_elim = max(1, ⌊0.02 N⌋) for
  * N > 1000 and max(1, ⌊0.01 N⌋) otherwise (floor: the paper does not say;
  * floor never overshoots), never below `keep`. wb_discover_elim_count gives
@@ -277,7 +278,7 @@ typedef struct wb_discover_options {
   int groups;          /* row groups (8, even, ≥ 2) */
   int n_lambda;        /* λ grid size (10) */
   double lambda_min, lambda_max; /* 1e-15, 1e1 */
-  int magnitude;       /* 1: I_j from |β|; 0: signed (paper) */
+  int magnitude;       /* 1 (default): I_j from |β|; 0: signed (the paper's formula) */
   int eig_all_limit;   /* select λ in every half at or below this many
                           columns (800); above, in the first half of each
                           step only (see top) */
