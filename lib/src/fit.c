@@ -396,6 +396,7 @@ const char *wb_fit_info_name(int info) {
 
 void fit_factors(wb_fit *w) {
   const int N = w->N, nb = w->nb;
+  w->fresh = 0;
   for (int g = 0; g < w->ngr; g++) {
     const double g1 = w->xw[nb + 2 * g], g2 = w->xw[nb + 2 * g + 1];
     const double *L = w->lnre + (size_t)g * N;
@@ -432,6 +433,7 @@ void fit_forces(wb_fit *w) {
   const int N = w->N;
   const wb_fit_problem *p = w->p;
   const size_t C = (size_t)p->cap;
+  w->fresh = 0;
   for (int i = 0; i < N; i++) w->F[i] = 0.0;
   for (size_t k = 0; k < (size_t)N * w->ngr; k++) w->G[k] = 0.0;
   for (int j = 0; j < w->nb; j++) {
@@ -493,6 +495,7 @@ void fit_jacobian_columns(wb_fit *w, const int *cols, int ncols, double *J) {
 static int is_gamma1(const wb_fit *w, int idx) { return idx >= w->nb && (idx - w->nb) % 2 == 0; }
 
 void fit_engine_unpack(wb_fit *w, const double *xf, int first, int count) {
+  w->fresh = 0;
   memcpy(w->xw, w->x, sizeof(double) * (size_t)w->nx);
   for (int k = 0; k < count; k++) w->xw[w->free_idx[first + k]] = xf[k];
   for (int k = 0; k < count; k++) {
@@ -535,6 +538,8 @@ static int lm_f(const double *x, double *r, void *user, wb_context *ctx) {
   unpack(w, x, 0, w->nfree);
   fit_factors(w);
   fit_forces(w);
+  memcpy(w->xf_last, x, sizeof(double) * (size_t)w->nfree);
+  w->fresh = 1;
   return fit_residual_from_forces(w, r);
 }
 
@@ -542,9 +547,13 @@ static int lm_df(const double *x, const double *r, double *J, void *user, wb_con
   (void)r;
   (void)ctx;
   wb_fit *w = user;
-  unpack(w, x, 0, w->nfree);
-  fit_factors(w);
-  fit_forces(w);
+  /* at an accepted point the last residual call was at x: its factors
+   * and forces are still in w (one exp pass and one force sum fewer) */
+  if (!w->fresh || memcmp(x, w->xf_last, sizeof(double) * (size_t)w->nfree) != 0) {
+    unpack(w, x, 0, w->nfree);
+    fit_factors(w);
+    fit_forces(w);
+  }
   for (int c = 0; c < w->nfree; c++) fit_jacobian_columns(w, &c, 1, J + (size_t)c * w->m);
   fit_engine_jacobian(w, J, (size_t)w->m, 0, w->nfree);
   return 0;
@@ -627,6 +636,7 @@ void wb_fit_free(wb_fit *w) {
   free(w->Jbuf);
   free(w->rbuf);
   free(w->typ);
+  free(w->xf_last);
   free(w);
 }
 
@@ -745,7 +755,8 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
   w->Jbuf = malloc(sizeof(double) * (size_t)w->m * (size_t)w->nfree);
   w->rbuf = malloc(sizeof(double) * (size_t)w->m);
   w->typ = malloc(sizeof(double) * (size_t)w->nfree);
-  if (!w->Jbuf || !w->rbuf || !w->typ) goto nomem;
+  w->xf_last = malloc(sizeof(double) * (size_t)w->nfree);
+  if (!w->Jbuf || !w->rbuf || !w->typ || !w->xf_last) goto nomem;
   if (params->method == WB_FIT_LM) {
     w->lm = fit_lm_alloc(w->m, w->nfree, params->solver, lm_f,
                          params->fd_jacobian ? NULL : lm_df, lm_bounds, w, params->mu0,

@@ -39,6 +39,10 @@ void fit_lm_set_floor(fit_lm *lm, double floor);
 wb_status fit_lm_init(fit_lm *lm, const double *x0, wb_context *ctx);
 wb_status fit_lm_iterate(fit_lm *lm, wb_context *ctx);
 int fit_lm_test(const fit_lm *lm, double xtol, double gtol, double ftol);
+/* ‖v‖₂ by a plain sum of squares (OpenBLAS's dnrm2 rescales per element
+ * and cost 3 ns an element, a tenth of a VarPro iteration), through dnrm2
+ * only when the sum over- or underflows. */
+double fit_norm2(int n, const double *v);
 /* Central-difference Jacobian of f at x (r = f(x) given), J m × p. */
 int fit_lm_fd_jacobian(fit_lm *lm, const double *x, double *J, wb_context *ctx);
 
@@ -97,10 +101,18 @@ struct wb_fit {
   double *typ;            /* nfree: typical magnitudes for differences */
   fit_lm *lm;
   int info;
+  /* the factors f, d1, d2 and forces F, G are those of xw, computed by
+   * the last residual call at the engine point xf_last (nfree; for VarPro
+   * the point cache_g): the Jacobian call at that point reuses them.
+   * Cleared by fit_factors, fit_forces and fit_engine_unpack. */
+  int fresh;
+  double *xf_last;
   /* variable projection (fit_varpro.c) */
   int mA;                 /* N + nbf */
-  double *A, *tauA, *bA, *workA, *trw, *cache_g, *cache_x;
-  lapack_int lworkA;
+  double *A, *cs, *bA, *trw, *cache_g, *cache_x;
+  double *H, *X;          /* nbf × nbf Gram (Cholesky factor), nbf × ngf */
+  struct tall_qr *qrA;    /* Householder QR of A when the Gram is ill-conditioned */
+  int gram;               /* the last solve went through the Gram (1) or the QR (0) */
   lapack_int *iw;
   int cache_valid;
   int singular;           /* the last β solve was (near) singular */

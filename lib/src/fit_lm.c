@@ -3,7 +3,7 @@
  * multifit_nlinear "lm" method). Solves min ‖r(x)‖² over x ∈ R^p, with the
  * damped step min ‖J δ + r‖² + μ‖D δ‖², D Moré's column scaling.
  *
- * QR solver: J = QR once per accepted point (dgeqrf; Qᵀr by dormqr), then
+ * QR solver: J = QR once per accepted point (tall_qr.h: TSQR; Qᵀr), then
  * each trial μ solves the 2p × p least-squares problem [R; √μ D] δ ≈
  * [−Qᵀr; 0] (dgels) -- Moré's formulation, which never squares the
  * condition number. Cholesky solver: JᵀJ by dsyrk once per point, then
@@ -26,6 +26,7 @@
 #include <string.h>
 
 #include "fit_impl.h"
+#include "tall_qr.h"
 
 /* μ beyond this (relative to D²) means the step is below rounding. */
 #define MU_MAX 1e30
@@ -41,17 +42,29 @@ struct fit_lm {
   void *user;
   double mu0;
   int max_trials;
-  double *x, *r, *J, *D, *g, *dx, *xt, *rt, *qtr, *tau, *S, *rhs, *A, *M, *v, *typ,
+  double *x, *r, *J, *D, *g, *dx, *xt, *rt, *qtr, *S, *rhs, *A, *M, *v, *typ,
       *colnorm, *work, *lo, *hi, *blo, *bhi, *hist, *smax;
   unsigned char *act;
   int *fidx;
   lapack_int lwork;
+  tall_qr *qr; /* QR solver only */
   double cost, mu, nu, gcos, act_rel, pred_rel, floor;
   int niter, nfev, njev, stalled, have_step;
 };
 
+double fit_norm2(int n, const double *v) {
+  double a[4] = {0.0, 0.0, 0.0, 0.0}; /* four sums: independent adds */
+  int i = 0;
+  for (; i + 4 <= n; i += 4)
+    for (int k = 0; k < 4; k++) a[k] += v[i + k] * v[i + k];
+  for (; i < n; i++) a[0] += v[i] * v[i];
+  const double s = (a[0] + a[1]) + (a[2] + a[3]);
+  if (s > 1e-280 && s < 1e280) return sqrt(s);
+  return s == 0.0 ? 0.0 : cblas_dnrm2(n, v, 1);
+}
+
 static double sumsq(int n, const double *v) {
-  double s = cblas_dnrm2(n, v, 1);
+  double s = fit_norm2(n, v);
   return s * s;
 }
 
@@ -86,7 +99,6 @@ fit_lm *fit_lm_alloc(int m, int p, wb_fit_solver solver, fit_lm_f f, fit_lm_df d
   lm->xt = malloc(sizeof(double) * P);
   lm->rt = malloc(sizeof(double) * M);
   lm->qtr = malloc(sizeof(double) * M);
-  lm->tau = malloc(sizeof(double) * P);
   lm->S = malloc(sizeof(double) * 2 * P * P);
   lm->rhs = malloc(sizeof(double) * 2 * P);
   lm->A = malloc(sizeof(double) * P * P);
@@ -104,7 +116,7 @@ fit_lm *fit_lm_alloc(int m, int p, wb_fit_solver solver, fit_lm_f f, fit_lm_df d
   lm->smax = malloc(sizeof(double) * P);
   if (!lm->lo || !lm->hi || !lm->blo || !lm->bhi || !lm->hist || !lm->act || !lm->fidx || !lm->smax ||
       !lm->x || !lm->r || !lm->J || !lm->D || !lm->g || !lm->dx || !lm->xt || !lm->rt ||
-      !lm->qtr || !lm->tau || !lm->S || !lm->rhs || !lm->A || !lm->M || !lm->v || !lm->typ ||
+      !lm->qtr || !lm->S || !lm->rhs || !lm->A || !lm->M || !lm->v || !lm->typ ||
       !lm->colnorm) {
     fit_lm_free(lm);
     wb_fail(ctx, WB_ERR_NOMEM, "LM: out of memory for %d x %d", m, p);
@@ -112,20 +124,18 @@ fit_lm *fit_lm_alloc(int m, int p, wb_fit_solver solver, fit_lm_f f, fit_lm_df d
   }
   for (int k = 0; k < p; k++) lm->typ[k] = 1.0;
   for (int k = 0; k < p; k++) lm->smax[k] = HUGE_VAL;
-  /* one-time workspace queries: dgeqrf (m × p), dormqr (Qᵀ on m × 1),
+  /* one-time workspace queries: the QR of J (m × p, Qᵀ on one column) and
    * dgels (2p × p, one right-hand side) */
-  double q1 = 0.0, q2 = 0.0, q3 = 0.0;
-  lapack_int i1 = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, m, p, lm->J, m, lm->tau, &q1, -1);
-  lapack_int i2 = LAPACKE_dormqr_work(LAPACK_COL_MAJOR, 'L', 'T', m, 1, p, lm->J, m,
-                                      lm->tau, lm->qtr, m, &q2, -1);
+  double q3 = 0.0;
+  if (solver == WB_FIT_SOLVER_QR) lm->qr = tall_qr_alloc(m, p, 1);
   lapack_int i3 = LAPACKE_dgels_work(LAPACK_COL_MAJOR, 'N', 2 * p, p, 1, lm->S, 2 * p,
                                      lm->rhs, 2 * p, &q3, -1);
-  if (i1 != 0 || i2 != 0 || i3 != 0) {
+  if ((solver == WB_FIT_SOLVER_QR && !lm->qr) || i3 != 0) {
     fit_lm_free(lm);
     wb_fail(ctx, WB_ERR_NUMERIC, "LM: LAPACK workspace query failed");
     return NULL;
   }
-  double need = fmax(fmax(q1, q2), fmax(q3, 1.0));
+  double need = fmax(q3, 1.0);
   lm->lwork = (lapack_int)need;
   lm->work = malloc(sizeof(double) * (size_t)lm->lwork);
   if (!lm->work) {
@@ -147,7 +157,6 @@ void fit_lm_free(fit_lm *lm) {
   free(lm->xt);
   free(lm->rt);
   free(lm->qtr);
-  free(lm->tau);
   free(lm->S);
   free(lm->rhs);
   free(lm->A);
@@ -164,6 +173,7 @@ void fit_lm_free(fit_lm *lm) {
   free(lm->fidx);
   free(lm->smax);
   free(lm->work);
+  tall_qr_free(lm->qr);
   free(lm);
 }
 
@@ -226,7 +236,7 @@ static wb_status prepare(fit_lm *lm, wb_context *ctx) {
   const double rnorm = sqrt(lm->cost);
   lm->gcos = 0.0;
   for (int k = 0; k < p; k++) {
-    double c = cblas_dnrm2(m, lm->J + (size_t)k * m, 1);
+    double c = fit_norm2(m, lm->J + (size_t)k * m);
     lm->colnorm[k] = c;
     if (c > lm->D[k]) lm->D[k] = c; /* Moré: D_k = max over iterations of ‖J_:k‖ */
     /* active set: at a bound (to rounding; the clamp sets x to it exactly)
@@ -241,13 +251,11 @@ static wb_status prepare(fit_lm *lm, wb_context *ctx) {
     cblas_dsyrk(CblasColMajor, CblasUpper, CblasTrans, p, m, 1.0, lm->J, m, 0.0, lm->A, p);
     return WB_OK;
   }
-  lapack_int info = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, m, p, lm->J, m, lm->tau, lm->work,
-                                        lm->lwork);
-  if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "LM: dgeqrf failed (info %d)", (int)info);
+  lapack_int info = tall_qr_factor(lm->qr, lm->J);
+  if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "LM: dgeqr failed (info %d)", (int)info);
   memcpy(lm->qtr, lm->r, sizeof(double) * (size_t)m);
-  info = LAPACKE_dormqr_work(LAPACK_COL_MAJOR, 'L', 'T', m, 1, p, lm->J, m, lm->tau, lm->qtr,
-                             m, lm->work, lm->lwork);
-  if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "LM: dormqr failed (info %d)", (int)info);
+  info = tall_qr_apply(lm->qr, 'T', lm->J, 1, lm->qtr, m);
+  if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "LM: dgemqr failed (info %d)", (int)info);
   return WB_OK;
 }
 

@@ -2,9 +2,15 @@
  * Kaufman 1975). F is linear in β for fixed γ (paper App. B/D), so
  *     β*(γ) = argmin_β ‖√(w/N)(A(γ)β − y_fix)‖² + λ‖β‖²,
  * A_ij = φ_ij f_g(j)(Re_i; γ), y_fix the target minus the held β's part,
- * is one QR of the stacked [√(w/N) A; √λ I] (columns scaled to unit norm
- * first, so that features of different magnitude do not spoil the
- * condition estimate). The outer LM runs on the free γ with the residual
+ * is a least-squares solve on the stacked [√(w/N) A; √λ I] (columns
+ * scaled to unit norm first, so that features of different magnitude do
+ * not spoil the condition estimate). It goes through the Gram matrix
+ * (dsyrk, Cholesky) when that is well conditioned, and through Householder
+ * QR otherwise (tall_qr.h): the normal equations square the condition
+ * number, and at reciprocal condition ≥ GRAM_RCOND_MIN of the Gram the
+ * relative error of β* stays below about 1e-8 while the Gram costs a
+ * third of the QR and its projections a third of Q's (dgemm against
+ * dgemqr; measured on bench_fit). The outer LM runs on the free γ with the residual
  * r(β*(γ), γ) -- the same vector as the plain formulation's, so the cost is
  * the same -- and Kaufman's Jacobian (I − Q₁Q₁ᵀ) ∂r/∂γ on the first N + nβ
  * rows (the γ penalty rows untouched). Its gradient Jᵀr equals the exact
@@ -16,51 +22,99 @@
 #include <string.h>
 
 #include "fit_impl.h"
+#include "tall_qr.h"
+
+/* Smallest reciprocal condition (1-norm estimate) of the scaled Gram AᵀA
+ * for the normal equations; below it the solve is by QR. */
+#define GRAM_RCOND_MIN 1e-8
 
 wb_status fit_varpro_alloc(wb_fit *w, wb_context *ctx) {
   const int nbf = w->nbf, ngf = w->ngf;
   w->mA = w->N + nbf;
   const size_t mA = (size_t)w->mA, nb1 = (size_t)(nbf > 0 ? nbf : 1);
+  const size_t ng1 = (size_t)(ngf > 0 ? ngf : 1);
   w->A = malloc(sizeof(double) * mA * nb1);
-  w->tauA = malloc(sizeof(double) * nb1 * 2); /* τ, then the column scales */
+  w->cs = malloc(sizeof(double) * nb1);
   w->bA = malloc(sizeof(double) * mA);
   w->trw = malloc(sizeof(double) * 3 * nb1);
   w->iw = malloc(sizeof(lapack_int) * nb1);
-  w->cache_g = malloc(sizeof(double) * (size_t)(ngf > 0 ? ngf : 1));
+  w->H = malloc(sizeof(double) * nb1 * nb1);
+  w->X = malloc(sizeof(double) * nb1 * ng1);
+  w->cache_g = malloc(sizeof(double) * ng1);
   w->cache_x = malloc(sizeof(double) * (size_t)w->nx);
-  if (!w->A || !w->tauA || !w->bA || !w->trw || !w->iw || !w->cache_g || !w->cache_x)
+  if (!w->A || !w->cs || !w->bA || !w->trw || !w->iw || !w->H || !w->X || !w->cache_g ||
+      !w->cache_x)
     return wb_fail(ctx, WB_ERR_NOMEM, "varpro: out of memory for %d x %d", w->mA, nbf);
-  double q1 = 1.0, q2 = 1.0, q3 = 1.0;
   if (nbf > 0) {
-    lapack_int i1 = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, w->mA, nbf, w->A, w->mA, w->tauA,
-                                        &q1, -1);
-    lapack_int i2 = LAPACKE_dormqr_work(LAPACK_COL_MAJOR, 'L', 'T', w->mA, 1, nbf, w->A,
-                                        w->mA, w->tauA, w->bA, w->mA, &q2, -1);
-    lapack_int i3 = 0;
-    if (ngf > 0)
-      i3 = LAPACKE_dormqr_work(LAPACK_COL_MAJOR, 'L', 'T', w->mA, ngf, nbf, w->A, w->mA,
-                               w->tauA, w->Jbuf, w->m, &q3, -1);
-    if (i1 != 0 || i2 != 0 || i3 != 0)
-      return wb_fail(ctx, WB_ERR_NUMERIC, "varpro: LAPACK workspace query failed");
+    w->qrA = tall_qr_alloc(w->mA, nbf, (int)ng1);
+    if (!w->qrA) return wb_fail(ctx, WB_ERR_NUMERIC, "varpro: LAPACK workspace query failed");
   }
-  w->lworkA = (lapack_int)fmax(fmax(q1, q2), fmax(q3, 1.0));
-  w->workA = malloc(sizeof(double) * (size_t)w->lworkA);
-  if (!w->workA) return wb_fail(ctx, WB_ERR_NOMEM, "varpro: out of memory for the workspace");
   w->cache_valid = 0;
   return WB_OK;
 }
 
 void fit_varpro_free(wb_fit *w) {
   free(w->A);
-  free(w->tauA);
+  free(w->cs);
   free(w->bA);
   free(w->trw);
   free(w->iw);
+  free(w->H);
+  free(w->X);
   free(w->cache_g);
   free(w->cache_x);
-  free(w->workA);
-  w->A = w->tauA = w->bA = w->trw = w->cache_g = w->cache_x = w->workA = NULL;
+  tall_qr_free(w->qrA);
+  w->A = w->cs = w->bA = w->trw = w->H = w->X = w->cache_g = w->cache_x = NULL;
+  w->qrA = NULL;
   w->iw = NULL;
+}
+
+/* The normal equations (AᵀA) z = Aᵀ bA for the scaled A: 1 when the Gram
+ * is too ill-conditioned (or not positive definite), else 0 with z in
+ * bA[0..nbf) and the Cholesky factor in w->H. */
+static int solve_gram(wb_fit *w) {
+  const int nbf = w->nbf, mA = w->mA;
+  cblas_dsyrk(CblasColMajor, CblasUpper, CblasTrans, nbf, mA, 1.0, w->A, mA, 0.0, w->H, nbf);
+  double anorm = 0.0; /* 1-norm of the symmetric H from its upper triangle */
+  for (int c = 0; c < nbf; c++) {
+    double sum = 0.0;
+    for (int r = 0; r < nbf; r++)
+      sum += fabs(r <= c ? w->H[(size_t)c * nbf + r] : w->H[(size_t)r * nbf + c]);
+    anorm = fmax(anorm, sum);
+  }
+  double rcond = 0.0;
+  lapack_int info = LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'U', nbf, w->H, nbf);
+  if (info == 0)
+    info = LAPACKE_dpocon_work(LAPACK_COL_MAJOR, 'U', nbf, w->H, nbf, anorm, &rcond, w->trw,
+                               w->iw);
+  if (info != 0 || !(rcond >= GRAM_RCOND_MIN)) return 1;
+  double *z = w->trw; /* Aᵀ bA, then the solution */
+  cblas_dgemv(CblasColMajor, CblasTrans, mA, nbf, 1.0, w->A, mA, w->bA, 1, 0.0, z, 1);
+  if (LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'U', nbf, 1, w->H, nbf, z, nbf) != 0) return 1;
+  memcpy(w->bA, z, sizeof(double) * (size_t)nbf);
+  return 0;
+}
+
+/* The same by QR; 0, FIT_SINGULAR (w->sing_rcond set) or a negative status. */
+static int solve_qr(wb_fit *w, wb_context *ctx) {
+  const int nbf = w->nbf, mA = w->mA;
+  lapack_int info = tall_qr_factor(w->qrA, w->A);
+  double rcond = 0.0;
+  if (info == 0)
+    info = LAPACKE_dtrcon_work(LAPACK_COL_MAJOR, '1', 'U', 'N', nbf, w->A, mA, &rcond, w->trw,
+                               w->iw);
+  if (info != 0 || !(rcond > 1e-14)) {
+    /* near singular at this γ: not an error by itself -- at a trial
+     * point the engine rejects it and raises the damping */
+    w->singular = 1;
+    w->sing_rcond = rcond;
+    return FIT_SINGULAR;
+  }
+  info = tall_qr_apply(w->qrA, 'T', w->A, 1, w->bA, mA);
+  if (info == 0)
+    info = LAPACKE_dtrtrs_work(LAPACK_COL_MAJOR, 'U', 'N', 'N', nbf, 1, w->A, mA, w->bA, mA);
+  if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "varpro: QR solve failed (info %d)", (int)info);
+  return 0;
 }
 
 int fit_varpro_solve_beta(wb_fit *w, const double *xe, wb_context *ctx) {
@@ -68,15 +122,22 @@ int fit_varpro_solve_beta(wb_fit *w, const double *xe, wb_context *ctx) {
   const wb_fit_problem *p = w->p;
   const size_t C = (size_t)p->cap;
   w->singular = 0;
+  w->cache_valid = 0;
   fit_factors(w);
   for (size_t k = 0; k < (size_t)N * w->ngr; k++)
     if (!isfinite(w->f[k])) return 1;
   if (nbf > 0) {
-    double *cs = w->tauA + nbf;
-    /* the held coefficients' part of F: forces with the free β at 0 */
+    double *cs = w->cs;
+    /* the held coefficients' part of F: forces with the free β at 0 (none
+     * without held β: excluded β have no term or no data) */
+    int held = 0;
     for (int k = 0; k < nbf; k++) w->xw[w->free_idx[k]] = 0.0;
-    fit_forces(w);
-    for (int i = 0; i < N; i++) w->bA[i] = w->s[i] * (p->y[i] - w->F[i]);
+    for (int j = 0; j < w->nb; j++) held |= w->state[j] == FIT_FIXED && w->xw[j] != 0.0;
+    if (held) {
+      fit_forces(w);
+      for (int i = 0; i < N; i++) w->bA[i] = w->s[i] * (p->y[i] - w->F[i]);
+    } else
+      for (int i = 0; i < N; i++) w->bA[i] = w->s[i] * p->y[i];
     for (int i = N; i < mA; i++) w->bA[i] = 0.0;
     for (int k = 0; k < nbf; k++) {
       const int j = w->free_idx[k], g = p->beta_group[j];
@@ -90,30 +151,17 @@ int fit_varpro_solve_beta(wb_fit *w, const double *xe, wb_context *ctx) {
       }
       for (int i = N; i < mA; i++) col[i] = 0.0;
       col[N + k] = w->sl;
-      double nrm = cblas_dnrm2(mA, col, 1);
+      double nrm = fit_norm2(mA, col);
       if (!isfinite(nrm)) return 1;
       cs[k] = nrm > 0.0 ? nrm : 1.0;
       cblas_dscal(mA, 1.0 / cs[k], col, 1);
     }
-    lapack_int info = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, mA, nbf, w->A, mA, w->tauA,
-                                          w->workA, w->lworkA);
-    double rcond = 0.0;
-    if (info == 0)
-      info = LAPACKE_dtrcon_work(LAPACK_COL_MAJOR, '1', 'U', 'N', nbf, w->A, mA, &rcond,
-                                 w->trw, w->iw);
-    if (info != 0 || !(rcond > 1e-14)) {
-      /* near singular at this γ: not an error by itself -- at a trial
-       * point the engine rejects it and raises the damping */
-      w->cache_valid = 0;
-      w->singular = 1;
-      w->sing_rcond = rcond;
-      return FIT_SINGULAR;
+    w->gram = solve_gram(w) == 0;
+    if (!w->gram) {
+      /* bA was only read by the Gram attempt */
+      int rc = solve_qr(w, ctx);
+      if (rc != 0) return rc;
     }
-    info = LAPACKE_dormqr_work(LAPACK_COL_MAJOR, 'L', 'T', mA, 1, nbf, w->A, mA, w->tauA,
-                               w->bA, mA, w->workA, w->lworkA);
-    if (info == 0)
-      info = LAPACKE_dtrtrs_work(LAPACK_COL_MAJOR, 'U', 'N', 'N', nbf, 1, w->A, mA, w->bA, mA);
-    if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "varpro: QR solve failed (info %d)", (int)info);
     for (int k = 0; k < nbf; k++) w->xw[w->free_idx[k]] = w->bA[k] / cs[k];
   }
   fit_forces(w);
@@ -123,6 +171,7 @@ int fit_varpro_solve_beta(wb_fit *w, const double *xe, wb_context *ctx) {
   else fit_engine_pack(w, w->xw, nbf, w->ngf, w->cache_g);
   memcpy(w->cache_x, w->xw, sizeof(double) * (size_t)w->nx);
   w->cache_valid = 1;
+  w->fresh = 1;
   return 0;
 }
 
@@ -159,10 +208,11 @@ int fit_varpro_df(const double *x, const double *r, double *J, void *user, wb_co
   if (!fit_varpro_cached(w, x)) {
     int rc = fit_varpro_f(x, w->rbuf, user, ctx);
     if (rc != 0) return rc;
-  } else { /* restore (β*, γ) and the forces of the cached solve */
+  } else if (!w->fresh) { /* restore (β*, γ) and the forces of the cached solve */
     memcpy(w->xw, w->cache_x, sizeof(double) * (size_t)w->nx);
     fit_factors(w);
     fit_forces(w);
+    w->fresh = 1;
   }
   /* xw holds (β*, γ) and F, G at it */
   for (int c = 0; c < ngf; c++) {
@@ -171,13 +221,21 @@ int fit_varpro_df(const double *x, const double *r, double *J, void *user, wb_co
   }
   fit_engine_jacobian(w, J, (size_t)m, nbf, ngf);
   if (nbf == 0) return 0;
-  lapack_int info = LAPACKE_dormqr_work(LAPACK_COL_MAJOR, 'L', 'T', mA, ngf, nbf, w->A, mA,
-                                        w->tauA, J, m, w->workA, w->lworkA);
-  if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "varpro: dormqr failed (info %d)", (int)info);
+  /* Kaufman: J ← (I − Q₁Q₁ᵀ) J on the first mA rows */
+  if (w->gram) { /* Q₁Q₁ᵀ = A (AᵀA)⁻¹ Aᵀ */
+    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, nbf, ngf, mA, 1.0, w->A, mA, J, m,
+                0.0, w->X, nbf);
+    lapack_int info = LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'U', nbf, ngf, w->H, nbf, w->X, nbf);
+    if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "varpro: dpotrs failed (info %d)", (int)info);
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, mA, ngf, nbf, -1.0, w->A, mA, w->X,
+                nbf, 1.0, J, m);
+    return 0;
+  }
+  lapack_int info = tall_qr_apply(w->qrA, 'T', w->A, ngf, J, m);
+  if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "varpro: dgemqr failed (info %d)", (int)info);
   for (int c = 0; c < ngf; c++)
     for (int k = 0; k < nbf; k++) J[(size_t)c * m + k] = 0.0;
-  info = LAPACKE_dormqr_work(LAPACK_COL_MAJOR, 'L', 'N', mA, ngf, nbf, w->A, mA, w->tauA, J, m,
-                             w->workA, w->lworkA);
-  if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "varpro: dormqr failed (info %d)", (int)info);
+  info = tall_qr_apply(w->qrA, 'N', w->A, ngf, J, m);
+  if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "varpro: dgemqr failed (info %d)", (int)info);
   return 0;
 }
