@@ -330,6 +330,11 @@ static void test_jacobian_vs_differences(void **state) {
       assert_int_equal(wb_fit_residual_jacobian(w, x, ra, Ja, 0, NULL), WB_OK);
       assert_int_equal(wb_fit_residual_jacobian(w, x, rn, Jn, 1, NULL), WB_OK);
       for (int i = 0; i < m; i++) assert_true(ra[i] == rn[i]);
+      /* the residual alone (J NULL) is the same vector */
+      for (int i = 0; i < m; i++) rn[i] = NAN;
+      assert_int_equal(wb_fit_residual_jacobian(w, x, rn, NULL, 0, NULL), WB_OK);
+      for (int i = 0; i < m; i++) assert_true(ra[i] == rn[i]);
+      assert_int_equal(wb_fit_residual_jacobian(w, x, rn, Jn, 1, NULL), WB_OK);
       for (int c = 0; c < p; c++) {
         double d = 0.0, s = 0.0;
         for (int i = 0; i < m; i++) {

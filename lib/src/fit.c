@@ -1033,13 +1033,14 @@ int wb_fit_residual_count(const wb_fit *w) { return w ? w->m : 0; }
 
 wb_status wb_fit_residual_jacobian(wb_fit *w, const double *x, double *r, double *J,
                                    int finite_differences, wb_context *ctx) {
-  if (!w || !x || !r || !J) return wb_fail(ctx, WB_ERR_NULL, "wb_fit_residual_jacobian: NULL");
+  if (!w || !x || !r) return wb_fail(ctx, WB_ERR_NULL, "wb_fit_residual_jacobian: NULL");
   const int m = w->m, nf = w->nfree;
   memcpy(w->xw, x, sizeof(double) * (size_t)w->nx);
   fit_factors(w);
   fit_forces(w);
   if (fit_residual_from_forces(w, r) != 0)
     return wb_fail(ctx, WB_ERR_NONFINITE, "fit: residual not finite");
+  if (!J) return WB_OK;
   if (!finite_differences) {
     for (int c = 0; c < nf; c++) fit_jacobian_columns(w, &c, 1, J + (size_t)c * m);
     return WB_OK;

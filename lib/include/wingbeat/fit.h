@@ -333,7 +333,9 @@ wb_status wb_fit_uncertainty(wb_fit *w, double *sigma, double *cov,
 /* Residual vector r (m values, m = N + free count) and Jacobian
  * (column-major m × free count, J[k * m + i] = ∂r_i/∂x_free_k, the free
  * coefficients in increasing index order) of the plain LM formulation at
- * x (nb + ng), analytic or by central differences. For derivative checks. */
+ * x (nb + ng), analytic or by central differences; J NULL: the residual
+ * only. For derivative checks and for driving another least-squares
+ * solver on the same cost (benchmarks/bench_fit.c: GSL). */
 int wb_fit_residual_count(const wb_fit *w);
 wb_status wb_fit_residual_jacobian(wb_fit *w, const double *x, double *r, double *J,
                                    int finite_differences,
