@@ -15,3 +15,16 @@ target_link_libraries(bench_optimize PRIVATE wingbeat_optimize)
 add_executable(fit_record fit_record.c)
 target_link_libraries(fit_record PRIVATE wingbeat wb_build_flags)
 target_include_directories(fit_record PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# bench_fit's peer: GSL's gsl_multifit_nlinear, optional (libgsl-dev; never a
+# dependency of the library or the tests). OpenBLAS comes before gslcblas in
+# the link (and in the loader's search order, through libwingbeat), so GSL's
+# CBLAS calls run on the same BLAS as ours (checked with LD_DEBUG=bindings).
+pkg_check_modules(GSL QUIET gsl)
+find_library(WB_GSL_LIBRARY gsl HINTS ${GSL_LIBRARY_DIRS})
+if(GSL_FOUND AND WB_GSL_LIBRARY)
+  target_compile_definitions(bench_fit PRIVATE WB_HAVE_GSL=1)
+  target_include_directories(bench_fit PRIVATE ${GSL_INCLUDE_DIRS})
+  target_link_libraries(bench_fit PRIVATE ${WB_GSL_LIBRARY} PkgConfig::OPENBLAS)
+else()
+  message(STATUS "GSL not found (libgsl-dev): bench_fit reports its GSL peer as skipped")
+endif()

@@ -1,11 +1,29 @@
 /* Fit cost: the data-driven model (35 β, 18 γ) on 120,000 samples -- 1,200
  * wingbeats × 100 steps of random App. C kinematics with slow body motion,
  * evaluated by the QSM with planted coefficients, plus 2 % Gaussian noise --
- * fitted from the literature start by variable projection (to convergence)
- * and by plain LM (QR and Cholesky; time per iteration over a capped run,
- * since plain LM crawls in the β-γ valley, wingbeat/fit.h). One process;
- * OpenBLAS may use several threads.
- * Usage: bench_fit [wingbeats] [lm_iterations] */
+ * fitted from the literature start by variable projection and by plain LM
+ * (QR and Cholesky solvers): convergence, iterations, evaluations, wall and
+ * CPU time to convergence (or to the iteration cap) and per iteration,
+ * final cost over VarPro's. The features are computed once
+ * (wb_fit_problem_add_qsm); an iteration is linear algebra on them.
+ *
+ * Peer, in the same run: GSL's gsl_multifit_nlinear (trust-region "lm",
+ * Moré scaling) on the same residual vector and analytic Jacobian
+ * (wb_fit_residual_jacobian: the weighted data rows and the ridge rows
+ * √λ x), GSL's CBLAS calls bound to the same OpenBLAS. With the Cholesky
+ * solver: from the same start as ours (FIGURE@gsl lines, ratio gsl/ours in
+ * the report), and once from our VarPro optimum (agreement: the relative
+ * cost difference where GSL stops). With GSL's QR solver only the time per
+ * iteration over GSL_QR_ITERATIONS. Without GSL at configure time the peer
+ * is reported as "skipped: FIGURE@gsl: REASON".
+ *
+ * Usage: bench_fit [repeats] [--wingbeats N] [--max-iterations K]
+ *                  [--lm-max-iterations K]
+ * (VarPro capped at 5,000 iterations, plain LM and GSL at 1,000; benchmarks/run
+ * passes its repeats; each fit runs min(repeats, 3) times, the median
+ * reported; WB_BENCH_QUICK: 200 wingbeats, caps 300 and 100, one run). A fit
+ * that does not converge is reported with converged 0, not as a failure of
+ * the program. OpenBLAS uses its default thread count (OPENBLAS_NUM_THREADS). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,8 +31,13 @@
 #include "bench_util.h"
 #include "wingbeat/fit.h"
 #include "wingbeat/wingbeat.h"
+#ifdef WB_HAVE_GSL
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_multifit_nlinear.h>
+#endif
 
 #define STEPS 100
+#define GSL_QR_ITERATIONS 3
 #define DEG (3.14159265358979323846 / 180.0)
 
 static double urand(wb_context *r, double lo, double hi) {
@@ -62,9 +85,200 @@ static wb_kinematics *random_kinematics(wb_context *r, double f) {
   return k;
 }
 
+/* One fit's outcome. */
+typedef struct {
+  int ok, iterations, fevals, jevals;
+  double seconds, cpu, cost;
+  double x[128]; /* the final coefficients (nb + ng ≤ 128) */
+} fit_result;
+
+static fit_result run_ours(const wb_fit_problem *p, wb_fit_params par, const double *x0,
+                           int max_iter, wb_context *ctx) {
+  fit_result res = {0};
+  wb_fit *w = wb_fit_alloc(p, &par, ctx);
+  int info = 0;
+  const double t0 = bench_now(), c0 = bench_cpu_now();
+  wb_status st = w ? wb_fit_run(w, x0, max_iter, 0, 0, 1e-12, NULL, NULL, &info, ctx) : WB_ERR_NOMEM;
+  res.seconds = bench_now() - t0;
+  res.cpu = bench_cpu_now() - c0;
+  if (st != WB_OK)
+    fprintf(stderr, "bench_fit: %s: %s\n", wb_fit_method_name(par.method), wb_context_message(ctx));
+  res.ok = st == WB_OK;
+  res.iterations = wb_fit_iterations(w);
+  res.fevals = wb_fit_evaluations(w, &res.jevals);
+  res.cost = wb_fit_cost(w);
+  if (w) memcpy(res.x, wb_fit_x(w), sizeof(double) * (size_t)(wb_model_beta_count(wb_fit_problem_model(p)) + wb_model_gamma_count(wb_fit_problem_model(p))));
+  wb_fit_free(w);
+  wb_context_clear(ctx);
+  return res;
+}
+
+/* Median over repeats of time and the last run's counts (deterministic). */
+static fit_result repeat_fit(fit_result (*fn)(const wb_fit_problem *, wb_fit_params,
+                                               const double *, int, wb_context *),
+                             const wb_fit_problem *p, wb_fit_params par, const double *x0,
+                             int max_iter, int repeats, double *spread, wb_context *ctx) {
+  double t[3] = {0.0}, c[3] = {0.0}, cs = 0.0;
+  fit_result r = {0};
+  for (int k = 0; k < repeats; k++) {
+    r = fn(p, par, x0, max_iter, ctx);
+    t[k] = r.seconds;
+    c[k] = r.cpu;
+  }
+  bench_stats(t, repeats, &r.seconds, spread);
+  bench_stats(c, repeats, &r.cpu, &cs);
+  return r;
+}
+
+static void report(const char *prefix, const char *peer, fit_result r, int repeats,
+                   double spread, double cost_ref) {
+  char name[128];
+  const char *at = peer ? "@" : "", *who = peer ? peer : "";
+  snprintf(name, sizeof name, "%s_converged%s%s", prefix, at, who);
+  bench_report(name, r.ok, "bool", 1, 0.0);
+  snprintf(name, sizeof name, "%s_iterations%s%s", prefix, at, who);
+  bench_report(name, r.iterations, "iterations", 1, 0.0);
+  snprintf(name, sizeof name, "%s_residual_evaluations%s%s", prefix, at, who);
+  bench_report(name, r.fevals, "evaluations", 1, 0.0);
+  snprintf(name, sizeof name, "%s_jacobian_evaluations%s%s", prefix, at, who);
+  bench_report(name, r.jevals, "evaluations", 1, 0.0);
+  snprintf(name, sizeof name, "%s_time_to_convergence_s%s%s", prefix, at, who);
+  bench_report(name, r.seconds, "s", repeats, spread);
+  snprintf(name, sizeof name, "%s_time_per_iteration_ms%s%s", prefix, at, who);
+  bench_report(name, 1e3 * r.seconds / (r.iterations > 0 ? r.iterations : 1), "ms", repeats, spread);
+  snprintf(name, sizeof name, "%s_cpu_to_convergence_s%s%s", prefix, at, who);
+  bench_report(name, r.cpu, "s", repeats, 0.0);
+  snprintf(name, sizeof name, "%s_cost_over_varpro%s%s", prefix, at, who);
+  bench_report(name, r.cost / cost_ref, "1", 1, 0.0);
+}
+
+#ifdef WB_HAVE_GSL
+/* GSL sees the free coefficients (coefficient form); the rest of x is
+ * held at the start point's values. */
+typedef struct {
+  wb_fit *w;
+  int nx, nf, m;
+  int *idx;         /* free coefficient indices */
+  double *x, *r, *J; /* nx point, m residual, m × nf column-major Jacobian */
+  wb_context *ctx;
+} gsl_user;
+
+static void gsl_point(gsl_user *u, const gsl_vector *x) {
+  for (int k = 0; k < u->nf; k++) u->x[u->idx[k]] = gsl_vector_get(x, (size_t)k);
+}
+
+static int gsl_f(const gsl_vector *x, void *params, gsl_vector *f) {
+  gsl_user *u = params;
+  gsl_point(u, x);
+  if (wb_fit_residual_jacobian(u->w, u->x, u->r, NULL, 0, u->ctx) != WB_OK) {
+    wb_context_clear(u->ctx);
+    return GSL_EDOM;
+  }
+  for (int i = 0; i < u->m; i++) gsl_vector_set(f, (size_t)i, u->r[i]);
+  return GSL_SUCCESS;
+}
+
+static int gsl_df(const gsl_vector *x, void *params, gsl_matrix *J) {
+  gsl_user *u = params;
+  gsl_point(u, x);
+  if (wb_fit_residual_jacobian(u->w, u->x, u->r, u->J, 0, u->ctx) != WB_OK) {
+    wb_context_clear(u->ctx);
+    return GSL_EDOM;
+  }
+  /* column-major → GSL's row-major m × nf */
+  for (int i = 0; i < u->m; i++) {
+    double *row = J->data + (size_t)i * J->tda;
+    for (int k = 0; k < u->nf; k++) row[k] = u->J[(size_t)k * u->m + i];
+  }
+  return GSL_SUCCESS;
+}
+
+/* GSL's LM from the start our LM begins at (wb_fit_init projects x0 onto
+ * the γ bounds and moves γ = (0, 0) off the stationary point), tolerances
+ * xtol 1e-10 (gtol and ftol off: GSL's gradient test is absolute for a
+ * cost below 1, and ours is 1e-6). */
+static fit_result run_gsl(const wb_fit_problem *p, wb_fit_params par, const double *x0,
+                          int max_iter, wb_context *ctx) {
+  fit_result res = {0};
+  par.method = WB_FIT_LM;
+  gsl_user u = {0};
+  u.ctx = ctx;
+  u.w = wb_fit_alloc(p, &par, ctx);
+  if (!u.w || wb_fit_init(u.w, x0, ctx) != WB_OK) {
+    fprintf(stderr, "bench_fit: gsl: %s\n", wb_context_message(ctx));
+    wb_fit_free(u.w);
+    wb_context_clear(ctx);
+    return res;
+  }
+  u.nx = wb_model_beta_count(wb_fit_problem_model(p)) + wb_model_gamma_count(wb_fit_problem_model(p));
+  u.nf = wb_fit_free_count(u.w);
+  u.m = wb_fit_residual_count(u.w);
+  u.idx = malloc(sizeof(int) * (size_t)u.nf);
+  u.x = malloc(sizeof(double) * (size_t)u.nx);
+  u.r = malloc(sizeof(double) * (size_t)u.m);
+  u.J = malloc(sizeof(double) * (size_t)u.m * (size_t)u.nf);
+  gsl_vector *xs = gsl_vector_alloc((size_t)u.nf);
+  memcpy(u.x, wb_fit_x(u.w), sizeof(double) * (size_t)u.nx);
+  for (int k = 0, n = 0; k < u.nx; k++)
+    if (wb_fit_status_of(u.w, k) == 1) u.idx[n++] = k;
+  for (int k = 0; k < u.nf; k++) gsl_vector_set(xs, (size_t)k, u.x[u.idx[k]]);
+  gsl_multifit_nlinear_parameters fp = gsl_multifit_nlinear_default_parameters();
+  fp.trs = gsl_multifit_nlinear_trs_lm;
+  fp.scale = gsl_multifit_nlinear_scale_more;
+  fp.solver = par.solver == WB_FIT_SOLVER_CHOLESKY ? gsl_multifit_nlinear_solver_cholesky
+                                                   : gsl_multifit_nlinear_solver_qr;
+  gsl_multifit_nlinear_fdf fdf = {.f = gsl_f, .df = gsl_df, .fvv = NULL,
+                                  .n = (size_t)u.m, .p = (size_t)u.nf, .params = &u};
+  gsl_multifit_nlinear_workspace *ws =
+      gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &fp, (size_t)u.m, (size_t)u.nf);
+  gsl_set_error_handler_off();
+  int info = 0;
+  const double t0 = bench_now(), c0 = bench_cpu_now();
+  int st = gsl_multifit_nlinear_init(xs, &fdf, ws);
+  if (st == GSL_SUCCESS)
+    st = gsl_multifit_nlinear_driver((size_t)max_iter, 1e-10, 0.0, 0.0, NULL, NULL, &info, ws);
+  res.seconds = bench_now() - t0;
+  res.cpu = bench_cpu_now() - c0;
+  if (st != GSL_SUCCESS) fprintf(stderr, "bench_fit: gsl: %s\n", gsl_strerror(st));
+  res.ok = st == GSL_SUCCESS;
+  res.iterations = (int)gsl_multifit_nlinear_niter(ws);
+  res.fevals = (int)fdf.nevalf;
+  res.jevals = (int)fdf.nevaldf;
+  const gsl_vector *fr = gsl_multifit_nlinear_residual(ws);
+  double c = 0.0;
+  for (size_t i = 0; i < fr->size; i++) c += gsl_vector_get(fr, i) * gsl_vector_get(fr, i);
+  res.cost = c;
+  gsl_multifit_nlinear_free(ws);
+  gsl_vector_free(xs);
+  free(u.idx);
+  free(u.x);
+  free(u.r);
+  free(u.J);
+  wb_fit_free(u.w);
+  return res;
+}
+#endif
+
 int main(int argc, char **argv) {
-  const int beats = argc > 1 ? atoi(argv[1]) : 1200;
-  const int lm_iter = argc > 2 ? atoi(argv[2]) : 20;
+  const int quick = getenv("WB_BENCH_QUICK") != NULL;
+  int repeats = 1, beats = quick ? 200 : 1200, max_iter = quick ? 300 : 5000;
+  int lm_iter = quick ? 100 : 1000;
+  for (int a = 1; a < argc; a++) {
+    if (!strcmp(argv[a], "--wingbeats") && a + 1 < argc) beats = atoi(argv[++a]);
+    else if (!strcmp(argv[a], "--max-iterations") && a + 1 < argc) max_iter = atoi(argv[++a]);
+    else if (!strcmp(argv[a], "--lm-max-iterations") && a + 1 < argc) lm_iter = atoi(argv[++a]);
+    else if (argv[a][0] != '-') repeats = atoi(argv[a]);
+    else {
+      fprintf(stderr, "usage: bench_fit [repeats] [--wingbeats N] [--max-iterations K] "
+                      "[--lm-max-iterations K]\n");
+      return 2;
+    }
+  }
+  repeats = quick ? 1 : repeats < 1 ? 1 : repeats > 3 ? 3 : repeats;
+  if (beats < 1 || max_iter < 1 || lm_iter < 1) {
+    fprintf(stderr, "bench_fit: wingbeats and iterations must be positive\n");
+    return 2;
+  }
   wb_context *ctx = wb_context_create(1);
   wb_model *m = NULL;
   if (wb_model_read("embedded:models/data_driven.ini", &m, ctx) != WB_OK ||
@@ -114,42 +328,46 @@ int main(int argc, char **argv) {
   bench_report("fit_samples", wb_fit_problem_sample_count(p), "samples", 1, 0.0);
   bench_report("fit_parameters", nx, "coefficients", 1, 0.0);
 
-  /* variable projection to convergence */
+  /* variable projection; plain LM with both solvers, each beside GSL's LM
+   * on the same residuals from the same start */
   wb_fit_params par;
   wb_fit_params_default(&par);
   par.method = WB_FIT_VARPRO;
-  wb_fit *w = wb_fit_alloc(p, &par, ctx);
-  int info = 0;
-  t0 = bench_now();
-  wb_status st = w ? wb_fit_run(w, x_lit, 500, 0, 0, 1e-12, NULL, NULL, &info, ctx) : WB_ERR_NOMEM;
-  double tv = bench_now() - t0;
-  if (st != WB_OK) fprintf(stderr, "bench_fit: varpro: %s\n", wb_context_message(ctx));
-  const int itv = wb_fit_iterations(w);
-  bench_report("fit_varpro_converged", st == WB_OK, "bool", 1, 0.0);
-  bench_report("fit_varpro_iterations", itv, "iterations", 1, 0.0);
-  bench_report("fit_varpro_time_to_convergence_s", tv, "s", 1, 0.0);
-  bench_report("fit_varpro_time_per_iteration_ms", 1e3 * tv / (itv > 0 ? itv : 1), "ms", 1, 0.0);
-  const double cost_v = wb_fit_cost(w);
-  bench_report("fit_varpro_cost", cost_v, "N^2", 1, 0.0);
-  wb_fit_free(w);
-  wb_context_clear(ctx);
-
-  /* plain LM: capped run, per-iteration time */
+  double spread = 0.0;
+  fit_result v = repeat_fit(run_ours, p, par, x_lit, max_iter, repeats, &spread, ctx);
+  report("fit_varpro", NULL, v, repeats, spread, v.cost);
+  bench_report("fit_varpro_cost", v.cost, "N^2", 1, 0.0);
   for (int solver = 0; solver < 2; solver++) {
     par.method = WB_FIT_LM;
     par.solver = solver ? WB_FIT_SOLVER_CHOLESKY : WB_FIT_SOLVER_QR;
-    w = wb_fit_alloc(p, &par, ctx);
-    t0 = bench_now();
-    st = w ? wb_fit_run(w, x_lit, lm_iter, 0, 0, 1e-12, NULL, NULL, &info, ctx) : WB_ERR_NOMEM;
-    double tl = bench_now() - t0;
-    const int itl = wb_fit_iterations(w);
-    char name[96];
-    snprintf(name, sizeof name, "fit_lm_%s_time_per_iteration_ms", solver ? "cholesky" : "qr");
-    bench_report(name, 1e3 * tl / (itl > 0 ? itl : 1), "ms", itl, 0.0);
-    snprintf(name, sizeof name, "fit_lm_%s_cost_after_%d_iterations_over_varpro", solver ? "cholesky" : "qr", itl);
-    bench_report(name, wb_fit_cost(w) / cost_v, "1", 1, 0.0);
-    wb_fit_free(w);
-    wb_context_clear(ctx);
+    const char *prefix = solver ? "fit_lm_cholesky" : "fit_lm_qr";
+    fit_result l = repeat_fit(run_ours, p, par, x_lit, lm_iter, repeats, &spread, ctx);
+    report(prefix, NULL, l, repeats, spread, v.cost);
+#ifdef WB_HAVE_GSL
+    char name[128];
+    if (!solver) {
+      /* GSL's QR solver (QR with column pivoting in its own Householder
+       * loops, no BLAS) takes seconds per iteration at this size: time per
+       * iteration over GSL_QR_ITERATIONS only */
+      fit_result g = run_gsl(p, par, x_lit, GSL_QR_ITERATIONS, ctx);
+      snprintf(name, sizeof name, "%s_time_per_iteration_ms@gsl", prefix);
+      bench_report(name, 1e3 * g.seconds / (g.iterations > 0 ? g.iterations : 1), "ms", 1, 0.0);
+      continue;
+    }
+    fit_result g = repeat_fit(run_gsl, p, par, x_lit, lm_iter, repeats, &spread, ctx);
+    report(prefix, "gsl", g, repeats, spread, v.cost);
+    snprintf(name, sizeof name, "agreement.%s_gsl_cost_relative_difference", prefix);
+    bench_report(name, (g.cost - l.cost) / l.cost, "1", 1, 0.0);
+    /* the optimum itself: GSL started at our VarPro optimum (signed:
+     * negative when GSL finds a lower cost there) */
+    g = run_gsl(p, par, v.x, lm_iter, ctx);
+    bench_report("agreement.fit_gsl_from_varpro_optimum_cost_relative_difference",
+                 (g.cost - v.cost) / v.cost, "1", 1, 0.0);
+    bench_report("fit_gsl_from_varpro_optimum_iterations", g.iterations, "iterations", 1, 0.0);
+#else
+    printf("skipped: %s@gsl: GSL (libgsl-dev) was not found when the benchmarks were configured\n",
+           prefix);
+#endif
   }
   bench_report("fit_peak_rss_mb", bench_peak_rss_mb(), "MB", 1, 0.0);
   wb_fit_problem_destroy(p);
