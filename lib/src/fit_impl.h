@@ -39,9 +39,9 @@ void fit_lm_set_floor(fit_lm *lm, double floor);
 wb_status fit_lm_init(fit_lm *lm, const double *x0, wb_context *ctx);
 wb_status fit_lm_iterate(fit_lm *lm, wb_context *ctx);
 int fit_lm_test(const fit_lm *lm, double xtol, double gtol, double ftol);
-/* ‖v‖₂ by a plain sum of squares (OpenBLAS's dnrm2 rescales per element
- * and cost 3 ns an element, a tenth of a VarPro iteration), through dnrm2
- * only when the sum over- or underflows. */
+/* ‖v‖₂ by a plain sum of squares (OpenBLAS's dnrm2 rescales per element,
+ * 3 ns an element: 8 % of a VarPro fit when it normed A's columns),
+ * through dnrm2 only when the sum over- or underflows. */
 double fit_norm2(int n, const double *v);
 /* Central-difference Jacobian of f at x (r = f(x) given), J m × p. */
 int fit_lm_fd_jacobian(fit_lm *lm, const double *x, double *J, wb_context *ctx);
@@ -109,7 +109,7 @@ struct wb_fit {
   double *xf_last;
   /* variable projection (fit_varpro.c) */
   int mA;                 /* N + nbf */
-  double *A, *cs, *bA, *trw, *cache_g, *cache_x;
+  double *A, *cs, *bA, *trw, *cache_g, *cache_x; /* cs: A's column norms */
   double *H, *X;          /* nbf × nbf Gram (Cholesky factor), nbf × ngf */
   struct tall_qr *qrA;    /* Householder QR of A when the Gram is ill-conditioned */
   int gram;               /* the last solve went through the Gram (1) or the QR (0) */

@@ -69,12 +69,29 @@ void fit_varpro_free(wb_fit *w) {
   w->iw = NULL;
 }
 
-/* The normal equations (AᵀA) z = Aᵀ bA for the scaled A: 1 when the Gram
- * is too ill-conditioned (or not positive definite), else 0 with z in
- * bA[0..nbf) and the Cholesky factor in w->H. */
+/* The Gram AᵀA of the unscaled A, scaled to unit diagonal in place: the
+ * column norms (w->cs) come from its diagonal, sparing a norm and a
+ * scaling pass over A. 1 when a column is not finite. */
+static int scaled_gram(wb_fit *w) {
+  const int nbf = w->nbf, mA = w->mA;
+  double *H = w->H, *cs = w->cs;
+  cblas_dsyrk(CblasColMajor, CblasUpper, CblasTrans, nbf, mA, 1.0, w->A, mA, 0.0, H, nbf);
+  for (int k = 0; k < nbf; k++) {
+    const double d = H[(size_t)k * nbf + k];
+    if (!isfinite(d)) return 1;
+    cs[k] = d > 0.0 ? sqrt(d) : 1.0;
+  }
+  for (int c = 0; c < nbf; c++)
+    for (int r = 0; r <= c; r++) H[(size_t)c * nbf + r] /= cs[r] * cs[c];
+  return 0;
+}
+
+/* The normal equations of the scaled A (D = diag(cs), A_s = A D⁻¹):
+ * (A_sᵀA_s) z = D⁻¹ Aᵀ bA. 1 when the scaled Gram is too ill-conditioned
+ * (or not positive definite), else 0 with z in bA[0..nbf) and the
+ * Cholesky factor in w->H. */
 static int solve_gram(wb_fit *w) {
   const int nbf = w->nbf, mA = w->mA;
-  cblas_dsyrk(CblasColMajor, CblasUpper, CblasTrans, nbf, mA, 1.0, w->A, mA, 0.0, w->H, nbf);
   double anorm = 0.0; /* 1-norm of the symmetric H from its upper triangle */
   for (int c = 0; c < nbf; c++) {
     double sum = 0.0;
@@ -88,16 +105,19 @@ static int solve_gram(wb_fit *w) {
     info = LAPACKE_dpocon_work(LAPACK_COL_MAJOR, 'U', nbf, w->H, nbf, anorm, &rcond, w->trw,
                                w->iw);
   if (info != 0 || !(rcond >= GRAM_RCOND_MIN)) return 1;
-  double *z = w->trw; /* Aᵀ bA, then the solution */
+  double *z = w->trw; /* D⁻¹ Aᵀ bA, then the solution */
   cblas_dgemv(CblasColMajor, CblasTrans, mA, nbf, 1.0, w->A, mA, w->bA, 1, 0.0, z, 1);
+  for (int k = 0; k < nbf; k++) z[k] /= w->cs[k];
   if (LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'U', nbf, 1, w->H, nbf, z, nbf) != 0) return 1;
   memcpy(w->bA, z, sizeof(double) * (size_t)nbf);
   return 0;
 }
 
-/* The same by QR; 0, FIT_SINGULAR (w->sing_rcond set) or a negative status. */
+/* The same by QR of A_s (A scaled in place); 0, FIT_SINGULAR
+ * (w->sing_rcond set) or a negative status. */
 static int solve_qr(wb_fit *w, wb_context *ctx) {
   const int nbf = w->nbf, mA = w->mA;
+  for (int k = 0; k < nbf; k++) cblas_dscal(mA, 1.0 / w->cs[k], w->A + (size_t)k * mA, 1);
   lapack_int info = tall_qr_factor(w->qrA, w->A);
   double rcond = 0.0;
   if (info == 0)
@@ -127,7 +147,6 @@ int fit_varpro_solve_beta(wb_fit *w, const double *xe, wb_context *ctx) {
   for (size_t k = 0; k < (size_t)N * w->ngr; k++)
     if (!isfinite(w->f[k])) return 1;
   if (nbf > 0) {
-    double *cs = w->cs;
     /* the held coefficients' part of F: forces with the free β at 0 (none
      * without held β: excluded β have no term or no data) */
     int held = 0;
@@ -151,18 +170,15 @@ int fit_varpro_solve_beta(wb_fit *w, const double *xe, wb_context *ctx) {
       }
       for (int i = N; i < mA; i++) col[i] = 0.0;
       col[N + k] = w->sl;
-      double nrm = fit_norm2(mA, col);
-      if (!isfinite(nrm)) return 1;
-      cs[k] = nrm > 0.0 ? nrm : 1.0;
-      cblas_dscal(mA, 1.0 / cs[k], col, 1);
     }
+    if (scaled_gram(w) != 0) return 1;
     w->gram = solve_gram(w) == 0;
     if (!w->gram) {
       /* bA was only read by the Gram attempt */
       int rc = solve_qr(w, ctx);
       if (rc != 0) return rc;
     }
-    for (int k = 0; k < nbf; k++) w->xw[w->free_idx[k]] = w->bA[k] / cs[k];
+    for (int k = 0; k < nbf; k++) w->xw[w->free_idx[k]] = w->bA[k] / w->cs[k];
   }
   fit_forces(w);
   /* the cache key is the engine point the solve was asked for (xe), so
@@ -222,11 +238,15 @@ int fit_varpro_df(const double *x, const double *r, double *J, void *user, wb_co
   fit_engine_jacobian(w, J, (size_t)m, nbf, ngf);
   if (nbf == 0) return 0;
   /* Kaufman: J ← (I − Q₁Q₁ᵀ) J on the first mA rows */
-  if (w->gram) { /* Q₁Q₁ᵀ = A (AᵀA)⁻¹ Aᵀ */
+  if (w->gram) { /* Q₁Q₁ᵀ = A D⁻¹ (A_sᵀA_s)⁻¹ D⁻¹ Aᵀ, A unscaled */
     cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, nbf, ngf, mA, 1.0, w->A, mA, J, m,
                 0.0, w->X, nbf);
+    for (int c = 0; c < ngf; c++)
+      for (int k = 0; k < nbf; k++) w->X[(size_t)c * nbf + k] /= w->cs[k];
     lapack_int info = LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'U', nbf, ngf, w->H, nbf, w->X, nbf);
     if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "varpro: dpotrs failed (info %d)", (int)info);
+    for (int c = 0; c < ngf; c++)
+      for (int k = 0; k < nbf; k++) w->X[(size_t)c * nbf + k] /= w->cs[k];
     cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, mA, ngf, nbf, -1.0, w->A, mA, w->X,
                 nbf, 1.0, J, m);
     return 0;
