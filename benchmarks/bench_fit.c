@@ -365,7 +365,7 @@ int main(int argc, char **argv) {
                  (g.cost - v.cost) / v.cost, "1", 1, 0.0);
     bench_report("fit_gsl_from_varpro_optimum_iterations", g.iterations, "iterations", 1, 0.0);
 #else
-    printf("skipped: %s@gsl: GSL (libgsl-dev) was not found when the benchmarks were configured\n",
+    printf("skipped: %s_*@gsl: GSL (libgsl-dev) was not found when the benchmarks were configured\n",
            prefix);
 #endif
   }
