@@ -3,14 +3,15 @@
  *     β*(γ) = argmin_β ‖√(w/N)(A(γ)β − y_fix)‖² + λ‖β‖²,
  * A_ij = φ_ij f_g(j)(Re_i; γ), y_fix the target minus the held β's part,
  * is a least-squares solve on the stacked [√(w/N) A; √λ I] (columns
- * scaled to unit norm first, so that features of different magnitude do
- * not spoil the condition estimate). It goes through the Gram matrix
- * (dsyrk, Cholesky) when that is well conditioned, and through Householder
- * QR otherwise (tall_qr.h): the normal equations square the condition
- * number, and at reciprocal condition ≥ GRAM_RCOND_MIN of the Gram the
- * relative error of β* stays below about 1e-8 while the Gram costs a
- * third of the QR and its projections a third of Q's (dgemm against
- * dgemqr; measured on bench_fit). The outer LM runs on the free γ with the residual
+ * scaled to unit norm, so that features of different magnitude do not
+ * spoil the condition estimate). It goes through the Gram matrix (dsyrk,
+ * Cholesky) when that is well conditioned, and through Householder QR
+ * otherwise (tall_qr.h): the normal equations square the condition number,
+ * and at reciprocal condition ≥ GRAM_RCOND_MIN of the Gram the relative
+ * error of β* stays below about 1e-8, while at 120,035 × 35 the Gram and
+ * its Cholesky factor took 9-14 ms against 26 ms for dgeqr, and the
+ * projection of 18 columns by dgemm 8-14 ms against 26 ms for dgemqr (one
+ * OpenBLAS thread). The outer LM runs on the free γ with the residual
  * r(β*(γ), γ) -- the same vector as the plain formulation's, so the cost is
  * the same -- and Kaufman's Jacobian (I − Q₁Q₁ᵀ) ∂r/∂γ on the first N + nβ
  * rows (the γ penalty rows untouched). Its gradient Jᵀr equals the exact
