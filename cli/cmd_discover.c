@@ -45,15 +45,18 @@ static const char DISCOVER_DETAILS[] =
     "--out DIR writes ranked.csv (rank,id,name,importance,stability; names\n"
     "quoted: they hold commas), run.json,\n"
     "error-vs-count.dat/.gp and, with gnuplot on PATH, error-vs-count.png.\n"
-    "--export FILE writes the model file with an [extra_terms] section of the\n"
-    "top 24 survivors (read with wb_extra_terms_read until the QSM reads it).\n"
+    "--export FILE writes the model file (--model's sections, or [model] for a\n"
+    "shipped model) with an [extra_terms] section of the top 24 survivors:\n"
+    "one term e<id> with one coefficient e<id> each, F_z += beta g(state) at\n"
+    "the discovery point, which `wingbeat fit --model FILE` fits and\n"
+    "`wingbeat eval --model FILE` evaluates (README \"Extra terms\").\n"
     "\n"
     "Exit status: 0 success, 1 failure, 2 bad usage.";
 
 typedef struct options {
   const char *model, *data, *insect, *keep, *seeds, *out, *exportf, *synthetic, *maxc,
       *steps, *baseline, *plant, *groups;
-  int magnitude, quiet;
+  int signed_importance, quiet;
 } options;
 
 static wb_status synthetic_rows(wb_discover_data *d, wb_qsm *q, const wb_cli_setup *s,
@@ -180,7 +183,8 @@ int wb_cmd_discover(int argc, char **argv) {
       {"baseline", "K", "random models of conventional + 24 candidates (default 20)", &o.baseline, NULL},
       {"out", "DIR", "output directory (default discover-out)", &o.out, NULL},
       {"export", "FILE", "model file with the top survivors as extra terms", &o.exportf, NULL},
-      {"magnitude", NULL, "importance from |beta| instead of the signed sum", NULL, &o.magnitude},
+      {"signed", NULL, "importance from the signed beta (the paper's formula) instead of |beta|",
+       NULL, &o.signed_importance},
       {"quiet", NULL, "no progress lines", NULL, &o.quiet},
       {NULL, NULL, NULL, NULL, NULL}};
   const wb_cli_command cmd = {"discover", DISCOVER_SUMMARY, DISCOVER_DETAILS, opts};
@@ -258,6 +262,12 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
     st = wb_cli_shipped_path("models", o.model ? o.model : "conventional", "model", model_path,
                              sizeof model_path, ctx);
   if (st == WB_OK) st = wb_model_read(model_path, &model, ctx);
+  /* one [extra_terms] section per model file: the export appends one */
+  if (st == WB_OK && o.exportf && wb_model_extra_count(model) > 0)
+    st = wb_fail(ctx, WB_ERR_UNSUPPORTED,
+                 "--export: %s already has [extra_terms] (one section per model file); "
+                 "discover on the model without them",
+                 model_path);
   if (st == WB_OK)
     st = wb_cli_shipped_path("coefficients", wb_model_kind_of(model) == WB_MODEL_DATA_DRIVEN
                                                  ? "data-driven-literature"
@@ -299,7 +309,7 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
   wb_discover_options dop;
   wb_discover_options_default(&dop);
   dop.keep = keep;
-  dop.magnitude = o.magnitude;
+  dop.magnitude = !o.signed_importance;
   dop.groups = groups;
   dop.progress = o.quiet ? NULL : stderr;
   if (st == WB_OK) {
@@ -410,7 +420,7 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
     cJSON_AddNumberToObject(json, "conventional_columns", nc);
     cJSON_AddNumberToObject(json, "keep", keep);
     cJSON_AddNumberToObject(json, "seeds", seeds);
-    cJSON_AddStringToObject(json, "importance", o.magnitude ? "magnitude" : "signed");
+    cJSON_AddStringToObject(json, "importance", o.signed_importance ? "signed" : "magnitude");
     const double *pt = wb_discover_data_point(data);
     cJSON *pp = cJSON_AddArrayToObject(json, "point_m");
     for (int i = 0; i < 3; i++) cJSON_AddItemToArray(pp, cJSON_CreateNumber(pt[i]));

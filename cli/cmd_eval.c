@@ -31,7 +31,6 @@ extern char **environ;
  * a derivative that is exactly zero (fruitfly td_ch_bd in hover). */
 #define CHECK_STEP 3e-7
 
-static const char *const MODE_CHOICES[] = {"representative", "blade-element", NULL};
 static const char *const SIDE_NAMES[2] = {"right", "left"};
 
 static const char EVAL_SUMMARY[] =
@@ -52,8 +51,9 @@ static const char EVAL_DETAILS[] =
     "F_g_{x,y,z}_N (global frame), M_hinge_{x,y,z}_Nm (wing frame, about the\n"
     "pivot; the left wing's in its mirrored wing frame) and power_W (rate of\n"
     "work done on the air); --terms adds each enabled term's part of Fz\n"
-    "(right_Fz_tc_N, ...). '-' writes the CSV (or with --summary the JSON) to\n"
-    "stdout instead of the human summary.\n"
+    "(right_Fz_tc_N, ...; a model file's extra terms right_Fz_e<id>_N, their\n"
+    "functions in '# extra_term.e<id>=' lines). '-' writes the CSV (or with\n"
+    "--summary the JSON) to stdout instead of the human summary.\n"
     "\n"
     "--plot writes FILE.gp (gnuplot script) and FILE.dat (data) beside the\n"
     "image and renders Fz of both wings and the right wing's term parts to\n"
@@ -244,10 +244,6 @@ static wb_status evaluate(eval_run *r, wb_context *ctx) {
 
 /* ---- outputs ------------------------------------------------------------ */
 
-static const char *mode_name(wb_qsm_mode mode) {
-  return mode == WB_QSM_BLADE_ELEMENT ? "blade-element" : "representative";
-}
-
 static void write_csv(FILE *f, const eval_run *r, int terms) {
   const wb_cli_setup *s = &r->setup;
   const wb_model *m = wb_qsm_model_const(r->qsm);
@@ -259,6 +255,9 @@ static void write_csv(FILE *f, const eval_run *r, int terms) {
   fprintf(f, "# model=%s\n# model_kind=%s\n# model_file=%s\n", wb_model_name(m),
           wb_model_kind_name(wb_model_kind_of(m)), r->model_path);
   fprintf(f, "# coefficients=%s\n", r->coefficients_path);
+  for (int t = 0; t < nt; t++) /* extra terms (qsm.h): their candidate functions */
+    if (wb_model_term_function(m, t))
+      fprintf(f, "# extra_term.%s=%s\n", wb_model_term_name(m, t), wb_model_term_function(m, t));
   for (int i = 0; i < wb_model_provenance_count(m); i++) {
     const char *key = wb_model_provenance_key(m, i);
     fprintf(f, "# provenance.%s=%s\n", key, wb_model_provenance(m, key));
@@ -270,7 +269,7 @@ static void write_csv(FILE *f, const eval_run *r, int terms) {
       first = 0;
     }
   fprintf(f, "\n# frequency_hz=%.15g\n# steps=%d\n# mode=%s\n",
-          wb_kinematics_frequency(s->kinematics), steps, mode_name(r->mode));
+          wb_kinematics_frequency(s->kinematics), steps, wb_cli_mode_name(r->mode));
   fprintf(f, "# density_kg_m3=%.15g\n# viscosity_m2_s=%.15g\n", s->insect->density,
           s->insect->viscosity);
   fprintf(f, "# frames=F_g global; M_hinge wing frame about the pivot (left wing: its "
@@ -327,7 +326,7 @@ static cJSON *summary_json(const eval_run *r, const check_report *check) {
     const char *key = wb_model_provenance_key(m, i);
     cJSON_AddStringToObject(prov, key, wb_model_provenance(m, key));
   }
-  cJSON_AddStringToObject(root, "mode", mode_name(r->mode));
+  cJSON_AddStringToObject(root, "mode", wb_cli_mode_name(r->mode));
   cJSON_AddNumberToObject(root, "frequency_Hz", wb_kinematics_frequency(s->kinematics));
   cJSON_AddNumberToObject(root, "steps", r->steps);
   cJSON_AddNumberToObject(root, "body_mass_kg", mass);
@@ -404,18 +403,7 @@ static cJSON *summary_json(const eval_run *r, const check_report *check) {
 
 static wb_status write_summary_json(const char *path, const eval_run *r,
                                     const check_report *check, wb_context *ctx) {
-  cJSON *root = summary_json(r, check);
-  char *text = root ? cJSON_Print(root) : NULL;
-  cJSON_Delete(root);
-  if (!text) return wb_fail(ctx, WB_ERR_NOMEM, "out of memory for the JSON summary");
-  wb_output *out = wb_output_open(path, ctx);
-  wb_status st = out ? WB_OK : wb_context_status(ctx);
-  if (out) {
-    fprintf(wb_output_stream(out), "%s\n", text);
-    st = wb_output_commit(out, ctx);
-  }
-  cJSON_free(text);
-  return st;
+  return wb_cli_write_json(path, summary_json(r, check), ctx);
 }
 
 /* Forces print in one unit chosen from the body weight (N, mN or uN), and
@@ -447,9 +435,20 @@ static void print_summary(FILE *f, const eval_run *r) {
   fprintf(f, "kinematics    %s, %.6g Hz\n", s->kinematics_path,
           wb_kinematics_frequency(s->kinematics));
   fprintf(f, "model         %s (%s)\n", wb_model_name(m), r->model_path);
+  if (wb_model_extra_count(m) > 0) {
+    const double *p = wb_model_extra_point(m);
+    fprintf(f, "extra terms   %d at (%.4g, %.4g, %.4g) m:", wb_model_extra_count(m), p[0], p[1],
+            p[2]);
+    for (int t = 0; t < wb_model_term_count(m); t++)
+      if (wb_model_term_function(m, t))
+        fprintf(f, "%s %s = %s%s", t == wb_model_term_count(m) - wb_model_extra_count(m) ? "" : ";",
+                wb_model_term_name(m, t), wb_model_term_function(m, t),
+                wb_model_term_enabled(m, t) ? "" : " (off)");
+    fprintf(f, "\n");
+  }
   fprintf(f, "coefficients  %s%s%s%s\n", r->coefficients_path, source ? " (" : "",
           source ? source : "", source ? ")" : "");
-  fprintf(f, "evaluation    %s, %d steps of one wingbeat\n", mode_name(r->mode), r->steps);
+  fprintf(f, "evaluation    %s, %d steps of one wingbeat\n", wb_cli_mode_name(r->mode), r->steps);
   fprintf(f, "mean over the wingbeat, both wings:\n");
   fprintf(f, "  %-26s %.4g %s", "lift (+z_g)", q->lift * u.per_newton, u.name);
   if (r->weight > 0.0) fprintf(f, " = %.3f body weight", q->lift / r->weight);
@@ -551,7 +550,7 @@ static void write_plot_script(FILE *f, const eval_run *r, const plot_files *p,
           p->svg ? "set terminal svg size 1000,600 dynamic noenhanced font 'sans,11'"
                  : "set terminal pngcairo size 1000,600 noenhanced font 'sans,10'");
   fprintf(f, "set title \"%s, %s, %s: F_z over one wingbeat (%.6g Hz)\"\n",
-          r->setup.insect->name, wb_model_name(m), mode_name(r->mode),
+          r->setup.insect->name, wb_model_name(m), wb_cli_mode_name(r->mode),
           wb_kinematics_frequency(r->setup.kinematics));
   fprintf(f, "set xlabel 't / T'\nset ylabel 'F_z (N, along z_w)'\n");
   fprintf(f, "set xrange [0:1]\nset grid\nset key outside right top\n");
@@ -780,7 +779,7 @@ int wb_cmd_eval(int argc, char **argv) {
   int mode = 0;
   if (opt.steps && wb_cli_int(&cmd, "steps", opt.steps, 1, MAX_STEPS, &r.steps))
     return WB_EXIT_USAGE;
-  if (opt.mode && wb_cli_choice(&cmd, "mode", opt.mode, MODE_CHOICES, &mode))
+  if (opt.mode && wb_cli_choice(&cmd, "mode", opt.mode, wb_cli_mode_choices, &mode))
     return WB_EXIT_USAGE;
   r.mode = mode ? WB_QSM_BLADE_ELEMENT : WB_QSM_REPRESENTATIVE;
   if (opt.out && !*opt.out) return wb_cli_usage_error(&cmd, "--out: empty file name");

@@ -33,6 +33,10 @@ add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh
 add_test(NAME cli_optimize_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_optimize_test.sh
          $<TARGET_FILE:wingbeat_cli> ${PROJECT_SOURCE_DIR})
 
+# wingbeat discover end to end: outputs, usage errors, bad data files.
+add_test(NAME cli_discover_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_discover_test.sh
+         $<TARGET_FILE:wingbeat_cli>)
+
 # README.md's examples are tests (STYLE.md rule 10).
 add_test(NAME readme_examples COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_examples.sh
          $<TARGET_FILE:wingbeat_cli> ${PROJECT_SOURCE_DIR}/README.md)
@@ -42,4 +46,11 @@ add_test(NAME readme_examples COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_ex
 if(NOT WB_SANITIZE)
   add_test(NAME install_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh
            ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer)
+endif()
+
+# benchmarks/fit_record, our side of the QSM-insects fit comparison, fits as
+# `wingbeat fit` does (only when the benchmarks are built).
+if(WB_BUILD_BENCHMARKS)
+  add_test(NAME fit_record_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fit_record_test.sh
+           $<TARGET_FILE:wingbeat_cli> $<TARGET_FILE:fit_record>)
 endif()

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Command-line behaviour of `wingbeat`: help, version, the default
 # `wingbeat kinematics` and `wingbeat eval` runs and their outputs (CSV,
-# JSON, plot, derivative check), exit codes 1 (failure) and 2 (usage), and
-# atomic output files. Usage: tests/cli_test.sh PATH/TO/wingbeat
+# JSON, plot, derivative check), exit codes 1 (failure) and 2 (usage),
+# atomic output files, discover -> fit -> eval with extra terms.
+# Usage: tests/cli_test.sh PATH/TO/wingbeat
 set -u
 bin=${1:?usage: cli_test.sh PATH/TO/wingbeat}
 [ -x "$bin" ] || { echo "cli_test: $bin is not an executable" >&2; exit 1; }
@@ -240,6 +241,9 @@ expect 0 "$bin" fit --model conventional --data "$tmp/fit-ref.csv" --train-wingb
   --validate-wingbeats 3 --lambda auto --out "$tmp/fit-coef.ini"
 contains "$tmp/out" "3 training (0-2), 1 validation (3)" "fit --train-wingbeats split"
 [ -s "$tmp/fit-coef.ini" ] || fail "fit --train-wingbeats wrote no coefficient file"
+# the evaluator reads the fitted coefficient file
+expect 0 "$bin" eval --insect fruitfly --model conventional --coefficients "$tmp/fit-coef.ini" \
+  --steps 16 --out "$tmp/fit-eval.csv"
 expect 2 "$bin" fit --data "$tmp/fit-ref.csv" --validate 0.25 --train-wingbeats 0 \
   --validate-wingbeats 1 --out "$tmp/x.ini"
 expect 2 "$bin" fit --data "$tmp/fit-ref.csv" --train-wingbeats 0 --out "$tmp/x.ini"
@@ -248,22 +252,139 @@ expect 2 "$bin" fit --data "$tmp/fit-ref.csv" --train-wingbeats 0-2 --validate-w
 expect 1 "$bin" fit --data "$tmp/fit-ref.csv" --train-wingbeats 0 --validate-wingbeats 9 --out "$tmp/x.ini"
 contains "$tmp/err" "matches none" "fit --validate-wingbeats with no such wingbeat"
 
+# Discovered candidates as extra QSM terms: discover --export writes a model
+# file that fit --model fits (one coefficient e<id> per extra term) and eval
+# --model evaluates (term columns, derivative check); a broken
+# [extra_terms] section fails with FILE:LINE.
+
+expect 0 "$bin" discover --insect fruitfly --synthetic 8 --steps 40 --max-candidates 150 --keep 5 \
+  --seeds 1 --baseline 0 --quiet --out "$tmp/d" --export "$tmp/m.ini"
+contains "$tmp/m.ini" "[extra_terms]" "export writes the section"
+contains "$tmp/m.ini" "kind = conventional" "export keeps the model's sections"
+ids=$(sed -n 's/^\(e[0-9][0-9]*\) = .*/\1/p' "$tmp/m.ini")
+[ "$(echo "$ids" | wc -w)" -eq 5 ] || fail "export: expected 5 extra terms, got '$ids'"
+first=$(echo "$ids" | head -1)
+
+# fit --model on the export: every extra term gets a coefficient
+expect 0 "$bin" dataset reference --insect fruitfly --steps 16 --wingbeats 4 --out "$tmp/ref.csv"
+expect 0 "$bin" fit --model "$tmp/m.ini" --data "$tmp/ref.csv" --lambda 1e-6 --max-iter 2000 \
+  --out "$tmp/c.ini"
+for id in $ids; do
+  grep -q "^$id = " "$tmp/c.ini" || fail "fit --model: no coefficient $id in c.ini"
+  contains "$tmp/out" "beta   $id" "fit lists the extra coefficient $id"
+done
+
+# eval --model with the fitted coefficients: the extra terms' parts
+expect 0 "$bin" eval --insect fruitfly --model "$tmp/m.ini" --coefficients "$tmp/c.ini" \
+  --steps 16 --terms --out "$tmp/e.csv"
+contains "$tmp/out" "$first" "eval lists the extra term in the lift by term"
+contains "$tmp/e.csv" "right_Fz_${first}_N" "eval --terms writes the extra term's column"
+contains "$tmp/e.csv" "# extra_term.$first=" "eval CSV names the extra term's function"
+contains "$tmp/out" "extra terms   5 at" "eval summary lists the extra terms"
+# the derivative check with the fitted beta and gamma = 0 (the fitted
+# Reynolds exponents of this tiny fit make difference quotients useless), on
+# 17 steps: an even count samples the stroke reversals, where extra terms
+# with |omega_w,x| or |v_w,z| have a kink (one-sided analytic derivative,
+# central differences average both sides)
+awk '/^\[gamma\]/ { g = 1; print; next } /^\[/ { g = 0 } g && /=/ { sub(/=.*/, "= 0") } { print }' \
+  "$tmp/c.ini" >"$tmp/c0.ini"
+expect 0 "$bin" eval --insect fruitfly --model "$tmp/m.ini" --coefficients "$tmp/c0.ini" \
+  --steps 17 --check-derivatives
+contains "$tmp/out" "passed" "eval --check-derivatives passes with extra terms"
+# switched off in [terms] like the other terms
+printf '[terms]\n%s = off\n' "$first" >>"$tmp/m.ini"
+expect 0 "$bin" eval --insect fruitfly --model "$tmp/m.ini" --coefficients "$tmp/c.ini" \
+  --steps 16 --terms --out "$tmp/e2.csv"
+grep -q "right_Fz_${first}_N" "$tmp/e2.csv" && fail "eval --terms wrote the column of a term switched off"
+
+# a broken section: FILE:LINE: [extra_terms] KEY, exit 1, no output
+sed "s/^$first = .*/$first = omega_w,x*no_such_element/" "$tmp/m.ini" >"$tmp/bad.ini"
+line=$(grep -n "^$first = " "$tmp/bad.ini" | cut -d: -f1)
+expect 1 "$bin" eval --model "$tmp/bad.ini" --out "$tmp/bad.csv"
+contains "$tmp/err" "$tmp/bad.ini:$line: [extra_terms] $first: unknown candidate" \
+  "eval names the bad extra term"
+[ ! -e "$tmp/bad.csv" ] || fail "failed eval left $tmp/bad.csv"
+expect 1 "$bin" fit --model "$tmp/bad.ini" --data "$tmp/ref.csv" --out "$tmp/bad-c.ini"
+contains "$tmp/err" "$tmp/bad.ini:$line:" "fit names the bad extra term"
+[ ! -e "$tmp/bad-c.ini" ] || fail "failed fit left $tmp/bad-c.ini"
+# an export from a model that already has extra terms would hold two sections
+expect 1 "$bin" discover --insect fruitfly --model "$tmp/m.ini" --synthetic 2 --steps 16 \
+  --max-candidates 20 --keep 2 --seeds 1 --baseline 0 --quiet --out "$tmp/d2" --export "$tmp/m2.ini"
+contains "$tmp/err" "already has [extra_terms]" "discover --export refuses a model with extra terms"
+
+# in_range FILE PATTERN FIELD LO HI WHAT: field FIELD (a percentage like
+# "2.04%") of the first line of FILE containing PATTERN lies in [LO, HI].
+in_range() {
+  local v
+  v=$(grep -F -- "$2" "$1" | grep -F '%' | head -1 | awk -v f="$3" '{gsub("%", "", $f); print $f}')
+  awk -v v="$v" -v lo="$4" -v hi="$5" 'BEGIN { exit !(v != "" && v + 0 >= lo && v + 0 <= hi) }' ||
+    fail "$6: '$v' not in [$4, $5]"
+}
+
+# Synthetic protocol: the paper's training kinematics (dataset generate)
+# with reference forces of the data module's generator (blade-element
+# integration of the data-driven truth, dataset reference), one record of
+# 50 wingbeats, 20 % of them held out. The data-driven model evaluated as
+# the generator (--mode blade-element) contains its mechanisms and fits to
+# rounding (measured 7.5e-05 % / 7.8e-05 % F_z, 5.5e-05 % / 8.1e-05 %
+# vertical, training / held out) and recovers the truth's coefficients
+# (C_D(90) 3.391, beta_rc 1.571 = pi/2); the conventional model (App. B,
+# representative points) cannot: 4.59 % / 3.97 % F_z, 4.67 % / 5.52 %
+# vertical (lambda 1e-15 N^2; without it the fit drifts to the gamma bounds).
+expect 0 "$bin" dataset generate --insect fruitfly --out "$tmp/train-ff"
+expect 0 "$bin" dataset reference --data "$tmp/train-ff/fruitfly_v1_d3.csv" --out "$tmp/syn.csv"
+expect 0 "$bin" fit --model data_driven --mode blade-element --data "$tmp/syn.csv" --validate 0.2 \
+  --max-iter 2000 --out "$tmp/syn-dd.ini" --json "$tmp/syn-dd.json"
+echo "cli_test: synthetic data_driven normalized RMSE (F_z train, valid; vertical train, valid):" \
+  "$(grep -F 'syn.csv' "$tmp/out" | grep -F '%' | head -1 | awk '{print $2, $3, $4, $5}')"
+for f in 2 3 4 5; do in_range "$tmp/out" "syn.csv" "$f" 0 0.001 "synthetic data_driven error field $f"; done
+awk '/^  C_D\(90 deg\)/ { exit !($3 > 3.38 && $3 < 3.42) }' "$tmp/out" ||
+  fail "synthetic data_driven: C_D(90) not the truth's 3.4"
+awk '/^  rotational \(beta_rc\)/ { exit !($3 > 1.56 && $3 < 1.58) }' "$tmp/out" ||
+  fail "synthetic data_driven: beta_rc not the truth's pi/2"
+contains "$tmp/syn-dd.ini" "[beta_sigma]" "fit writes standard errors"
+contains "$tmp/syn-dd.ini" "[gamma_sigma]" "fit writes gamma standard errors"
+contains "$tmp/syn-dd.json" '"sigma"' "fit --json reports standard errors"
+expect 0 "$bin" eval --insect fruitfly --model data_driven --coefficients "$tmp/syn-dd.ini" \
+  --steps 16 --out "$tmp/syn-eval.csv"
+expect 0 "$bin" fit --model conventional --data "$tmp/syn.csv" --validate 0.2 --lambda 1e-15 \
+  --max-iter 2000 --out "$tmp/syn-c.ini"
+echo "cli_test: synthetic conventional normalized RMSE (F_z train, valid; vertical train, valid):" \
+  "$(grep -F 'syn.csv' "$tmp/out" | grep -F '%' | head -1 | awk '{print $2, $3, $4, $5}')"
+in_range "$tmp/out" "syn.csv" 2 3.5 5.5 "synthetic conventional F_z training"
+in_range "$tmp/out" "syn.csv" 3 3.0 5.0 "synthetic conventional F_z held out"
+in_range "$tmp/out" "syn.csv" 5 4.5 6.5 "synthetic conventional vertical held out"
+expect 2 "$bin" fit --model conventional --data "$tmp/syn.csv" --mode exact --out "$tmp/x.ini"
+
 # The paper's bumblebee protocol on the WABBIT run (shared data beside the
 # repository): train on wingbeat 1, predict wingbeat 2 (wingbeat 0 is the
-# start-up transient). Measured: conventional F_z 2.04 % / 2.18 %,
-# data-driven 0.25 % / 1.20 % (the conventional VarPro fit needs ~850
+# start-up transient). The normalized RMSE of F_z normal to the wing and of
+# the global vertical force (both wings summed, as the CFD reports it),
+# training / validation, measured: conventional F_z 2.04 / 2.18 %, vertical
+# 5.73 / 5.99 %; data-driven F_z 0.25 / 1.20 %, vertical 5.34 / 5.76 % (the
+# public Python QSM: 6.3-7.2 % on the vertical, in-sample). The bounds
+# leave about 15 % of the value (the conventional VarPro fit needs ~850
 # iterations, hence --max-iter).
 bbdir="$(dirname "$0")/../../shared/data/wabbit-bumblebee"
 if [ -d "$bbdir" ]; then
   expect 0 "$bin" dataset import-wabbit "$bbdir" --out "$tmp/bb.csv" --wing-out "$tmp/bb-wing.ini"
-  for bbmodel in conventional:conventional-literature data_driven:data-driven-literature; do
-    rm -f "$tmp/bb-coef.ini"
-    expect 0 "$bin" fit --model "${bbmodel%%:*}" --init "${bbmodel#*:}" --data "$tmp/bb.csv" \
+  for bb in "conventional conventional-literature 1.7 2.4 1.8 2.5 4.9 6.6 5.1 6.9" \
+    "data_driven data-driven-literature 0.2 0.3 1.0 1.4 4.5 6.2 4.9 6.6"; do
+    set -- $bb
+    rm -f "$tmp/bb-coef.ini" "$tmp/bb-report.json"
+    expect 0 "$bin" fit --model "$1" --init "$2" --data "$tmp/bb.csv" \
       --train-wingbeats 1 --validate-wingbeats 2 --lambda 1e-6 --max-iter 2000 \
-      --out "$tmp/bb-coef.ini"
-    [ -s "$tmp/bb-coef.ini" ] || fail "fit on the bumblebee (${bbmodel%%:*}) wrote no coefficient file"
-    echo "cli_test: bumblebee ${bbmodel%%:*} normalized RMSE of F_z (training, validation):" \
-      "$(grep -F 'bb.csv' "$tmp/out" | grep -F '%' | head -1 | awk '{print $2, $3}')"
+      --out "$tmp/bb-coef.ini" --json "$tmp/bb-report.json"
+    [ -s "$tmp/bb-coef.ini" ] || fail "fit on the bumblebee ($1) wrote no coefficient file"
+    echo "cli_test: bumblebee $1 normalized RMSE (F_z train, valid; vertical train, valid):" \
+      "$(grep -F 'bb.csv' "$tmp/out" | grep -F '%' | head -1 | awk '{print $2, $3, $4, $5}')"
+    in_range "$tmp/out" "bb.csv" 2 "$3" "$4" "bumblebee $1 F_z training"
+    in_range "$tmp/out" "bb.csv" 3 "$5" "$6" "bumblebee $1 F_z validation"
+    in_range "$tmp/out" "bb.csv" 4 "$7" "$8" "bumblebee $1 vertical training"
+    in_range "$tmp/out" "bb.csv" 5 "$9" "${10}" "bumblebee $1 vertical validation"
+    contains "$tmp/bb-report.json" '"vertical_validation"' "fit --json reports the vertical force"
+    contains "$tmp/bb-report.json" '"sigma"' "fit --json reports standard errors"
+    contains "$tmp/out" "at Re" "sanity report at the data's Reynolds number"
   done
 else
   echo "cli_test: note: $bbdir is absent; skipping the bumblebee fit"

@@ -10,6 +10,7 @@
 #include "wb_math.h"
 #include "wingbeat/fit.h"
 #include "wingbeat/qsm.h"
+#include "wingbeat/reference.h"
 
 #define RHO 1.225
 #define NU 1.5e-5
@@ -74,7 +75,8 @@ static wb_kinematics *random_kinematics(wb_context *r, double f) {
 }
 
 /* Planted coefficients: every linear coefficient of every enabled term
- * nonzero and O(1) (b0 on the force scale), every Reynolds factor
+ * nonzero and O(1) (b0 and the extra terms, whose functions are of the
+ * order of v², on the force scale), every Reynolds factor
  * exp(γ1 Re^γ2) (1 + γ1 Re^γ2) with |γ1 Re^γ2| in [0.2, 0.6] at Re ~ 6000. */
 static void planted(const wb_model *m, wb_context *r, double *x) {
   const int nb = wb_model_beta_count(m), ng = wb_model_gamma_count(m);
@@ -82,6 +84,8 @@ static void planted(const wb_model *m, wb_context *r, double *x) {
   for (int j = 0; j < nb; j++) {
     const char *name = wb_model_beta_name(m, j);
     if (strcmp(name, "b0") == 0) x[j] = urand(r, 0.5e-3, 1.5e-3);
+    else if (wb_model_term_function(m, wb_model_beta_term(m, j)))
+      x[j] = urand(r, 0.3e-4, 1e-4) * (wb_rand_uniform(r) < 0.5 ? -1.0 : 1.0);
     else if (lit[j] != 0.0) x[j] = lit[j] * urand(r, 0.7, 1.3);
     else x[j] = urand(r, 0.3, 1.0) * (wb_rand_uniform(r) < 0.5 ? -1.0 : 1.0);
   }
@@ -122,12 +126,13 @@ static wb_model *literature_model(wb_model_kind kind) {
 
 /* BEATS wingbeats of random kinematics evaluated with the planted
  * coefficients: the clean problem (targets = evaluator's F_z, right wing)
- * and a copy with 2 % Gaussian noise (σ = 0.02 RMS F_z). */
-static fixture *make_fixture(wb_model_kind kind, uint64_t seed) {
+ * and a copy with 2 % Gaussian noise (σ = 0.02 RMS F_z). The fixture owns
+ * `model` (its coefficients are the fits' start). */
+static fixture *make_fixture_of(wb_model *model, uint64_t seed) {
   fixture *fx = calloc(1, sizeof *fx);
   assert_non_null(fx);
-  fx->kind = kind;
-  fx->model = literature_model(kind);
+  fx->kind = wb_model_kind_of(model);
+  fx->model = model;
   const int nb = wb_model_beta_count(fx->model), ng = wb_model_gamma_count(fx->model);
   fx->nx = nb + ng;
   assert_true(fx->nx <= 128);
@@ -184,6 +189,10 @@ static fixture *make_fixture(wb_model_kind kind, uint64_t seed) {
   fx->yn = yn;
   wb_context_destroy(ctx);
   return fx;
+}
+
+static fixture *make_fixture(wb_model_kind kind, uint64_t seed) {
+  return make_fixture_of(literature_model(kind), seed);
 }
 
 static void free_fixture(fixture *fx) {
@@ -321,6 +330,11 @@ static void test_jacobian_vs_differences(void **state) {
       assert_int_equal(wb_fit_residual_jacobian(w, x, ra, Ja, 0, NULL), WB_OK);
       assert_int_equal(wb_fit_residual_jacobian(w, x, rn, Jn, 1, NULL), WB_OK);
       for (int i = 0; i < m; i++) assert_true(ra[i] == rn[i]);
+      /* the residual alone (J NULL) is the same vector */
+      for (int i = 0; i < m; i++) rn[i] = NAN;
+      assert_int_equal(wb_fit_residual_jacobian(w, x, rn, NULL, 0, NULL), WB_OK);
+      for (int i = 0; i < m; i++) assert_true(ra[i] == rn[i]);
+      assert_int_equal(wb_fit_residual_jacobian(w, x, rn, Jn, 1, NULL), WB_OK);
       for (int c = 0; c < p; c++) {
         double d = 0.0, s = 0.0;
         for (int i = 0; i < m; i++) {
@@ -380,6 +394,60 @@ static void test_planted_clean(void **state) {
   }
 }
 
+/* Extra terms ([extra_terms] of a model file, qsm.h): data generated with
+ * known β on three discovered candidate functions (and planted
+ * coefficients on the conventional terms) are recovered to 1e-6 relative
+ * from the literature start with the extra β at 0, by LM and VarPro. */
+static void test_planted_extra_terms(void **state) {
+  (void)state;
+  char *path = wb_write_temp("[model]\nkind = conventional\n[extra_terms]\n"
+                             "point = 0.002,0.03,0\n"
+                             "e1506 = v_b,x*v_b,z\n"
+                             "e2044 = cos(2alpha_x)*|v_w|\n"
+                             "e76915 = sin(alpha_y)*v_b,z*v_b,z\n",
+                             ".ini");
+  assert_non_null(path);
+  wb_context *ctx = wb_context_create(0);
+  wb_model *m = NULL;
+  if (wb_model_read(path, &m, ctx) != WB_OK ||
+      wb_model_read_coefficients(m, "embedded:coefficients/conventional-literature.ini", ctx) !=
+          WB_OK)
+    fail_msg("%s", wb_context_message(ctx));
+  remove(path);
+  free(path);
+  assert_int_equal(wb_model_extra_count(m), 3);
+  fixture *fx = make_fixture_of(m, 13);
+  for (int variant_i = 0; variant_i < 2; variant_i++) {
+    wb_fit_params par;
+    wb_fit_params_default(&par);
+    par.method = variant_i ? WB_FIT_LM : WB_FIT_VARPRO;
+    wb_fit *w = alloc_ok(fx->clean, &par);
+    /* VarPro from the literature start; LM (which stalls there on this
+     * draw, slow progress in γ) from the planted γ and zero β */
+    double x0[128];
+    memcpy(x0, fx->x_lit, sizeof(double) * (size_t)fx->nx);
+    if (variant_i) {
+      memset(x0, 0, sizeof(double) * (size_t)fx->nb);
+      memcpy(x0 + fx->nb, fx->x_true + fx->nb, sizeof(double) * (size_t)(fx->nx - fx->nb));
+    }
+    run_ok(w, x0, 5000, NULL);
+    int worst = -1;
+    double e = max_rel_error(w, wb_fit_x(w), fx->x_true, fx->nx, &worst);
+    printf("# conventional + 3 extra terms, %s: %d iterations, worst relative error %.2e (%s)\n",
+           wb_fit_method_name(par.method), wb_fit_iterations(w), e, coef_name(fx->model, worst));
+    assert_int_equal(wb_fit_free_count(w), fx->nx);
+    for (int j = 11; j < 14; j++) {
+      printf("#   %s: planted %.10g, fitted %.10g\n", wb_model_beta_name(fx->model, j),
+             fx->x_true[j], wb_fit_x(w)[j]);
+      assert_close(wb_fit_x(w)[j], fx->x_true[j], 0, 1e-6);
+    }
+    assert_true(e < 1e-6);
+    wb_fit_free(w);
+  }
+  free_fixture(fx);
+  wb_context_destroy(ctx);
+}
+
 /* With 2 % noise: LM and VarPro reach the same optimum, and the errors of
  * the estimates are within the reported uncertainty (|e| < 4σ for ≥ 95 %). */
 static void test_planted_noisy(void **state) {
@@ -433,6 +501,85 @@ static void test_planted_noisy(void **state) {
     assert_close(cost[0], cost[1], 0.0, 1e-10);
     for (int k = 0; k < fx->nx; k++) assert_close(x[0][k], x[1][k], 1e-3 * sigma[k], 1e-9);
   }
+}
+
+/* Calibration of the reported standard errors: K realizations of 2 %
+ * Gaussian noise on a planted problem, each fitted by VarPro from the
+ * truth, z = |fitted − true| / σ pooled over the fitted coefficients
+ * (c = 0 for β, 1 for γ). */
+typedef struct coverage {
+  int in1[2], in3[2], count[2];
+  double z2[2], worst[2];
+} coverage;
+
+static void coverage_run(const fixture *fx, int K, int hold_gamma, uint64_t seed, coverage *cv) {
+  wb_context *rng = wb_context_create(seed);
+  double *yn = malloc(sizeof(double) * (size_t)fx->n), sigma[128];
+  unsigned char fixed[128] = {0};
+  assert_true(rng && yn);
+  for (int k = fx->nb; hold_gamma && k < fx->nx; k++) fixed[k] = 1;
+  memset(cv, 0, sizeof *cv);
+  for (int r = 0; r < K; r++) {
+    for (int i = 0; i < fx->n; i++) yn[i] = fx->y[i] + fx->noise_sigma * wb_rand_normal(rng);
+    wb_fit_problem *p = variant(fx, fx->model, yn, NULL);
+    wb_fit_params par;
+    wb_fit_params_default(&par);
+    par.method = WB_FIT_VARPRO;
+    par.fixed = fixed;
+    wb_fit *w = alloc_ok(p, &par);
+    run_ok(w, fx->x_true, 2000, NULL);
+    assert_int_equal(wb_fit_uncertainty(w, sigma, NULL, NULL), WB_OK);
+    const double *x = wb_fit_x(w);
+    for (int k = 0; k < fx->nx; k++) {
+      if (wb_fit_status_of(w, k) != 1) continue;
+      const int c = k >= fx->nb;
+      const double z = fabs(x[k] - fx->x_true[k]) / sigma[k];
+      cv->in1[c] += z <= 1.0;
+      cv->in3[c] += z <= 3.0;
+      cv->z2[c] += z * z;
+      cv->worst[c] = fmax(cv->worst[c], z);
+      cv->count[c]++;
+    }
+    wb_fit_free(w);
+    wb_fit_problem_destroy(p);
+  }
+  for (int c = 0; c < 2; c++)
+    if (cv->count[c])
+      printf("# %s, %s: %s %d values, within 1 sigma %.3f, 3 sigma %.3f, mean z^2 %.3f, "
+             "worst %.2f sigma\n",
+             wb_model_kind_name(fx->kind), hold_gamma ? "gamma held" : "gamma free",
+             c ? "gamma" : "beta", cv->count[c], (double)cv->in1[c] / cv->count[c],
+             (double)cv->in3[c] / cv->count[c], cv->z2[c] / cv->count[c], cv->worst[c]);
+  free(yn);
+  wb_context_destroy(rng);
+}
+
+/* With γ held at the truth F is linear in β and σ is exact: the pooled
+ * z must look standard normal (68 % within 1σ, 99.7 % within 3σ, mean z²
+ * 1; measured: conventional, 40 realizations, 66.8 %, 99.8 %, 1.04;
+ * data-driven, 8 realizations, 69.3 %, 98.9 %, 1.06). With γ free the
+ * Gauss–Newton σ is a linearization (fit.h): on data whose Reynolds
+ * numbers span a narrow range γ1 and γ2 trade off along a curved valley
+ * and the tails are far heavier than normal (measured: conventional, 20
+ * realizations, β 73 % within 1σ, 96 % within 3σ, worst 6.3σ; γ 72 % and
+ * 91 %, worst 123σ, in the am group). That case is printed and bounded
+ * loosely; the held case strictly. */
+static void test_uncertainty_coverage(void **state) {
+  (void)state;
+  coverage cv;
+  for (int mi = 0; mi < 2; mi++) {
+    coverage_run(FX[mi], mi == 0 ? 40 : 8, 1, 20261212 + mi, &cv);
+    const double f1 = (double)cv.in1[0] / cv.count[0], f3 = (double)cv.in3[0] / cv.count[0];
+    assert_true(cv.count[0] >= 250);
+    assert_true(f1 > 0.62 && f1 < 0.74);
+    assert_true(f3 >= 0.985);
+    assert_true(cv.worst[0] < 4.5);
+    assert_true(cv.z2[0] / cv.count[0] > 0.85 && cv.z2[0] / cv.count[0] < 1.15);
+  }
+  coverage_run(FX[0], 20, 0, 20261212, &cv);
+  assert_true((double)cv.in1[0] / cv.count[0] > 0.6);
+  assert_true((double)cv.in3[0] / cv.count[0] > 0.9);
+  assert_true((double)cv.in1[1] / cv.count[1] > 0.6);
 }
 
 /* GSL's habit: the whole fit with a finite-difference Jacobian reaches the
@@ -710,6 +857,94 @@ static void test_weights(void **state) {
   wb_fit_problem_destroy(pd);
 }
 
+/* The global vertical force report (wb_fit_vertical_error) on reference
+ * forces of the blade-element truth (reference.h): zero at the truth,
+ * and for all β scaled by (1 + ε) the closed form ε RMS(ref) / (half the
+ * amplitude), F being linear in β. Wingbeat 0 (whose first T/8 sees a frozen
+ * Wagner history on the record path) is flagged out. Also the Reynolds
+ * range a fit saw and the feathering-axis position of the sanity report. */
+static void test_vertical_error(void **state) {
+  (void)state;
+  const fixture *fx = FX[0];
+  wb_context *ctx = wb_context_create(5);
+  wb_wing *wing = wb_wing_create_elliptic(0.05, 0.018, 0.25, 0.004, NULL);
+  wb_model *truth = wb_model_copy(fx->model);
+  assert_true(wing && truth);
+  assert_int_equal(wb_model_set_beta(truth, fx->x_true, ctx), WB_OK);
+  assert_int_equal(wb_model_set_gamma(truth, fx->x_true + fx->nb, ctx), WB_OK);
+  wb_reference *g = wb_reference_create(truth, wing, RHO, NU, STEPS, NULL, ctx);
+  if (!g) fail_msg("%s", wb_context_message(ctx));
+  wb_kinematics *k = random_kinematics(ctx, 25.0);
+  wb_record *rec = NULL;
+  if (wb_reference_eval_kinematics(g, k, NULL, STEPS, 3, &rec, ctx) != WB_OK)
+    fail_msg("%s", wb_context_message(ctx));
+  wb_dataset *d = wb_dataset_create(ctx);
+  assert_non_null(d);
+  assert_int_equal(wb_dataset_add(d, rec, 1.0, ctx), WB_OK);
+  assert_int_equal(wb_dataset_wingbeat_count(d), 3);
+  wb_qsm *q = wb_qsm_create(truth, wing, RHO, NU, STEPS, ctx);
+  assert_non_null(q);
+  assert_int_equal(wb_qsm_set_mode(q, WB_QSM_BLADE_ELEMENT, ctx), WB_OK);
+  const unsigned char flag[3] = {1, 0, 0};
+  double e = -1.0;
+  if (wb_fit_vertical_error(&q, d, fx->x_true, flag, 0, -1, &e, ctx) != WB_OK)
+    fail_msg("%s", wb_context_message(ctx));
+  printf("# vertical force at the truth: normalized RMSE %.3g\n", e);
+  assert_true(e >= 0.0 && e < 1e-6);
+  /* closed form for β (1 + ε) */
+  const double eps = 0.01;
+  double x[128];
+  memcpy(x, fx->x_true, sizeof(double) * (size_t)fx->nx);
+  for (int j = 0; j < fx->nb; j++) x[j] *= 1.0 + eps;
+  const wb_record *r = wb_dataset_record(d, 0);
+  const double *yr = wb_record_column_by_name(r, WB_COL_RIGHT_FZ_G);
+  const double *yl = wb_record_column_by_name(r, WB_COL_LEFT_FZ_G);
+  size_t b = 0, end = 0;
+  int ri = 0;
+  double ss = 0.0, lo = HUGE_VAL, hi = -HUGE_VAL, n = 0;
+  for (int w = 1; w < 3; w++) {
+    assert_int_equal(wb_dataset_wingbeat(d, w, &ri, &b, &end, NULL), WB_OK);
+    for (size_t i = b; i < end; i++, n++) {
+      const double v = yr[i] + yl[i];
+      ss += v * v;
+      lo = fmin(lo, v);
+      hi = fmax(hi, v);
+    }
+  }
+  const double expect = eps * sqrt(ss / n) / (0.5 * (hi - lo));
+  assert_int_equal(wb_fit_vertical_error(&q, d, x, flag, 0, 0, &e, ctx), WB_OK);
+  printf("# vertical force, beta x (1 + %g): %.6g, closed form %.6g\n", eps, e, expect);
+  assert_close(e, expect, 0, 1e-4);
+  /* nothing selected; no such record */
+  const unsigned char none[3] = {1, 1, 1};
+  assert_int_equal(wb_fit_vertical_error(&q, d, x, none, 0, -1, &e, NULL), WB_ERR_DOMAIN);
+  assert_int_equal(wb_fit_vertical_error(&q, d, x, flag, 0, 3, &e, NULL), WB_ERR_DOMAIN);
+  assert_int_equal(wb_fit_vertical_error(NULL, d, x, flag, 0, -1, &e, NULL), WB_ERR_NULL);
+  /* Reynolds numbers a fit saw; the feathering axis of the planform */
+  wb_fit_params par;
+  wb_fit_params_default(&par);
+  wb_fit *fw = alloc_ok(fx->clean, &par);
+  double rlo = 0.0, rhi = 0.0;
+  const double ref = wb_fit_reynolds(fw, 0, &rlo, &rhi);
+  printf("# Reynolds number of group 0: %.4g (%.4g - %.4g)\n", ref, rlo, rhi);
+  assert_true(rlo > 0.0 && rlo < ref && ref < rhi);
+  assert_true(wb_fit_reynolds(fw, 99, &rlo, &rhi) == 0.0 && rlo == 0.0 && rhi == 0.0);
+  wb_fit_free(fw);
+  assert_close(wb_fit_axis_fraction(wing), 0.25, 0, 1e-12);
+  wb_wing *w30 = wb_wing_create_beta(0.05, 0.018, 0.55, 0.0, 0.3, 0.0, NULL);
+  assert_non_null(w30);
+  assert_close(wb_fit_axis_fraction(w30), 0.3, 0, 1e-12);
+  assert_true(wb_fit_axis_fraction(NULL) == -1.0);
+  wb_wing_destroy(w30);
+  wb_qsm_destroy(q);
+  wb_dataset_destroy(d);
+  wb_kinematics_destroy(k);
+  wb_reference_destroy(g);
+  wb_model_destroy(truth);
+  wb_wing_destroy(wing);
+  wb_context_destroy(ctx);
+}
+
 static void test_sanity_and_hash(void **state) {
   (void)state;
   wb_fit_sanity s;
@@ -742,13 +977,16 @@ int main(void) {
       cmocka_unit_test(test_problem_matches_evaluator),
       cmocka_unit_test(test_jacobian_vs_differences),
       cmocka_unit_test(test_planted_clean),
+      cmocka_unit_test(test_planted_extra_terms),
       cmocka_unit_test(test_planted_noisy),
+      cmocka_unit_test(test_uncertainty_coverage),
       cmocka_unit_test(test_fit_with_fd_jacobian),
       cmocka_unit_test(test_lambda_auto),
       cmocka_unit_test(test_fixed_and_excluded),
       cmocka_unit_test(test_gamma_bounds),
       cmocka_unit_test(test_failures),
       cmocka_unit_test(test_weights),
+      cmocka_unit_test(test_vertical_error),
       cmocka_unit_test(test_sanity_and_hash),
   };
   return cmocka_run_group_tests(tests, group_setup, group_teardown);

@@ -4,7 +4,8 @@
 Ridge: per elimination step, N_ave random halves; per half, the training rows
 standardized (StandardScaler statistics of the training rows), Ridge fitted
 for every lambda of the grid and scored on the validation rows; the
-importance I_j = sum_l beta_lj / ||beta_l||_1; the N_elim lowest candidates
+importance I_j = sum_l |beta_lj| / ||beta_l||_1 (signed beta_lj when the
+export says so); the N_elim lowest candidates
 removed. Rules shared with wingbeat so that the survivors can be compared:
   * the conventional columns are always in the regression, never removed;
   * lambda minimizes the validation MSE of (1/N)||Z b - y_c||^2 + lambda
@@ -20,8 +21,11 @@ candidates + noise), which also prints our time for the same loop and
 writes our survivors.
 
 Figures: discover_loop_ROWSxCANDxKEEP (seconds, same name as ours: the
-report gives the ratio), agreement.discover_survivor_overlap (fraction of
-our survivors among the peer's), and the eliminated-set difference in the
+report gives the ratio), discover_loop_cpu_ROWSxCANDxKEEP (process CPU
+time, all threads: steadier than wall time on a loaded machine, and the
+measure of work when OPENBLAS_NUM_THREADS=1),
+agreement.discover_survivor_overlap (fraction of our survivors among the
+peer's), and the eliminated-set difference in the
 log with the importance margins of the differing candidates (ties).
 
 Protocol of benchmarks/run peers: prints "figure,value,unit,repeats,spread"
@@ -70,16 +74,17 @@ def shuffle(rng, n):
 
 def read_problem(path):
     with open(path, "rb") as f:
-        if f.read(8) != b"WBDISC01":
+        if f.read(8) != b"WBDISC02":
             raise ValueError("%s: not a bench_discover export" % path)
-        rows, cols, nc, groups, n_ave, n_lambda, eig_all, keep = struct.unpack("<8q", f.read(64))
+        rows, cols, nc, groups, n_ave, n_lambda, eig_all, keep, magnitude = struct.unpack(
+            "<9q", f.read(72))
         lmin, lmax = struct.unpack("<2d", f.read(16))
         data_seed, run_seed = struct.unpack("<2Q", f.read(16))
         block = np.frombuffer(f.read(4 * rows), dtype="<i4")
         X = np.frombuffer(f.read(8 * rows * cols), dtype="<f8").reshape(rows, cols)
         y = np.frombuffer(f.read(8 * rows), dtype="<f8")
     return dict(rows=rows, cols=cols, nc=nc, G=groups, n_ave=n_ave, n_lambda=n_lambda,
-                eig_all=eig_all, keep=keep, lmin=lmin, lmax=lmax, data_seed=data_seed,
+                eig_all=eig_all, keep=keep, magnitude=bool(magnitude), lmin=lmin, lmax=lmax, data_seed=data_seed,
                 run_seed=run_seed, block=block, X=X, y=y)
 
 
@@ -158,7 +163,7 @@ def eliminate(p, log):
                 lam0 = lam
             n1 = np.abs(beta).sum()
             if n1 > 0:
-                imp += beta / n1
+                imp += (np.abs(beta) if p["magnitude"] else beta) / n1
         items = sorted(((imp[j], cols[j]) for j in range(nc, na)))
         if remaining <= keep:
             ranked = list(reversed(items))
@@ -194,10 +199,13 @@ def main():
     out = subprocess.run([bench, "--export", path, str(rows), str(cand), str(keep)],
                          check=True, capture_output=True, text=True).stdout
     fig = "discover_loop_%dx%d_to_%d" % (rows, cand, keep)
-    ours_time = None
+    cpu_fig = "discover_loop_cpu_%dx%d_to_%d" % (rows, cand, keep)
+    ours_time = ours_cpu = None
     for line in out.splitlines():
         if line.startswith(fig + ","):
             ours_time = float(line.split(",")[1])
+        if line.startswith(cpu_fig + ","):
+            ours_cpu = float(line.split(",")[1])
     ours = []
     with open(path + ".survivors") as f:
         next(f)
@@ -205,17 +213,21 @@ def main():
             r, c, v = line.strip().split(",")
             ours.append(int(c))
     p = read_problem(path)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     ranked, eliminated = eliminate(p, lambda s: print(s, file=sys.stderr))
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.process_time()
     os.remove(path)
     peer = [c for _, c in ranked]
     common = set(ours) & set(peer)
     overlap = len(common) / max(1, len(ours))
     print("%s,%.6g,s,1,0.000" % (fig, t1 - t0))
+    print("%s,%.6g,s,1,0.000" % (cpu_fig, c1 - c0))
     print("agreement.discover_survivor_overlap,%.6g,fraction,1,0.000" % overlap)
     if ours_time:
         print("# ours %.3f s, peer %.3f s, ratio %.1f" % (ours_time, t1 - t0, (t1 - t0) / ours_time))
+    if ours_cpu:
+        print("# CPU time (all threads): ours %.3f s, peer %.3f s, ratio %.1f"
+              % (ours_cpu, c1 - c0, (c1 - c0) / ours_cpu))
     rank_ours = {c: i for i, c in enumerate(ours)}
     for c in sorted(set(ours) - set(peer)):
         at, v, thr = eliminated[c]

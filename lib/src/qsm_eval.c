@@ -227,6 +227,7 @@ void wb_qsm_plan_init(const wb_qsm *q, qsm_plan *pl) {
       continue;
     }
     const qsm_term_desc *d = &md->terms[t];
+    if (d->mech == QSM_MECH_EXTRA) continue; /* wb_qsm_extra_step */
     pl->term[pl->nterm++] = (qsm_term_plan){d, t, md->term_beta[t], md->term_nbeta[t],
                                             d->group, term_point(d),
                                             d->group >= 0 ? d->group : QSM_FG_ONE};
@@ -477,6 +478,7 @@ static inline void term_features_rep(const rep_in *c, const qsm_term_desc *d, co
   case QSM_MECH_RC_WG: put(o, j, feat_rc_wg(c, sp)); return;
   case QSM_MECH_RD: put(o, j, feat_rd(c, sp)); return;
   case QSM_MECH_AM: feat_am(c, o, j); return;
+  case QSM_MECH_EXTRA: return; /* not planned: wb_qsm_extra_step */
   }
 }
 
@@ -549,9 +551,10 @@ static void kernel_data_driven(const rep_in *c, const feat_out *o) {
   kernel_dd_side(c, 1, o, 19);
 }
 
-/* The kernel for model md (QSM_KERNEL_NONE unless its term list is one of
- * the above, descriptor for descriptor, with every term on: a list with
- * terms appended or switched off takes the per-term dispatch). Data-driven
+/* The kernel for model md (QSM_KERNEL_NONE unless its term list, before
+ * any extra terms, is one of the above, descriptor for descriptor, with
+ * every term on: a list with other terms or terms switched off takes the
+ * per-term dispatch; extra terms are added by wb_qsm_extra_step). Data-driven
  * hawkmoth hover, 100 steps (callgrind): the step's term work 3,684 ->
  * 2,844 instructions per wing step. */
 static int kernel_of(const wb_model *md) {
@@ -561,9 +564,9 @@ static int kernel_of(const wb_model *md) {
   } K[] = {{KERNEL_CONVENTIONAL, (int)(sizeof KERNEL_CONVENTIONAL / sizeof *KERNEL_CONVENTIONAL)},
            {KERNEL_DATA_DRIVEN, (int)(sizeof KERNEL_DATA_DRIVEN / sizeof *KERNEL_DATA_DRIVEN)}};
   for (int k = 0; k < 2; k++) {
-    if (md->term_count != K[k].n) continue;
+    if (md->term_count - md->extra_count != K[k].n) continue;
     int same = 1;
-    for (int t = 0; t < md->term_count && same; t++) {
+    for (int t = 0; t < K[k].n && same; t++) {
       const qsm_term_desc *a = &md->terms[t];
       const kernel_term *b = &K[k].terms[t];
       same = md->enabled[t] && a->mech == b->mech && a->spanwise == b->spanwise &&
@@ -606,7 +609,8 @@ static void features_be(const wb_qsm *q, const wb_wing_state *s,
       double dens[2] = {0.0, 0.0};
       int n = 1;
       switch (d->mech) {
-      case QSM_MECH_B0: n = 0; break;
+      case QSM_MECH_B0:
+      case QSM_MECH_EXTRA: n = 0; break; /* one-point terms */
       case QSM_MECH_TC: {
         double qd = 0.5 * rho * quad_at(vb, v, sp, d->part) * f->cos_a;
         dens[0] = qd * cl[0];
@@ -717,7 +721,7 @@ void wb_qsm_step_planned(const wb_qsm *q, const qsm_plan *pl, const wb_wing_stat
    * enabled terms in model order (wb_qsm_plan_init), so that F, M_x, M_y
    * sum in the same order as over all terms; the products β_j φ_j first,
    * in one vectorizable pass */
-  const int nb = md->beta_count;
+  const int nb = md->extra_count ? md->term_beta[md->extra_first] : md->beta_count;
   double pf[QSM_MAX_BETA], pmx[QSM_MAX_BETA], pmy[QSM_MAX_BETA];
   for (int j = 0; j < nb; j++) {
     pf[j] = beta[j] * o.f[j];
@@ -739,6 +743,12 @@ void wb_qsm_step_planned(const wb_qsm *q, const qsm_plan *pl, const wb_wing_stat
     Mx += f * smx;
     My += f * smy;
     if (term) term[tp->t] = f * sum;
+  }
+  if (md->extra_count) {
+    const qsm_extra_sum e = wb_qsm_extra_step(q, s, phi, phi_mx, phi_my, term);
+    F += e.F;
+    Mx += e.Mx;
+    My += e.My;
   }
   *Fz = F;
   if (M) {

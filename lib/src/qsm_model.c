@@ -5,9 +5,11 @@
 #include <string.h>
 
 #include "data_source.h"
+#include "extra_terms.h"
 #include "ini_file.h"
 #include "qsm_impl.h"
 #include "wb_math.h"
+#include "wingbeat/discover.h"
 #include "wingbeat/io.h"
 
 /* ---- term tables ------------------------------------------------------------ */
@@ -88,6 +90,11 @@ static int set_name(char *dst, size_t n, const char *a, const char *b) {
   return w > 0 && (size_t)w < n;
 }
 
+static void forget_sigma(wb_model *m) {
+  for (int j = 0; j < QSM_MAX_BETA; j++) m->beta_sigma[j] = NAN;
+  for (int j = 0; j < QSM_MAX_GAMMA; j++) m->gamma_sigma[j] = NAN;
+}
+
 wb_model *wb_model_create(wb_model_kind kind, wb_context *ctx) {
   if (kind != WB_MODEL_CONVENTIONAL && kind != WB_MODEL_DATA_DRIVEN) {
     wb_fail(ctx, WB_ERR_DOMAIN, "wb_model_create: unknown model kind %d", (int)kind);
@@ -100,12 +107,12 @@ wb_model *wb_model_create(wb_model_kind kind, wb_context *ctx) {
   }
   m->kind = kind;
   if (kind == WB_MODEL_CONVENTIONAL) {
-    m->terms = conventional_terms;
+    memcpy(m->terms, conventional_terms, sizeof conventional_terms);
     m->term_count = COUNT_OF(conventional_terms);
     m->groups = conventional_groups;
     m->group_count = COUNT_OF(conventional_groups);
   } else {
-    m->terms = data_driven_terms;
+    memcpy(m->terms, data_driven_terms, sizeof data_driven_terms);
     m->term_count = COUNT_OF(data_driven_terms);
     m->groups = data_driven_groups;
     m->group_count = COUNT_OF(data_driven_groups);
@@ -136,7 +143,9 @@ wb_model *wb_model_create(wb_model_kind kind, wb_context *ctx) {
     nb += m->term_nbeta[t];
   }
   m->beta_count = nb;
+  m->extra_first = m->term_count;
   m->gamma_count = 2 * m->group_count;
+  forget_sigma(m);
   for (int g = 0; g < m->group_count; g++) {
     set_name(m->gamma_name[2 * g], QSM_NAME_LEN, m->groups[g].name, "1");
     set_name(m->gamma_name[2 * g + 1], QSM_NAME_LEN, m->groups[g].name, "2");
@@ -191,6 +200,15 @@ int wb_model_term_index(const wb_model *m, const char *name) {
     if (strcmp(m->terms[t].name, name) == 0) return t;
   return -1;
 }
+
+int wb_model_extra_count(const wb_model *m) { return m->extra_count; }
+
+const char *wb_model_term_function(const wb_model *m, int term) {
+  const int k = term - m->extra_first;
+  return k >= 0 && k < m->extra_count ? m->extra[k].function : NULL;
+}
+
+const double *wb_model_extra_point(const wb_model *m) { return m->extra_point; }
 
 int wb_model_term_enabled(const wb_model *m, int term) {
   if (term < 0 || term >= m->term_count) return 0;
@@ -267,6 +285,7 @@ wb_status wb_model_set_beta(wb_model *m, const double *beta, wb_context *ctx) {
     if (!isfinite(beta[j]))
       return wb_fail(ctx, WB_ERR_NONFINITE, "beta '%s' is not finite", m->beta_name[j]);
   memcpy(m->beta, beta, sizeof *beta * (size_t)m->beta_count);
+  forget_sigma(m);
   return WB_OK;
 }
 
@@ -277,6 +296,30 @@ wb_status wb_model_set_gamma(wb_model *m, const double *gamma, wb_context *ctx) 
     if (!isfinite(gamma[j]))
       return wb_fail(ctx, WB_ERR_NONFINITE, "gamma '%s' is not finite", m->gamma_name[j]);
   memcpy(m->gamma, gamma, sizeof *gamma * (size_t)m->gamma_count);
+  forget_sigma(m);
+  return WB_OK;
+}
+
+const double *wb_model_beta_sigma(const wb_model *m) { return m->beta_sigma; }
+const double *wb_model_gamma_sigma(const wb_model *m) { return m->gamma_sigma; }
+
+/* A standard error is NaN (not known) or finite and >= 0. */
+static int sigma_ok(double s) { return isnan(s) || (isfinite(s) && s >= 0.0); }
+
+wb_status wb_model_set_sigma(wb_model *m, const double *beta_sigma, const double *gamma_sigma,
+                             wb_context *ctx) {
+  if (!m) return wb_fail(ctx, WB_ERR_NULL, "wb_model_set_sigma: NULL model");
+  for (int j = 0; beta_sigma && j < m->beta_count; j++)
+    if (!sigma_ok(beta_sigma[j]))
+      return wb_fail(ctx, WB_ERR_DOMAIN, "standard error of beta '%s' is %g, not >= 0 or NaN",
+                     m->beta_name[j], beta_sigma[j]);
+  for (int j = 0; gamma_sigma && j < m->gamma_count; j++)
+    if (!sigma_ok(gamma_sigma[j]))
+      return wb_fail(ctx, WB_ERR_DOMAIN, "standard error of gamma '%s' is %g, not >= 0 or NaN",
+                     m->gamma_name[j], gamma_sigma[j]);
+  forget_sigma(m);
+  if (beta_sigma) memcpy(m->beta_sigma, beta_sigma, sizeof(double) * (size_t)m->beta_count);
+  if (gamma_sigma) memcpy(m->gamma_sigma, gamma_sigma, sizeof(double) * (size_t)m->gamma_count);
   return WB_OK;
 }
 
@@ -372,6 +415,38 @@ static wb_status parse_switch(const wb_ini *ini, const wb_ini_entry *e, int *on,
   return wb_ini_fail_entry(ini, e, WB_ERR_PARSE, "expected on, off, 1 or 0", ctx);
 }
 
+/* The [extra_terms] section (qsm.h "Extra terms"): one term e<id> with one
+ * β e<id> per candidate, after the kind's own terms. Names are looked up in
+ * the library without equivalence rules, which holds every rule set's
+ * candidates. */
+static wb_status read_extra_terms(wb_ini *ini, wb_model *m, wb_context *ctx) {
+  if (!wb_ini_has_section(ini, "extra_terms")) return WB_OK;
+  wb_candidates *c = wb_candidates_create(0u, ctx);
+  if (!c) return wb_context_status(ctx) != WB_OK ? wb_context_status(ctx) : WB_ERR_NOMEM;
+  int cand[QSM_MAX_EXTRA], n = 0;
+  wb_status st = wb_extra_terms_parse(ini, c, QSM_MAX_EXTRA, cand, &n, m->extra_point, ctx);
+  for (int k = 0; st == WB_OK && k < n; k++) {
+    qsm_extra *x = &m->extra[k];
+    const int t = m->term_count, j = m->beta_count;
+    x->id = wb_candidates_id(c, cand[k]);
+    x->order = wb_candidates_factors(c, cand[k], x->f);
+    snprintf(x->function, sizeof x->function, "%s", wb_candidates_name(c, cand[k]));
+    qsm_term_desc *d = &m->terms[t];
+    *d = (qsm_term_desc){"", -1, QSM_COEF_LINEAR, QSM_MECH_EXTRA, 0, QSM_PART_ALL};
+    snprintf(d->name, sizeof d->name, "e%ld", x->id);
+    memcpy(m->beta_name[j], d->name, sizeof d->name);
+    m->enabled[t] = 1;
+    m->term_beta[t] = j;
+    m->term_nbeta[t] = 1;
+    m->beta_term[j] = t;
+    m->term_count++;
+    m->beta_count++;
+    m->extra_count++;
+  }
+  wb_candidates_destroy(c);
+  return st;
+}
+
 static wb_status read_kind(wb_ini *ini, const char *section, const char *key,
                            wb_model_kind *kind, const wb_ini_entry **entry,
                            wb_context *ctx) {
@@ -392,7 +467,7 @@ wb_status wb_model_read(const char *path, wb_model **model, wb_context *ctx) {
   wb_ini *ini = NULL;
   wb_status st = wb_ini_open(path, &ini, ctx);
   if (st != WB_OK) return st;
-  static const char *const sections[] = {"model", "terms", NULL};
+  static const char *const sections[] = {"model", "terms", "extra_terms", NULL};
   wb_model *m = NULL;
   wb_model_kind kind;
   if ((st = wb_ini_check_sections(ini, sections, ctx)) != WB_OK) goto done;
@@ -404,6 +479,7 @@ wb_status wb_model_read(const char *path, wb_model **model, wb_context *ctx) {
   const char *name = NULL;
   if ((st = wb_ini_string(ini, "model", "name", 0, &name, ctx)) != WB_OK) goto done;
   if (name) snprintf(m->name, sizeof m->name, "%s", name);
+  if ((st = read_extra_terms(ini, m, ctx)) != WB_OK) goto done;
   for (int i = 0; i < ini->count; i++) {
     wb_ini_entry *e = &ini->entries[i];
     if (strcmp(e->section, "terms") != 0) continue;
@@ -431,9 +507,10 @@ done:
   return WB_OK;
 }
 
-/* Reads name = value pairs of one section into values[] by name. */
+/* Reads name = value pairs of one section into values[] by name; a
+ * standard-error section (sigma) takes values >= 0 only. */
 static wb_status read_values(wb_ini *ini, const char *section, const wb_model *m,
-                             int is_beta, double *values, wb_context *ctx) {
+                             int is_beta, int sigma, double *values, wb_context *ctx) {
   for (int i = 0; i < ini->count; i++) {
     wb_ini_entry *e = &ini->entries[i];
     if (strcmp(e->section, section) != 0) continue;
@@ -447,6 +524,8 @@ static wb_status read_values(wb_ini *ini, const char *section, const wb_model *m
     }
     wb_status st = wb_ini_double(ini, section, e->key, 1, &values[j], ctx);
     if (st != WB_OK) return st;
+    if (sigma && !(values[j] >= 0.0))
+      return wb_ini_fail_entry(ini, e, WB_ERR_DOMAIN, "a standard error must be >= 0", ctx);
   }
   return WB_OK;
 }
@@ -458,7 +537,8 @@ wb_status wb_model_read_coefficients(wb_model *m, const char *path,
   wb_ini *ini = NULL;
   wb_status st = wb_ini_open(path, &ini, ctx);
   if (st != WB_OK) return st;
-  static const char *const sections[] = {"coefficients", "beta", "gamma", NULL};
+  static const char *const sections[] = {"coefficients", "beta", "gamma", "beta_sigma",
+                                          "gamma_sigma", NULL};
   wb_model tmp = *m;
   const wb_ini_entry *kind_entry = NULL;
   wb_model_kind kind;
@@ -475,6 +555,7 @@ wb_status wb_model_read_coefficients(wb_model *m, const char *path,
   /* Coefficients not in the file are zero. */
   memset(tmp.beta, 0, sizeof tmp.beta);
   memset(tmp.gamma, 0, sizeof tmp.gamma);
+  forget_sigma(&tmp);
   tmp.provenance_count = 0;
   for (int i = 0; provenance_keys[i]; i++) {
     const char *v = NULL;
@@ -486,13 +567,27 @@ wb_status wb_model_read_coefficients(wb_model *m, const char *path,
       goto done;
     }
   }
-  if ((st = read_values(ini, "beta", &tmp, 1, tmp.beta, ctx)) != WB_OK) goto done;
-  if ((st = read_values(ini, "gamma", &tmp, 0, tmp.gamma, ctx)) != WB_OK) goto done;
+  if ((st = read_values(ini, "beta", &tmp, 1, 0, tmp.beta, ctx)) != WB_OK) goto done;
+  if ((st = read_values(ini, "gamma", &tmp, 0, 0, tmp.gamma, ctx)) != WB_OK) goto done;
+  if ((st = read_values(ini, "beta_sigma", &tmp, 1, 1, tmp.beta_sigma, ctx)) != WB_OK) goto done;
+  if ((st = read_values(ini, "gamma_sigma", &tmp, 0, 1, tmp.gamma_sigma, ctx)) != WB_OK)
+    goto done;
   if ((st = wb_ini_check_all_used(ini, ctx)) != WB_OK) goto done;
   *m = tmp;
 done:
   wb_ini_free(ini);
   return st;
+}
+
+/* A standard-error section with the known values (none: no section). */
+static void write_sigma(FILE *f, const char *section, int n, const char (*name)[QSM_NAME_LEN],
+                        const double *sigma) {
+  int known = 0;
+  for (int j = 0; j < n; j++) known += !isnan(sigma[j]);
+  if (!known) return;
+  fprintf(f, "\n[%s]\n", section);
+  for (int j = 0; j < n; j++)
+    if (!isnan(sigma[j])) fprintf(f, "%s = %.6g\n", name[j], sigma[j]);
 }
 
 wb_status wb_model_write_coefficients(const wb_model *m, const char *path,
@@ -512,5 +607,7 @@ wb_status wb_model_write_coefficients(const wb_model *m, const char *path,
   fprintf(f, "\n[gamma]\n");
   for (int j = 0; j < m->gamma_count; j++)
     fprintf(f, "%s = %.17g\n", m->gamma_name[j], m->gamma[j]);
+  write_sigma(f, "beta_sigma", m->beta_count, m->beta_name, m->beta_sigma);
+  write_sigma(f, "gamma_sigma", m->gamma_count, m->gamma_name, m->gamma_sigma);
   return wb_output_commit(out, ctx);
 }

@@ -79,8 +79,13 @@
  * chosen from n_lambda log-spaced values in [lambda_min, lambda_max] by the
  * error on the other half. The conventional features are never eliminated
  * (they are what the candidates are to complement); only candidates count
- * toward N_pred. Importance I_j = Σ_l β_l,j / ‖β_l‖₁ over n_ave random
- * halves (signed, as the paper; |β_l,j| with `magnitude`); the N_elim
+ * toward N_pred. Importance I_j = Σ_l |β_l,j| / ‖β_l‖₁ over n_ave random
+ * halves (by default, `magnitude` = 1). The paper writes the signed sum
+ * Σ_l β_l,j / ‖β_l‖₁ (`magnitude` = 0): it removes strongly negative
+ * coefficients first, so a function's fate depends on its arbitrary sign
+ * (f and −f are the same mechanism) -- on the synthetic check of README
+ * "wingbeat discover" it loses the advance-ratio and rotational-Wagner
+ * functions that the magnitude keeps; the N_elim
  * candidates with the lowest I_j are removed, N_elim = max(1, ⌊0.02 N⌋) for
  * N > 1000 and max(1, ⌊0.01 N⌋) otherwise (floor: the paper does not say;
  * floor never overshoots), never below `keep`. wb_discover_elim_count gives
@@ -94,14 +99,21 @@
  * and standard deviations from a first pass (so that centring the Grams
  * loses no precision). A random half is a random half of the groups; its
  * Grams are sums of group Grams restricted to the surviving columns.
- * λ selection: one symmetric eigendecomposition (dsyevd) of the training
- * correlation matrix serves all λ (β(λ) = Q (Λ + λ)⁻¹ Qᵀ b, validation
- * error from the validation Grams in O(n²) per λ). Above `eig_all_limit`
- * columns, only the first half of each elimination step is decomposed; the
- * other halves take its λ and a Cholesky solve (λ moved up the grid if the
- * factorization fails) -- one eigendecomposition per step instead of n_ave,
- * the difference between hours and minutes at full size. Memory: groups ×
- * n² doubles for the group Grams plus about 4 n² for the working matrices.
+ * A half's Grams are gathered in one pass over the group Grams, column by
+ * column, copying the runs of consecutive surviving columns.
+ * λ selection: one tridiagonal reduction R = Q T Qᵀ (dsytrd) of the
+ * training correlation matrix serves all λ: β(λ) = Q (T + λI)⁻¹ Qᵀ b is a
+ * tridiagonal solve and one application of Q per λ (O(n²)), the validation
+ * error comes from the validation Grams in O(n²) per λ (a λ at which
+ * T + λI is not positive definite -- R is semidefinite only up to
+ * rounding -- is skipped). This costs about 0.4 of a full
+ * eigendecomposition with eigenvectors (dsyevd), which it replaced. Above
+ * `eig_all_limit` columns, only the first half of each elimination step
+ * selects λ; the other halves take its λ and a Cholesky solve (λ moved up
+ * the grid if the factorization fails) -- one reduction per step instead
+ * of n_ave, the difference between hours and minutes at full size.
+ * Memory: groups × n² doubles for the group Grams plus 3 n² for the
+ * working matrices.
  */
 #ifndef WINGBEAT_DISCOVER_H
 #define WINGBEAT_DISCOVER_H
@@ -175,26 +187,32 @@ int wb_candidates_find_id(const wb_candidates *c, long id);
 double wb_candidates_value(const wb_candidates *c, int j,
                            const double e[WB_ELEMENT_COUNT], const double *de,
                            double *grad);
+/* The same for a product given by its factors f[0..order-1] (element
+ * indices, wb_candidates_factors), without a library. */
+double wb_element_product(int order, const int f[3], const double e[WB_ELEMENT_COUNT],
+                          const double *de, double *grad);
 
 /* ---- extra-term export -------------------------------------------------------
  *
  * Chosen candidates as extra terms of a model file, appended after the
- * model's own sections (the QSM owner wires [extra_terms] into the
- * evaluator; until then wb_model_read rejects the section and the file is
- * read with wb_extra_terms_read):
+ * model's own sections; wb_model_read turns each into a model term with
+ * one linear coefficient (qsm.h "Extra terms"), so the file is what
+ * `wingbeat fit --model` and `wingbeat eval --model` read:
  *   [extra_terms]
  *   point = x,y,z                  ; the discovery point (wing frame, m)
  *   state = omega_w,psi_w,v_b,a_b  ; order of the derivative variables
  *   e<id> = NAME                   ; one line per term, by rank
  * Each term's value and state derivative are wb_candidates_value of the
- * named candidate at the point. */
+ * named candidate at the point. `point` is required; the ids are checked
+ * against the names. */
 wb_status wb_extra_terms_write(FILE *out, const wb_candidates *c, int n,
                                const int *cand, const double point[3],
                                wb_context *ctx) WB_MUST_CHECK;
 /* Reads the [extra_terms] section of a file: the candidate indices of c
  * (cand, room for max entries), their count and the point. Other sections
- * are skipped; unknown keys and unknown candidate names are errors naming
- * FILE:LINE. */
+ * are skipped; a missing or malformed point, unknown keys, unknown
+ * candidate names and ids that are not the name's are errors naming
+ * "FILE:LINE: [extra_terms] KEY". */
 wb_status wb_extra_terms_read(const char *path, const wb_candidates *c,
                               int max, int *cand, int *n, double point[3],
                               wb_context *ctx) WB_MUST_CHECK;
@@ -260,9 +278,10 @@ typedef struct wb_discover_options {
   int groups;          /* row groups (8, even, ≥ 2) */
   int n_lambda;        /* λ grid size (10) */
   double lambda_min, lambda_max; /* 1e-15, 1e1 */
-  int magnitude;       /* 1: I_j from |β|; 0: signed (paper) */
-  int eig_all_limit;   /* decompose every half at or below this many columns
-                          (800); above, one per step (see top) */
+  int magnitude;       /* 1 (default): I_j from |β|; 0: signed (the paper's formula) */
+  int eig_all_limit;   /* select λ in every half at or below this many
+                          columns (800); above, in the first half of each
+                          step only (see top) */
   int block_rows;      /* rows per Gram block (1024) */
   uint64_t data_seed;  /* group assignment (1) */
   FILE *progress;      /* a progress line per step, NULL for none */

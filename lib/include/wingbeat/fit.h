@@ -322,14 +322,20 @@ int wb_fit_status_of(const wb_fit *w, int k);
  * coefficients not fitted; cov (NULL allowed): (nb + ng)² values, row-major,
  * zero rows/columns for coefficients not fitted. WB_ERR_NUMERIC when J_w is
  * rank deficient (reciprocal condition < 1e-14): sigma is then NaN for the
- * fitted coefficients. */
+ * fitted coefficients. Calibration (tests/test_fit.c, 2 % noise): exact
+ * for β when γ is held (F linear in β); with γ free it is a linearization,
+ * and when the data's Reynolds numbers span a narrow range γ1 and γ2 trade
+ * off along a curved valley, so the γ (and, less, the β) errors have far
+ * heavier tails than σ suggests -- read σ of γ as an order of magnitude. */
 wb_status wb_fit_uncertainty(wb_fit *w, double *sigma, double *cov,
                              wb_context *ctx) WB_MUST_CHECK;
 
 /* Residual vector r (m values, m = N + free count) and Jacobian
  * (column-major m × free count, J[k * m + i] = ∂r_i/∂x_free_k, the free
  * coefficients in increasing index order) of the plain LM formulation at
- * x (nb + ng), analytic or by central differences. For derivative checks. */
+ * x (nb + ng), analytic or by central differences; J NULL: the residual
+ * only. For derivative checks and for driving another least-squares
+ * solver on the same cost (benchmarks/bench_fit.c: GSL). */
 int wb_fit_residual_count(const wb_fit *w);
 wb_status wb_fit_residual_jacobian(wb_fit *w, const double *x, double *r, double *J,
                                    int finite_differences,
@@ -373,6 +379,33 @@ wb_status wb_fit_sanity_compute(const wb_model *m, double re, wb_fit_sanity *s,
  * C_D,max 3.4, C_R 1.55), Sane & Dickinson 2002 (C_rot = π(0.75 − x̂0),
  * x̂0 = axis_fraction; < 0: not shown). */
 void wb_fit_sanity_print(const wb_fit_sanity *s, double axis_fraction, FILE *out);
+
+/* The paper's normalized RMSE (wb_metric_nrmse, unweighted) of the global
+ * vertical force, both wings summed as CFD reports it: the model's
+ * F_global,z of the right plus the left wing (the wing-normal F_z turned
+ * into the global frame, qsm.h) against right_Fz_g_N + left_Fz_g_N, over
+ * the rows of the dataset wingbeats k with flag[k] == keep (flag NULL:
+ * all) of record `record` (< 0: all records, pooled). Each wingbeat is
+ * evaluated by its record's evaluator qsm[record] as in
+ * wb_fit_problem_add_dataset, with coefficients x (nb + ng), which are
+ * left set in those evaluators' models. WB_ERR_MISSING_KEY names a record
+ * without both reference columns; WB_ERR_DOMAIN when nothing is selected. */
+wb_status wb_fit_vertical_error(wb_qsm *const *qsm, const wb_dataset *d, const double *x,
+                                const unsigned char *flag, unsigned char keep, int record,
+                                double *nrmse, wb_context *ctx) WB_MUST_CHECK;
+
+/* Reynolds numbers of group g that the fit saw (samples with Re > 0 and
+ * positive weight): returns Re_ref, their geometric mean (the engine's
+ * scaling above), and the range in *lo, *hi (NULL allowed); 0 for a group
+ * without such samples or a bad g. The Reynolds factors of fitted γ are
+ * only meaningful within that range: pass Re_ref to wb_fit_sanity_compute. */
+double wb_fit_reynolds(const wb_fit *w, int g, double *lo, double *hi);
+/* The feathering-axis position x̂0 of Sane & Dickinson's C_rot = π(0.75 −
+ * x̂0), as a fraction of the chord from the leading edge, for a whole wing:
+ * each strip's −x_LE(y)/c(y) weighted by c² y (a rotational force ∝ c² U
+ * with U ∝ y). −1 for NULL. 0.25 for an elliptic wing made with axis
+ * fraction 0.25. */
+double wb_fit_axis_fraction(const wb_wing *wing);
 
 /* FNV-1a 64-bit hash of a file's bytes (a fingerprint for provenance, not
  * a cryptographic hash). */
