@@ -19,9 +19,11 @@
  *
  * Usage: bench_fit [repeats] [--wingbeats N] [--max-iterations K]
  *                  [--lm-max-iterations K]
- * (VarPro capped at 5,000 iterations, plain LM and GSL at 1,000; benchmarks/run
- * passes its repeats; each fit runs min(repeats, 3) times, the median
- * reported; WB_BENCH_QUICK: 200 wingbeats, caps 300 and 100, one run). A fit
+ * (VarPro capped at 5,000 iterations and run min(repeats, 3) times, the
+ * median reported; plain LM and GSL, which crawl along the β-γ valley at
+ * this size, capped at 100 iterations and run once: their figures are the
+ * time per iteration and the cost reached; benchmarks/run passes its
+ * repeats; WB_BENCH_QUICK: 200 wingbeats, VarPro capped at 300, one run). A fit
  * that does not converge is reported with converged 0, not as a failure of
  * the program. OpenBLAS uses its default thread count (OPENBLAS_NUM_THREADS). */
 #include <math.h>
@@ -262,7 +264,7 @@ static fit_result run_gsl(const wb_fit_problem *p, wb_fit_params par, const doub
 int main(int argc, char **argv) {
   const int quick = getenv("WB_BENCH_QUICK") != NULL;
   int repeats = 1, beats = quick ? 200 : 1200, max_iter = quick ? 300 : 5000;
-  int lm_iter = quick ? 100 : 1000;
+  int lm_iter = 100;
   for (int a = 1; a < argc; a++) {
     if (!strcmp(argv[a], "--wingbeats") && a + 1 < argc) beats = atoi(argv[++a]);
     else if (!strcmp(argv[a], "--max-iterations") && a + 1 < argc) max_iter = atoi(argv[++a]);
@@ -341,8 +343,8 @@ int main(int argc, char **argv) {
     par.method = WB_FIT_LM;
     par.solver = solver ? WB_FIT_SOLVER_CHOLESKY : WB_FIT_SOLVER_QR;
     const char *prefix = solver ? "fit_lm_cholesky" : "fit_lm_qr";
-    fit_result l = repeat_fit(run_ours, p, par, x_lit, lm_iter, repeats, &spread, ctx);
-    report(prefix, NULL, l, repeats, spread, v.cost);
+    fit_result l = repeat_fit(run_ours, p, par, x_lit, lm_iter, 1, &spread, ctx);
+    report(prefix, NULL, l, 1, spread, v.cost);
 #ifdef WB_HAVE_GSL
     char name[128];
     if (!solver) {
@@ -354,8 +356,8 @@ int main(int argc, char **argv) {
       bench_report(name, 1e3 * g.seconds / (g.iterations > 0 ? g.iterations : 1), "ms", 1, 0.0);
       continue;
     }
-    fit_result g = repeat_fit(run_gsl, p, par, x_lit, lm_iter, repeats, &spread, ctx);
-    report(prefix, "gsl", g, repeats, spread, v.cost);
+    fit_result g = repeat_fit(run_gsl, p, par, x_lit, lm_iter, 1, &spread, ctx);
+    report(prefix, "gsl", g, 1, spread, v.cost);
     snprintf(name, sizeof name, "agreement.%s_gsl_cost_relative_difference", prefix);
     bench_report(name, (g.cost - l.cost) / l.cost, "1", 1, 0.0);
     /* the optimum itself: GSL started at our VarPro optimum (signed:
