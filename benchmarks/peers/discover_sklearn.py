@@ -223,6 +223,12 @@ def main():
     print("%s,%.6g,s,1,0.000" % (fig, t1 - t0))
     print("%s,%.6g,s,1,0.000" % (cpu_fig, c1 - c0))
     print("agreement.discover_survivor_overlap,%.6g,fraction,1,0.000" % overlap)
+    # ours, measured by bench_discover --export in this run: FIGURE@ours, so
+    # that the report gives the ratio
+    if ours_time:
+        print("%s@ours,%.6g,s,1,0.000" % (fig, ours_time))
+    if ours_cpu:
+        print("%s@ours,%.6g,s,1,0.000" % (cpu_fig, ours_cpu))
     if ours_time:
         print("# ours %.3f s, peer %.3f s, ratio %.1f" % (ours_time, t1 - t0, (t1 - t0) / ours_time))
     if ours_cpu:

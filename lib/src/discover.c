@@ -8,6 +8,7 @@
 #include <cblas.h>
 #include <lapacke.h>
 
+#include "blas_threads.h"
 #include "data_source.h"
 #include "extra_terms.h"
 #include "wingbeat/discover.h"
@@ -260,20 +261,13 @@ void wb_discover_options_default(wb_discover_options *o) {
 
 /* OpenBLAS thread count for one call (discover.h, blas_threads): returns
  * the count to restore, 0 for nothing to restore. */
-enum { BLAS_SMALL_COLUMNS = 400 };
+enum { BLAS_SMALL_COLUMNS = 1200 }; /* one thread up to here (blas_threads.h) */
 static int blas_enter(const wb_discover_options *o, int columns) {
-  int want = o->blas_threads > 0 ? o->blas_threads
-             : o->blas_threads < 0 && columns <= BLAS_SMALL_COLUMNS ? 1
-                                                                     : 0;
-  if (want == 0) return 0;
-  int prev = openblas_get_num_threads();
-  if (prev == want) return 0;
-  openblas_set_num_threads(want);
-  return prev;
+  return wb_blas_threads_enter(o->blas_threads > 0 ? o->blas_threads
+                               : o->blas_threads < 0 && columns <= BLAS_SMALL_COLUMNS ? 1
+                                                                                       : 0);
 }
-static void blas_leave(int prev) {
-  if (prev > 0) openblas_set_num_threads(prev);
-}
+static void blas_leave(int prev) { wb_blas_threads_leave(prev); }
 
 /* App. C: 0.02 N above 1000, max(1, 0.01 N) otherwise; floor. */
 int wb_discover_elim_count(int n) {

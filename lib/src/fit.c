@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "blas_threads.h"
 #include "fit_impl.h"
 
 #define WB_PI_ 3.14159265358979323846
@@ -808,8 +809,7 @@ static wb_status sync_x(wb_fit *w, wb_context *ctx) {
   return WB_OK;
 }
 
-wb_status wb_fit_init(wb_fit *w, const double *x0, wb_context *ctx) {
-  if (!w) return wb_fail(ctx, WB_ERR_NULL, "wb_fit_init: NULL fit");
+static wb_status fit_init(wb_fit *w, const double *x0, wb_context *ctx) {
   const double *src = x0;
   if (!src) {
     memcpy(w->x, wb_model_beta(w->p->model), sizeof(double) * (size_t)w->nb);
@@ -897,11 +897,23 @@ wb_status wb_fit_init(wb_fit *w, const double *x0, wb_context *ctx) {
   return st;
 }
 
+/* The fit's BLAS work (tall matrices of a few dozen columns) runs on one
+ * OpenBLAS thread (blas_threads.h), restored after each call. */
+wb_status wb_fit_init(wb_fit *w, const double *x0, wb_context *ctx) {
+  if (!w) return wb_fail(ctx, WB_ERR_NULL, "wb_fit_init: NULL fit");
+  const int prev = wb_blas_threads_enter(1);
+  wb_status st = fit_init(w, x0, ctx);
+  wb_blas_threads_leave(prev);
+  return st;
+}
+
 wb_status wb_fit_iterate(wb_fit *w, wb_context *ctx) {
   if (!w) return wb_fail(ctx, WB_ERR_NULL, "wb_fit_iterate: NULL fit");
   if (!w->lm) return WB_OK; /* linear VarPro: solved by init */
+  const int prev = wb_blas_threads_enter(1);
   wb_status st = fit_lm_iterate(w->lm, ctx);
   if (st == WB_OK) st = sync_x(w, ctx);
+  wb_blas_threads_leave(prev);
   return st;
 }
 

@@ -287,10 +287,12 @@ typedef struct wb_discover_options {
   FILE *progress;      /* a progress line per step, NULL for none */
   int blas_threads;    /* OpenBLAS threads inside wb_discover_create, _run
                           and _ridge*: -1 automatic (default: 1 thread when
-                          Θ has at most 400 columns, where thread start-up
-                          and spinning on level-2 calls cost more than they
-                          save -- test_discover ran 39 s with 2 threads on
-                          the 2-core machine; otherwise unchanged), 0 never
+                          Θ has at most 1,200 columns, where thread start-up
+                          and spinning cost more than they save -- on the
+                          2-core machine test_discover ran 39 s with 2
+                          threads, and the 20,000 × 1,000 loop took 4.7-4.8 s
+                          with one, 4.9-5.4 s with two; otherwise
+                          unchanged), 0 never
                           touch OpenBLAS's setting, k > 0 use k. The setting
                           is process-wide (openblas_set_num_threads): it is
                           set for the call and restored after it; give 0

@@ -1,0 +1,26 @@
+/* OpenBLAS thread count for a stretch of work (private).
+ * wb_blas_threads_enter(want) sets `want` (> 0) threads and returns the count
+ * to restore (0: nothing to restore); wb_blas_threads_leave(prev) restores
+ * it. One thread is faster than two on the fit's and the discovery's smaller
+ * problems, where OpenBLAS's second thread mostly spins (2-core machine,
+ * 2026-12-12, otherwise idle: the fit of bench_fit, 120,000 × 53, 11.0 s
+ * against 12.9 s; the discovery loop of 20,000 rows × 1,000 candidates,
+ * 4.7-4.8 s against 4.9-5.4 s). */
+#ifndef WB_BLAS_THREADS_H
+#define WB_BLAS_THREADS_H
+
+#include <cblas.h>
+
+static inline int wb_blas_threads_enter(int want) {
+  if (want <= 0) return 0;
+  const int prev = openblas_get_num_threads();
+  if (prev == want) return 0;
+  openblas_set_num_threads(want);
+  return prev;
+}
+
+static inline void wb_blas_threads_leave(int prev) {
+  if (prev > 0) openblas_set_num_threads(prev);
+}
+
+#endif
