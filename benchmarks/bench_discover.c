@@ -7,7 +7,9 @@
  *   bench_discover [REPEATS]        benchmarks/run mode: 8000 rows × 600
  *                                   candidates → 100 (WB_BENCH_QUICK: 2000 ×
  *                                   200 → 50); one run (the figures are
- *                                   seconds long; REPEATS is ignored)
+ *                                   seconds long; REPEATS is ignored); before
+ *                                   it the Gram pass's scaling in rows and
+ *                                   candidates (gram_scaling)
  *   bench_discover --size ROWS CANDIDATES KEEP
  *                                   one size; CANDIDATES 0 = the whole library
  *                                   (full size: --size 120000 0 100)
@@ -129,19 +131,70 @@ static int export_problem(const char *path, const wb_candidates *c, const wb_dis
   return ok && row;
 }
 
+/* An evenly spread subset of ncand candidates of `all` (all of them for
+ * ncand <= 0 or beyond the library). */
+static wb_candidates *spread_subset(wb_candidates *all, int ncand, wb_context *ctx) {
+  const int total = wb_candidates_count(all);
+  if (ncand <= 0 || ncand >= total) return all;
+  int *idx = malloc(sizeof *idx * (size_t)ncand);
+  for (int i = 0; i < ncand; i++) idx[i] = (int)((long)i * total / ncand);
+  wb_candidates *c = wb_candidates_subset(all, ncand, idx, ctx);
+  free(idx);
+  return c;
+}
+
+/* Scaling of the Gram pass (wb_discover_create: candidate evaluation and
+ * the block Gram accumulation): series gram_rows_s[rows=R] at a fixed
+ * candidate count and gram_candidates_s[candidates=C] at a fixed row count
+ * (benchmarks/run fits the exponents: linear in rows, quadratic in
+ * candidates once dsyrk dominates); medians of GRAM_REPEATS. */
+enum { GRAM_REPEATS = 5 };
+static int gram_scaling(int quick) {
+  wb_context *ctx = wb_context_create(1);
+  wb_model *m = wb_model_create(WB_MODEL_CONVENTIONAL, ctx);
+  wb_candidates *all = wb_candidates_create(WB_CAND_DEFAULT, ctx);
+  const long base_rows = quick ? 1000 : 8000;
+  const int base_cand = quick ? 200 : 800;
+  for (int series = 0; series < 2; series++)
+    for (int k = 0; k < 3; k++) {
+      const long rows = series == 0 ? base_rows << k : base_rows;
+      const int ncand = series == 1 ? (base_cand / 4) << k : base_cand;
+      wb_candidates *c = spread_subset(all, ncand, ctx);
+      wb_discover_data *d = c ? make_data(m, c, rows, ctx) : NULL;
+      if (!d) return fail(ctx);
+      wb_discover_options o;
+      wb_discover_options_default(&o);
+      double t[GRAM_REPEATS], med, spread;
+      for (int r = 0; r < GRAM_REPEATS; r++) {
+        double t0 = bench_now();
+        wb_discover *w = wb_discover_create(c, d, &o, ctx);
+        t[r] = bench_now() - t0;
+        if (!w) return fail(ctx);
+        wb_discover_destroy(w);
+      }
+      bench_stats(t, GRAM_REPEATS, &med, &spread);
+      char fig[128];
+      if (series == 0)
+        snprintf(fig, sizeof fig, "gram_rows_s[rows=%ld]", rows);
+      else
+        snprintf(fig, sizeof fig, "gram_candidates_s[candidates=%d]", wb_candidates_count(c));
+      bench_report(fig, med, "s", GRAM_REPEATS, spread);
+      wb_discover_data_destroy(d);
+      if (c != all) wb_candidates_destroy(c);
+    }
+  wb_candidates_destroy(all);
+  wb_model_destroy(m);
+  wb_context_destroy(ctx);
+  return 0;
+}
+
 /* One size: Gram pass and elimination (seed 1), figures; with `export`,
  * the problem and our survivors are written and the loop time reported. */
 static int run_size(long rows, int ncand, int keep, const char *export) {
   wb_context *ctx = wb_context_create(1);
   wb_model *m = wb_model_create(WB_MODEL_CONVENTIONAL, ctx);
-  wb_candidates *all = wb_candidates_create(WB_CAND_DEFAULT, ctx), *c = all;
-  int total = wb_candidates_count(all);
-  if (ncand > 0 && ncand < total) {
-    int *idx = malloc(sizeof *idx * (size_t)ncand);
-    for (int i = 0; i < ncand; i++) idx[i] = (int)((long)i * total / ncand);
-    c = wb_candidates_subset(all, ncand, idx, ctx);
-    free(idx);
-  }
+  wb_candidates *all = wb_candidates_create(WB_CAND_DEFAULT, ctx);
+  wb_candidates *c = spread_subset(all, ncand, ctx);
   ncand = wb_candidates_count(c);
   wb_discover_data *d = make_data(m, c, rows, ctx);
   if (!d) return fail(ctx);
@@ -354,5 +407,6 @@ int main(int argc, char **argv) {
     return 2;
   }
   const int quick = getenv("WB_BENCH_QUICK") != NULL;
+  if (gram_scaling(quick)) return 1;
   return quick ? run_size(2000, 200, 50, NULL) : run_size(8000, 600, 100, NULL);
 }
