@@ -156,9 +156,9 @@ static int gram_scaling(int quick) {
   const long base_rows = quick ? 1000 : 8000;
   const int base_cand = quick ? 200 : 800;
   for (int series = 0; series < 2; series++)
-    for (int k = 0; k < 3; k++) {
+    for (int k = 0; k < 4; k++) { /* benchmarks/run fits 4 points or more */
       const long rows = series == 0 ? base_rows << k : base_rows;
-      const int ncand = series == 1 ? (base_cand / 4) << k : base_cand;
+      const int ncand = series == 1 ? (base_cand / 8) << k : base_cand;
       wb_candidates *c = spread_subset(all, ncand, ctx);
       wb_discover_data *d = c ? make_data(m, c, rows, ctx) : NULL;
       if (!d) return fail(ctx);
