@@ -8,6 +8,7 @@
 #include <lapacke.h>
 
 #include "test_util.h"
+#include "test_kinematics_util.h"
 #include "wingbeat/discover.h"
 #include "wingbeat/wingbeat.h"
 
@@ -579,8 +580,8 @@ static void test_qsm_rows(void **state) {
 }
 
 /* Samples `beats` wingbeats of k at `per_beat` rows each into a record with
- * every right-wing angle's rate and acceleration and the body channels (as
- * tests/test_qsm_record.c), and a right_Fz_N column: the parametric QSM's
+ * every right-wing angle's rate and acceleration and the body channels
+ * (wb_test_add_pose_columns), and a right_Fz_N column: the parametric QSM's
  * F_z of q, wingbeat by wingbeat. */
 static wb_record *sample_record(const wb_kinematics *k, wb_qsm *q, const double hinge[3],
                                 int beats, int per_beat, wb_context *ctx) {
@@ -593,27 +594,8 @@ static wb_record *sample_record(const wb_kinematics *k, wb_qsm *q, const double 
   assert_int_equal(wb_record_set_meta(r, WB_META_FREQUENCY, fbuf, ctx), WB_OK);
   snprintf(fbuf, sizeof fbuf, "%.17g,%.17g,%.17g", hinge[0], hinge[1], hinge[2]);
   assert_int_equal(wb_record_set_meta(r, WB_META_HINGE, fbuf, ctx), WB_OK);
+  wb_test_add_pose_columns(r, k, rows, per_beat, ctx);
   double *col = malloc(sizeof *col * rows);
-  static const char *const body[] = {WB_COL_V_FWD, WB_COL_V_LAT, WB_COL_V_VERT, WB_COL_SP};
-  for (int c = 0; c < 1 + 9 + 4; c++) {
-    for (size_t i = 0; i < rows; i++) {
-      double t = (double)i / (per_beat * f), pose[WB_POSE_N];
-      wb_kinematics_pose(k, WB_RIGHT, t, pose, NULL);
-      double v;
-      if (c == 0) v = t;
-      else if (c <= 9) v = pose[WB_POSE_POS + 3 * ((c - 1) / 3) + (c - 1) % 3];
-      else if (c == 10) v = -pose[WB_POSE_VEL];
-      else if (c == 11) v = pose[WB_POSE_VEL + 1];
-      else if (c == 12) v = pose[WB_POSE_VEL + 2];
-      else v = pose[WB_POSE_SP];
-      col[i] = v;
-    }
-    const char *name = c == 0 ? WB_COL_T
-                       : c <= 9 ? wb_record_angle_column(WB_RIGHT, (wb_wing_angle)((c - 1) / 3),
-                                                         (c - 1) % 3)
-                                : body[c - 10];
-    assert_int_equal(wb_record_add_column(r, name, col, NULL, ctx), WB_OK);
-  }
   for (int b = 0; b < beats; b++) {
     assert_int_equal(wb_qsm_eval(q, k, hinge, b / f, per_beat, NULL, ctx), WB_OK);
     memcpy(col + (size_t)b * per_beat, wb_qsm_output(q, WB_RIGHT)->Fz,

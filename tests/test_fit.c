@@ -4,6 +4,7 @@
  * finite-difference Jacobian, λ on a split by whole wingbeats, fixed and
  * excluded coefficients, γ bounds, failure statuses. */
 #include "test_util.h"
+#include "test_kinematics_util.h"
 
 #include <time.h>
 
@@ -23,16 +24,6 @@ static double now_s(void) {
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-static double urand(wb_context *r, double lo, double hi) {
-  return lo + (hi - lo) * wb_rand_uniform(r);
-}
-
-static void set_param(wb_waveform *w, const char *name, double v) {
-  int j = wb_waveform_param_index(w, name);
-  assert_true(j >= 0);
-  if (wb_waveform_set_param(w, j, v, NULL) != WB_OK) fail_msg("waveform %s = %g", name, v);
-}
-
 static void set_body(wb_kinematics *k, wb_body_channel c, wb_signal *s) {
   assert_non_null(s);
   assert_int_equal(wb_kinematics_set_body(k, c, s, NULL), WB_OK);
@@ -46,31 +37,13 @@ static void set_body(wb_kinematics *k, wb_body_channel c, wb_signal *s) {
 static wb_kinematics *random_kinematics(wb_context *r, double f) {
   wb_kinematics *k = wb_kinematics_create(f, NULL);
   assert_non_null(k);
-  wb_waveform *pos = wb_waveform_create(WB_WAVEFORM_PAPER_POSITIONAL, 0, NULL);
-  wb_waveform *ele = wb_waveform_create(WB_WAVEFORM_PAPER_ELEVATION, 0, NULL);
-  wb_waveform *fea = wb_waveform_create(WB_WAVEFORM_PAPER_FEATHERING, 0, NULL);
-  assert_true(pos && ele && fea);
-  set_param(pos, "offset", urand(r, -10, 10) * WB_DEG);
-  set_param(pos, "amplitude", urand(r, 40, 80) * WB_DEG);
-  set_param(pos, "shape", urand(r, 0.05, 0.95));
-  assert_int_equal(wb_waveform_set_mode(ele, (int)(wb_rand_u64(r) % 3) - 1, NULL), WB_OK);
-  set_param(ele, "amplitude", urand(r, 5, 20) * WB_DEG);
-  set_param(fea, "offset", urand(r, -10, 10) * WB_DEG);
-  set_param(fea, "amplitude", urand(r, 50, 90) * WB_DEG);
-  set_param(fea, "shape", urand(r, 0.55, 0.95));
-  set_param(fea, "phase", urand(r, -20, 20) * WB_DEG);
-  assert_int_equal(wb_kinematics_set_angle(k, WB_RIGHT, WB_ANGLE_POSITIONAL, pos, NULL), WB_OK);
-  assert_int_equal(wb_kinematics_set_angle(k, WB_RIGHT, WB_ANGLE_ELEVATION, ele, NULL), WB_OK);
-  assert_int_equal(wb_kinematics_set_angle(k, WB_RIGHT, WB_ANGLE_FEATHERING, fea, NULL), WB_OK);
-  wb_waveform_destroy(pos);
-  wb_waveform_destroy(ele);
-  wb_waveform_destroy(fea);
-  const double phase = urand(r, 0, WB_TWO_PI), vm = urand(r, 0, 5);
+  wb_test_random_wing_angles(k, r, 0.55, 0.95, 20);
+  const double phase = wb_uniform(r, 0, WB_TWO_PI), vm = wb_uniform(r, 0, 5);
   set_body(k, WB_BODY_FORWARD, wb_signal_create_sinusoid(vm, 1.0, f / 9, phase, NULL));
   set_body(k, WB_BODY_LATERAL, wb_signal_create_sinusoid(0.0, 0.5 * vm + 0.3, f / 13, phase, NULL));
-  set_body(k, WB_BODY_VERTICAL, wb_signal_create_constant(urand(r, -0.5, 0.5), NULL));
+  set_body(k, WB_BODY_VERTICAL, wb_signal_create_constant(wb_uniform(r, -0.5, 0.5), NULL));
   set_body(k, WB_BODY_STROKE_PLANE,
-           wb_signal_create_sinusoid(urand(r, 0, 40) * WB_DEG, 25 * WB_DEG, f / 16, phase, NULL));
+           wb_signal_create_sinusoid(wb_uniform(r, 0, 40) * WB_DEG, 25 * WB_DEG, f / 16, phase, NULL));
   return k;
 }
 
@@ -83,16 +56,16 @@ static void planted(const wb_model *m, wb_context *r, double *x) {
   const double *lit = wb_model_beta(m);
   for (int j = 0; j < nb; j++) {
     const char *name = wb_model_beta_name(m, j);
-    if (strcmp(name, "b0") == 0) x[j] = urand(r, 0.5e-3, 1.5e-3);
+    if (strcmp(name, "b0") == 0) x[j] = wb_uniform(r, 0.5e-3, 1.5e-3);
     else if (wb_model_term_function(m, wb_model_beta_term(m, j)))
-      x[j] = urand(r, 0.3e-4, 1e-4) * (wb_rand_uniform(r) < 0.5 ? -1.0 : 1.0);
-    else if (lit[j] != 0.0) x[j] = lit[j] * urand(r, 0.7, 1.3);
-    else x[j] = urand(r, 0.3, 1.0) * (wb_rand_uniform(r) < 0.5 ? -1.0 : 1.0);
+      x[j] = wb_uniform(r, 0.3e-4, 1e-4) * (wb_rand_uniform(r) < 0.5 ? -1.0 : 1.0);
+    else if (lit[j] != 0.0) x[j] = lit[j] * wb_uniform(r, 0.7, 1.3);
+    else x[j] = wb_uniform(r, 0.3, 1.0) * (wb_rand_uniform(r) < 0.5 ? -1.0 : 1.0);
   }
   for (int g = 0; g < ng / 2; g++) {
-    const double g2 = urand(r, 0.2, 0.6);
+    const double g2 = wb_uniform(r, 0.2, 0.6);
     x[nb + 2 * g + 1] = g2;
-    const double e = urand(r, 0.2, 0.6) * (wb_rand_uniform(r) < 0.5 ? -1.0 : 1.0);
+    const double e = wb_uniform(r, 0.2, 0.6) * (wb_rand_uniform(r) < 0.5 ? -1.0 : 1.0);
     x[nb + 2 * g] = e / pow(6000.0, g2);
   }
 }
@@ -326,7 +299,7 @@ static void test_jacobian_vs_differences(void **state) {
     int worst_col = -1;
     for (int trial = 0; trial < 4; trial++) {
       double x[128];
-      for (int k = 0; k < fx->nx; k++) x[k] = fx->x_true[k] * urand(r, 0.8, 1.2);
+      for (int k = 0; k < fx->nx; k++) x[k] = fx->x_true[k] * wb_uniform(r, 0.8, 1.2);
       assert_int_equal(wb_fit_residual_jacobian(w, x, ra, Ja, 0, NULL), WB_OK);
       assert_int_equal(wb_fit_residual_jacobian(w, x, rn, Jn, 1, NULL), WB_OK);
       for (int i = 0; i < m; i++) assert_true(ra[i] == rn[i]);
@@ -374,7 +347,7 @@ static void test_planted_clean(void **state) {
       wb_fit *w = alloc_ok(fx->clean, &par);
       double sec = 0.0, x0[128];
       wb_context *r = wb_context_create(100 + (uint64_t)mi);
-      for (int k = 0; k < fx->nx; k++) x0[k] = fx->x_true[k] * urand(r, 0.95, 1.05);
+      for (int k = 0; k < fx->nx; k++) x0[k] = fx->x_true[k] * wb_uniform(r, 0.95, 1.05);
       wb_context_destroy(r);
       (void)x0;
       run_ok(w, fx->x_lit, 5000, &sec);

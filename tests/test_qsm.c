@@ -1,6 +1,7 @@
 /* QSM: term tables, closed-form cases, symmetries, coefficient derivatives,
  * representative points against blade elements, shipped data, files. */
 #include "test_util.h"
+#include "test_kinematics_util.h"
 
 #include <time.h>
 
@@ -101,56 +102,28 @@ static wb_kinematics *still_kinematics(double f, double fea) {
   return k;
 }
 
-static double urand(wb_context *r, double lo, double hi) {
-  return lo + (hi - lo) * wb_rand_uniform(r);
-}
-
-static void set_param(wb_waveform *w, const char *name, double v) {
-  int j = wb_waveform_param_index(w, name);
-  assert_true(j >= 0);
-  if (wb_waveform_set_param(w, j, v, NULL) != WB_OK) fail_msg("waveform %s = %g", name, v);
-}
-
 /* Random flapping kinematics of the paper's families (App. C, Table 3
  * ranges) with random body motion. body: 0 hover, 1 constant forward /
  * lateral / vertical speed, 2 slow sinusoids and body pitch. */
 static wb_kinematics *random_kinematics(wb_context *r, double f, int body) {
   wb_kinematics *k = wb_kinematics_create(f, NULL);
   assert_non_null(k);
-  wb_waveform *pos = wb_waveform_create(WB_WAVEFORM_PAPER_POSITIONAL, 0, NULL);
-  wb_waveform *ele = wb_waveform_create(WB_WAVEFORM_PAPER_ELEVATION, 0, NULL);
-  wb_waveform *fea = wb_waveform_create(WB_WAVEFORM_PAPER_FEATHERING, 0, NULL);
-  assert_true(pos && ele && fea);
-  set_param(pos, "offset", urand(r, -10, 10) * WB_DEG);
-  set_param(pos, "amplitude", urand(r, 40, 80) * WB_DEG);
-  set_param(pos, "shape", urand(r, 0.05, 0.95));
-  assert_int_equal(wb_waveform_set_mode(ele, (int)(wb_rand_u64(r) % 3) - 1, NULL), WB_OK);
-  set_param(ele, "amplitude", urand(r, 5, 20) * WB_DEG);
-  set_param(fea, "offset", urand(r, -10, 10) * WB_DEG);
-  set_param(fea, "amplitude", urand(r, 50, 90) * WB_DEG);
-  set_param(fea, "shape", urand(r, 0.0, 1.0));
-  set_param(fea, "phase", urand(r, -30, 30) * WB_DEG);
-  assert_int_equal(wb_kinematics_set_angle(k, WB_RIGHT, WB_ANGLE_POSITIONAL, pos, NULL), WB_OK);
-  assert_int_equal(wb_kinematics_set_angle(k, WB_RIGHT, WB_ANGLE_ELEVATION, ele, NULL), WB_OK);
-  assert_int_equal(wb_kinematics_set_angle(k, WB_RIGHT, WB_ANGLE_FEATHERING, fea, NULL), WB_OK);
-  wb_waveform_destroy(pos);
-  wb_waveform_destroy(ele);
-  wb_waveform_destroy(fea);
-  set_body_constant(k, WB_BODY_STROKE_PLANE, urand(r, 0, 50) * WB_DEG);
+  wb_test_random_wing_angles(k, r, 0.0, 1.0, 30);
+  set_body_constant(k, WB_BODY_STROKE_PLANE, wb_uniform(r, 0, 50) * WB_DEG);
   if (body == 1) {
-    set_body_constant(k, WB_BODY_FORWARD, urand(r, 0, 5));
-    set_body_constant(k, WB_BODY_LATERAL, urand(r, -1, 1));
-    set_body_constant(k, WB_BODY_VERTICAL, urand(r, -0.5, 0.5));
+    set_body_constant(k, WB_BODY_FORWARD, wb_uniform(r, 0, 5));
+    set_body_constant(k, WB_BODY_LATERAL, wb_uniform(r, -1, 1));
+    set_body_constant(k, WB_BODY_VERTICAL, wb_uniform(r, -0.5, 0.5));
   } else if (body == 2) {
     set_body_signal(k, WB_BODY_FORWARD,
-                    wb_signal_create_sinusoid(urand(r, 0, 5), urand(r, 0, 1), f / 9,
-                                              urand(r, 0, WB_TWO_PI), NULL));
+                    wb_signal_create_sinusoid(wb_uniform(r, 0, 5), wb_uniform(r, 0, 1), f / 9,
+                                              wb_uniform(r, 0, WB_TWO_PI), NULL));
     set_body_signal(k, WB_BODY_LATERAL,
-                    wb_signal_create_sinusoid(urand(r, -1, 1), urand(r, 0, 1), f / 13,
-                                              urand(r, 0, WB_TWO_PI), NULL));
+                    wb_signal_create_sinusoid(wb_uniform(r, -1, 1), wb_uniform(r, 0, 1), f / 13,
+                                              wb_uniform(r, 0, WB_TWO_PI), NULL));
     set_body_signal(k, WB_BODY_PITCH,
-                    wb_signal_create_sinusoid(urand(r, -0.2, 0.2), urand(r, 0, 0.2), f / 16,
-                                              urand(r, 0, WB_TWO_PI), NULL));
+                    wb_signal_create_sinusoid(wb_uniform(r, -0.2, 0.2), wb_uniform(r, 0, 0.2), f / 16,
+                                              wb_uniform(r, 0, WB_TWO_PI), NULL));
   }
   return k;
 }
@@ -383,10 +356,10 @@ static void test_constant_acceleration(void **state) {
 static void random_state(wb_context *r, wb_wing_state *s) {
   memset(s, 0, sizeof *s);
   for (int i = 0; i < 3; i++) {
-    s->omega[i] = urand(r, -300, 300);
-    s->psi[i] = urand(r, -1e5, 1e5);
-    s->v_b[i] = urand(r, -5, 5);
-    s->a_b[i] = urand(r, -300, 300);
+    s->omega[i] = wb_uniform(r, -300, 300);
+    s->psi[i] = wb_uniform(r, -1e5, 1e5);
+    s->v_b[i] = wb_uniform(r, -5, 5);
+    s->a_b[i] = wb_uniform(r, -300, 300);
   }
 }
 
@@ -450,10 +423,10 @@ static void test_dynamic_pressure_integrals(void **state) {
 static wb_model *random_full_model(wb_context *r, wb_model_kind kind, int with_gamma) {
   wb_model *m = wb_model_create(kind, NULL);
   double b[QSM_MAX_BETA], g[QSM_MAX_GAMMA];
-  for (int j = 0; j < wb_model_beta_count(m); j++) b[j] = urand(r, -3, 3);
-  b[0] = urand(r, -1e-3, 1e-3);
+  for (int j = 0; j < wb_model_beta_count(m); j++) b[j] = wb_uniform(r, -3, 3);
+  b[0] = wb_uniform(r, -1e-3, 1e-3);
   for (int j = 0; j < wb_model_gamma_count(m); j++)
-    g[j] = with_gamma ? (j % 2 ? urand(r, -0.4, 0.3) : urand(r, -0.05, 0.05)) : 0.0;
+    g[j] = with_gamma ? (j % 2 ? wb_uniform(r, -0.4, 0.3) : wb_uniform(r, -0.05, 0.05)) : 0.0;
   assert_int_equal(wb_model_set_beta(m, b, NULL), WB_OK);
   assert_int_equal(wb_model_set_gamma(m, g, NULL), WB_OK);
   return m;
@@ -582,14 +555,14 @@ static void test_pure_roll_spanwise_drag(void **state) {
 static void matched_models(wb_context *r, wb_model **conv, wb_model **dd) {
   wb_model *c = literature_model(WB_MODEL_CONVENTIONAL);
   wb_model *d = literature_model(WB_MODEL_DATA_DRIVEN);
-  set_beta(c, "b0", urand(r, -1e-3, 1e-3));
-  set_beta(c, "tc_Wg1", urand(r, -1, 1));
-  set_beta(c, "tc_Wg2", urand(r, -1, 1));
-  set_beta(c, "td_Wg", urand(r, -1, 1));
-  set_beta(c, "am_rot", urand(r, -1, 1));
+  set_beta(c, "b0", wb_uniform(r, -1e-3, 1e-3));
+  set_beta(c, "tc_Wg1", wb_uniform(r, -1, 1));
+  set_beta(c, "tc_Wg2", wb_uniform(r, -1, 1));
+  set_beta(c, "td_Wg", wb_uniform(r, -1, 1));
+  set_beta(c, "am_rot", wb_uniform(r, -1, 1));
   double g[QSM_MAX_GAMMA];
   for (int j = 0; j < wb_model_gamma_count(c); j++)
-    g[j] = j % 2 ? urand(r, -0.3, 0.2) : urand(r, -0.05, 0.05);
+    g[j] = j % 2 ? wb_uniform(r, -0.3, 0.2) : wb_uniform(r, -0.05, 0.05);
   assert_int_equal(wb_model_set_gamma(c, g, NULL), WB_OK);
   static const char *const map[][2] = {
       {"b0", "b0"}, {"tc1", "tc_ch_bd1"}, {"tc2", "tc_ch_bd2"}, {"tc1", "tc_ch_cp1"},
@@ -728,8 +701,8 @@ static void test_mirror_symmetry(void **state) {
   const double hinge[3] = {0.002, 0.004, 0.001};
   for (int trial = 0; trial < 6; trial++) {
     wb_kinematics *k = random_kinematics(r, 25.0, 0);
-    set_body_constant(k, WB_BODY_FORWARD, urand(r, 0, 4));
-    set_body_constant(k, WB_BODY_PITCH, urand(r, -0.3, 0.3));
+    set_body_constant(k, WB_BODY_FORWARD, wb_uniform(r, 0, 4));
+    set_body_constant(k, WB_BODY_PITCH, wb_uniform(r, -0.3, 0.3));
     assert_int_equal(wb_qsm_set_mode(q, (wb_qsm_mode)(trial % 2), NULL), WB_OK);
     wb_qsm_summary s;
     eval_ok(q, k, hinge, 0.0, 64, &s);
@@ -766,8 +739,8 @@ static void test_yaw_invariance(void **state) {
   const double hinge[3] = {-0.003, 0.005, 0.002};
   for (int trial = 0; trial < 4; trial++) {
     wb_kinematics *k = random_kinematics(r, 25.0, 0);
-    double V = urand(r, 0, 4), Lat = urand(r, -1, 1), W = urand(r, -0.5, 0.5);
-    double yaw = urand(r, -3, 3), cy = cos(yaw), sy = sin(yaw);
+    double V = wb_uniform(r, 0, 4), Lat = wb_uniform(r, -1, 1), W = wb_uniform(r, -0.5, 0.5);
+    double yaw = wb_uniform(r, -3, 3), cy = cos(yaw), sy = sin(yaw);
     set_body_constant(k, WB_BODY_FORWARD, V);
     set_body_constant(k, WB_BODY_LATERAL, Lat);
     set_body_constant(k, WB_BODY_VERTICAL, W);
@@ -812,7 +785,7 @@ static void test_wagner_shift_matches_explicit(void **state) {
   wb_qsm *q = make_qsm(m, w, 64);
   for (int trial = 0; trial < 4; trial++) {
     wb_kinematics *k = random_kinematics(r, 25.0, 1);
-    double V = urand(r, 0, 4);
+    double V = wb_uniform(r, 0, 4);
     set_body_constant(k, WB_BODY_FORWARD, V);
     assert_int_equal(wb_qsm_set_mode(q, (wb_qsm_mode)(trial % 2), NULL), WB_OK);
     eval_ok(q, k, NULL, 0.013, 64, NULL);
@@ -1343,21 +1316,21 @@ static wb_waveform *random_waveform(wb_context *r, wb_waveform_family fam, wb_wi
     const char *n = wb_waveform_param_name(w, j);
     double v;
     if (!strcmp(n, "offset"))
-      v = urand(r, -0.2, 0.2);
+      v = wb_uniform(r, -0.2, 0.2);
     else if (!strcmp(n, "amplitude"))
-      v = urand(r, amp[a][0], amp[a][1]);
+      v = wb_uniform(r, amp[a][0], amp[a][1]);
     else if (!strcmp(n, "phase"))
-      v = urand(r, -WB_PI, WB_PI);
+      v = wb_uniform(r, -WB_PI, WB_PI);
     else if (!strcmp(n, "shape"))
       /* stay away from θ_fea's kink at φ = 0.9 (waveform.h) */
-      v = fam == WB_WAVEFORM_BW_PITCH ? urand(r, 0.5, 3.0)
-          : fam == WB_WAVEFORM_PAPER_FEATHERING ? (wb_rand_u64(r) % 2 ? urand(r, 0.1, 0.8)
-                                                                      : urand(r, 0.93, 0.99))
-                                                : urand(r, 0.1, 0.9);
+      v = fam == WB_WAVEFORM_BW_PITCH ? wb_uniform(r, 0.5, 3.0)
+          : fam == WB_WAVEFORM_PAPER_FEATHERING ? (wb_rand_u64(r) % 2 ? wb_uniform(r, 0.1, 0.8)
+                                                                      : wb_uniform(r, 0.93, 0.99))
+                                                : wb_uniform(r, 0.1, 0.9);
     else if (n[0] == 'y')
-      v = urand(r, -0.8, 0.8) * amp[a][1];
+      v = wb_uniform(r, -0.8, 0.8) * amp[a][1];
     else
-      v = urand(r, -0.3, 0.3) * amp[a][1];
+      v = wb_uniform(r, -0.3, 0.3) * amp[a][1];
     if (wb_waveform_set_param(w, j, v, NULL) != WB_OK) fail_msg("waveform %s = %g", n, v);
   }
   return w;
@@ -1366,15 +1339,15 @@ static wb_waveform *random_waveform(wb_context *r, wb_waveform_family fam, wb_wi
 /* A random body signal: constant, slow sinusoid or table on [−1, 1] s. */
 static wb_signal *random_signal(wb_context *r, double mean, double spread, double f) {
   switch (wb_rand_u64(r) % 3) {
-  case 0: return wb_signal_create_constant(mean + urand(r, -spread, spread), NULL);
+  case 0: return wb_signal_create_constant(mean + wb_uniform(r, -spread, spread), NULL);
   case 1:
-    return wb_signal_create_sinusoid(mean + urand(r, -spread, spread), urand(r, 0, spread),
-                                     f / urand(r, 8, 16), urand(r, 0, WB_TWO_PI), NULL);
+    return wb_signal_create_sinusoid(mean + wb_uniform(r, -spread, spread), wb_uniform(r, 0, spread),
+                                     f / wb_uniform(r, 8, 16), wb_uniform(r, 0, WB_TWO_PI), NULL);
   default: {
     double t[6], y[6];
     for (int i = 0; i < 6; i++) {
-      t[i] = -1.0 + 0.4 * i + urand(r, -0.05, 0.05);
-      y[i] = mean + urand(r, -spread, spread);
+      t[i] = -1.0 + 0.4 * i + wb_uniform(r, -0.05, 0.05);
+      y[i] = mean + wb_uniform(r, -spread, spread);
     }
     return wb_signal_create_table(6, t, y, NULL);
   }
@@ -1386,7 +1359,7 @@ static wb_signal *random_signal(wb_context *r, double mean, double spread, doubl
  * table shift; 1: forward, lateral and vertical speed, tilted and turning
  * body). */
 static wb_kinematics *random_kinematics_all(wb_context *r, int asymmetric, int body) {
-  const double f = urand(r, 20, 40);
+  const double f = wb_uniform(r, 20, 40);
   wb_kinematics *k = wb_kinematics_create(f, NULL);
   assert_non_null(k);
   if (asymmetric) assert_int_equal(wb_kinematics_set_symmetric(k, 0, NULL), WB_OK);
@@ -1404,7 +1377,7 @@ static wb_kinematics *random_kinematics_all(wb_context *r, int asymmetric, int b
       wb_waveform_destroy(w);
     }
   if (!body) {
-    set_body_constant(k, WB_BODY_STROKE_PLANE, urand(r, 0, 0.8));
+    set_body_constant(k, WB_BODY_STROKE_PLANE, wb_uniform(r, 0, 0.8));
     return k;
   }
   set_body_signal(k, WB_BODY_FORWARD, random_signal(r, 2.0, 1.5, f));
@@ -1491,8 +1464,8 @@ static void test_state_rates(void **state) {
   (void)state;
   wb_context *r = wb_context_create(83);
   for (int trial = 0; trial < 200; trial++) {
-    double pose[WB_POSE_N], h[3] = {urand(r, -0.003, 0.003), urand(r, 0.001, 0.005), 0.001};
-    for (int i = 0; i < WB_POSE_N; i++) pose[i] = urand(r, -2.0, 2.0);
+    double pose[WB_POSE_N], h[3] = {wb_uniform(r, -0.003, 0.003), wb_uniform(r, 0.001, 0.005), 0.001};
+    for (int i = 0; i < WB_POSE_N; i++) pose[i] = wb_uniform(r, -2.0, 2.0);
     if (trial % 2)
       for (int i = WB_POSE_ROLL; i < WB_POSE_YAW + 3; i++) pose[i] = 0.0;
     for (int side = 0; side < 2; side++) {
@@ -1526,12 +1499,12 @@ static void test_state_tangents(void **state) {
     double pose[WB_POSE_N], D[WB_POSE_N * ND], dir[WB_POSE_N], out[QSM_TS_N * ND];
     double scratch[QSM_CHAIN_SCRATCH * ND], hw[3], hinge[3];
     int live[WB_POSE_N];
-    for (int i = 0; i < WB_POSE_N; i++) pose[i] = urand(r, -1.5, 1.5) * (i % 3 ? 40 : 1);
-    for (int c = 0; c < 3; c++) hinge[c] = urand(r, -0.004, 0.004);
+    for (int i = 0; i < WB_POSE_N; i++) pose[i] = wb_uniform(r, -1.5, 1.5) * (i % 3 ? 40 : 1);
+    for (int c = 0; c < 3; c++) hinge[c] = wb_uniform(r, -0.004, 0.004);
     /* some rows zero in every direction, as for a few selected parameters */
     for (int i = 0; i < WB_POSE_N; i++) {
       live[i] = wb_rand_u64(r) % 3 != 0;
-      for (int j = 0; j < ND; j++) D[i * ND + j] = live[i] ? urand(r, -1, 1) : 0.0;
+      for (int j = 0; j < ND; j++) D[i * ND + j] = live[i] ? wb_uniform(r, -1, 1) : 0.0;
     }
     if (trial % 4 == 0) /* a body at rest: the body joints and hinge terms drop out */
       for (int i = WB_POSE_ROLL; i < WB_POSE_YAW + 3; i++) {
@@ -1593,7 +1566,7 @@ static void test_pose_columns(void **state) {
     assert_non_null(full);
     assert_non_null(work);
     for (int e = 0; e < 5; e++) {
-      const double t = urand(r, -0.05, 0.05);
+      const double t = wb_uniform(r, -0.05, 0.05);
       const wb_side side = (wb_side)(wb_rand_u64(r) % 2);
       double pose[WB_POSE_N], ref[WB_POSE_N], pt[WB_POSE_N], dpose[WB_POSE_N * 12];
       int live[WB_POSE_N];
@@ -1771,19 +1744,19 @@ static void check_random_kinematics(wb_qsm *q, wb_context *r, int mode, int tria
     const int body = trial % 3 != 0, asym = trial % 2 == 1;
     wb_kinematics *k = random_kinematics_all(r, asym, body);
     const int np = wb_kinematics_param_count(k);
-    double hinge[3] = {urand(r, -0.003, 0.003), urand(r, 0.001, 0.005),
-                       urand(r, -0.002, 0.002)};
+    double hinge[3] = {wb_uniform(r, -0.003, 0.003), wb_uniform(r, 0.001, 0.005),
+                       wb_uniform(r, -0.002, 0.002)};
     const int steps = body ? 8 : 16; /* hover at 16 steps: Wagner by table shift */
     int sel[64], ns = 0;
     for (int j = 0; j < np && ns < 64; j++)
       if (!mode || wb_rand_u64(r) % 4 == 0) sel[ns++] = j;
     if (ns == 0) sel[ns++] = 0;
     /* stay away from the Wagner scale's singular derivative at a = 0 */
-    double t0 = urand(r, 0, 0.05);
+    double t0 = wb_uniform(r, 0, 0.05);
     for (int tries = 0; tries < 50; tries++) {
       eval_ok(q, k, hinge, t0, steps, NULL);
       if (wagner_margin(q) > 0.02) break;
-      t0 = urand(r, 0, 0.05);
+      t0 = wb_uniform(r, 0, 0.05);
     }
     wb_qsm_check_report rep;
     if (wb_qsm_check_derivatives(q, k, hinge, t0, steps, sel, ns, rel_step, &rep, ctx) != WB_OK)
@@ -1932,12 +1905,12 @@ static void test_waveform_shared_sincos(void **state) {
         /* the phase zero half of the time: the shortcut of paper_feathering */
         double x = trial % 2 == 0 && !strcmp(wb_waveform_param_name(w, j), "phase")
                        ? 0.0
-                       : urand(r, lo, hi);
+                       : wb_uniform(r, lo, hi);
         assert_int_equal(wb_waveform_set_param(w, j, x, NULL), WB_OK);
       }
       if (fam == WB_WAVEFORM_PAPER_ELEVATION)
         assert_int_equal(wb_waveform_set_mode(w, trial % 3 - 1, NULL), WB_OK);
-      const double s = urand(r, -10.0, 10.0);
+      const double s = wb_uniform(r, -10.0, 10.0);
       double g[4], gs[4];
       wb_waveform_eval(w, s, g, NULL);
       wb_waveform_eval_sc(w, s, sin(s), cos(s), gs);
@@ -1992,7 +1965,7 @@ static wb_model *random_extra_model(wb_context *r, wb_model_kind kind) {
   double b[QSM_MAX_BETA];
   const int nb0 = wb_model_beta_count(base);
   memcpy(b, wb_model_beta(base), sizeof(double) * (size_t)nb0);
-  for (int j = nb0; j < wb_model_beta_count(m); j++) b[j] = urand(r, -3, 3) * 1e-3;
+  for (int j = nb0; j < wb_model_beta_count(m); j++) b[j] = wb_uniform(r, -3, 3) * 1e-3;
   assert_int_equal(wb_model_set_beta(m, b, NULL), WB_OK);
   assert_int_equal(wb_model_set_gamma(m, wb_model_gamma(base), NULL), WB_OK);
   wb_model_destroy(base);

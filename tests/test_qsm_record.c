@@ -1,6 +1,7 @@
 /* The QSM evaluated on a flight record (wb_qsm_eval_record) against the same
  * kinematics evaluated parametrically (wb_qsm_eval). */
 #include "test_util.h"
+#include "test_kinematics_util.h"
 
 #include "wingbeat/wingbeat.h"
 
@@ -15,29 +16,8 @@ static wb_record *sample_record(const wb_kinematics *k, int beats, int per_beat,
   char fbuf[32];
   snprintf(fbuf, sizeof fbuf, "%.17g", f);
   assert_int_equal(wb_record_set_meta(r, WB_META_FREQUENCY, fbuf, ctx), WB_OK);
-  double *col = malloc(sizeof *col * rows);
-  static const char *const body[] = {WB_COL_V_FWD, WB_COL_V_LAT, WB_COL_V_VERT, WB_COL_SP};
   /* time, right-wing angles (3 orders), body channels */
-  for (int c = 0; c < 1 + 9 + 4; c++) {
-    for (size_t i = 0; i < rows; i++) {
-      double t = (double)i / (per_beat * f), pose[WB_POSE_N];
-      wb_kinematics_pose(k, WB_RIGHT, t, pose, NULL);
-      double v;
-      if (c == 0) v = t;
-      else if (c <= 9) v = pose[WB_POSE_POS + 3 * ((c - 1) / 3) + (c - 1) % 3];
-      else if (c == 10) v = -pose[WB_POSE_VEL];
-      else if (c == 11) v = pose[WB_POSE_VEL + 1];
-      else if (c == 12) v = pose[WB_POSE_VEL + 2];
-      else v = pose[WB_POSE_SP];
-      col[i] = v;
-    }
-    const char *name = c == 0 ? WB_COL_T
-                       : c <= 9 ? wb_record_angle_column(WB_RIGHT, (wb_wing_angle)((c - 1) / 3),
-                                                         (c - 1) % 3)
-                                : body[c - 10];
-    assert_int_equal(wb_record_add_column(r, name, col, NULL, ctx), WB_OK);
-  }
-  free(col);
+  wb_test_add_pose_columns(r, k, rows, per_beat, ctx);
   assert_int_equal(wb_record_check(r, ctx), WB_OK);
   return r;
 }
