@@ -8,7 +8,7 @@
 #include <lapacke.h>
 
 #include "test_util.h"
-#include "test_kinematics_util.h"
+#include "test_fixtures.h"
 #include "wingbeat/discover.h"
 #include "wingbeat/wingbeat.h"
 

@@ -4,7 +4,7 @@
  * finite-difference Jacobian, λ on a split by whole wingbeats, fixed and
  * excluded coefficients, γ bounds, failure statuses. */
 #include "test_util.h"
-#include "test_kinematics_util.h"
+#include "test_fixtures.h"
 
 #include <time.h>
 
@@ -83,19 +83,6 @@ typedef struct fixture {
   double *phi, *re, *y, *yn; /* the samples, for problem variants */
 } fixture;
 
-static wb_model *literature_model(wb_model_kind kind) {
-  wb_context *ctx = wb_context_create(0);
-  wb_model *m = NULL;
-  const char *mf = kind == WB_MODEL_CONVENTIONAL ? "embedded:models/conventional.ini"
-                                                 : "embedded:models/data_driven.ini";
-  const char *cf = kind == WB_MODEL_CONVENTIONAL
-                       ? "embedded:coefficients/conventional-literature.ini"
-                       : "embedded:coefficients/data-driven-literature.ini";
-  if (wb_model_read(mf, &m, ctx) != WB_OK) fail_msg("%s", wb_context_message(ctx));
-  if (wb_model_read_coefficients(m, cf, ctx) != WB_OK) fail_msg("%s", wb_context_message(ctx));
-  wb_context_destroy(ctx);
-  return m;
-}
 
 /* BEATS wingbeats of random kinematics evaluated with the planted
  * coefficients: the clean problem (targets = evaluator's F_z, right wing)
@@ -165,7 +152,7 @@ static fixture *make_fixture_of(wb_model *model, uint64_t seed) {
 }
 
 static fixture *make_fixture(wb_model_kind kind, uint64_t seed) {
-  return make_fixture_of(literature_model(kind), seed);
+  return make_fixture_of(wb_test_literature_model(kind), seed);
 }
 
 static void free_fixture(fixture *fx) {

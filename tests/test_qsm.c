@@ -1,7 +1,7 @@
 /* QSM: term tables, closed-form cases, symmetries, coefficient derivatives,
  * representative points against blade elements, shipped data, files. */
 #include "test_util.h"
-#include "test_kinematics_util.h"
+#include "test_fixtures.h"
 
 #include <time.h>
 
@@ -32,17 +32,8 @@ static wb_wing *test_wing(void) {
 }
 
 static wb_model *literature_model(wb_model_kind kind) {
-  wb_context *ctx = wb_context_create(0);
-  wb_model *m = NULL;
-  const char *mf = kind == WB_MODEL_CONVENTIONAL ? "embedded:models/conventional.ini"
-                                                 : "embedded:models/data_driven.ini";
-  const char *cf = kind == WB_MODEL_CONVENTIONAL
-                       ? "embedded:coefficients/conventional-literature.ini"
-                       : "embedded:coefficients/data-driven-literature.ini";
-  if (wb_model_read(mf, &m, ctx) != WB_OK) fail_msg("%s", wb_context_message(ctx));
-  if (wb_model_read_coefficients(m, cf, ctx) != WB_OK) fail_msg("%s", wb_context_message(ctx));
+  wb_model *m = wb_test_literature_model(kind);
   assert_int_equal(wb_model_kind_of(m), kind);
-  wb_context_destroy(ctx);
   return m;
 }
 

@@ -1,7 +1,7 @@
 /* The QSM evaluated on a flight record (wb_qsm_eval_record) against the same
  * kinematics evaluated parametrically (wb_qsm_eval). */
 #include "test_util.h"
-#include "test_kinematics_util.h"
+#include "test_fixtures.h"
 
 #include "wingbeat/wingbeat.h"
 

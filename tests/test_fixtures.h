@@ -1,11 +1,26 @@
-/* Test helpers for kinematics and flight records shared by several test
- * programs (include after test_util.h). */
-#ifndef WB_TEST_KINEMATICS_UTIL_H
-#define WB_TEST_KINEMATICS_UTIL_H
+/* Test fixtures shared by several test programs: literature models, random
+ * kinematics, flight records (include after test_util.h). */
+#ifndef WB_TEST_FIXTURES_H
+#define WB_TEST_FIXTURES_H
 
 #include "test_util.h"
 #include "wb_math.h"
 #include "wingbeat/wingbeat.h"
+
+/* The shipped model of `kind` with its literature coefficients. */
+static inline wb_model *wb_test_literature_model(wb_model_kind kind) {
+  wb_context *ctx = wb_context_create(0);
+  wb_model *m = NULL;
+  const char *mf = kind == WB_MODEL_CONVENTIONAL ? "embedded:models/conventional.ini"
+                                                 : "embedded:models/data_driven.ini";
+  const char *cf = kind == WB_MODEL_CONVENTIONAL
+                       ? "embedded:coefficients/conventional-literature.ini"
+                       : "embedded:coefficients/data-driven-literature.ini";
+  if (wb_model_read(mf, &m, ctx) != WB_OK) fail_msg("%s", wb_context_message(ctx));
+  if (wb_model_read_coefficients(m, cf, ctx) != WB_OK) fail_msg("%s", wb_context_message(ctx));
+  wb_context_destroy(ctx);
+  return m;
+}
 
 static inline void wb_test_set_param(wb_waveform *w, const char *name, double v) {
   int j = wb_waveform_param_index(w, name);
