@@ -1,6 +1,9 @@
 /* Extra terms of a model (qsm.h "Extra terms"): discovered candidate
  * functions g_k at the model's extra point, F_z += β_k g_k, acting along
- * z_w at that point. One call per step adds their parts (wb_qsm_step_planned)
+ * z_w at that point -- the form in which the paper adds the discovered
+ * functions to the model (Sec. II B, App. D Eq. new_QSM: coefficient ×
+ * kinematic function, here without a Reynolds factor). One call per step
+ * adds their parts (wb_qsm_step_planned)
  * and one their state gradients (qsm_deriv.c), in both modes. */
 #include "qsm_impl.h"
 #include "wingbeat/discover.h"
