@@ -7,23 +7,36 @@
  * final cost over VarPro's. The features are computed once
  * (wb_fit_problem_add_qsm); an iteration is linear algebra on them.
  *
+ * The cost has several local minima in γ (fit.h: over one insect's narrow
+ * Re range a group's γ1 and γ2 trade off), and from the literature start
+ * each method reaches its own. So the figures also include the cost at the
+ * planted coefficients, and VarPro started there ("warm": the basin around
+ * the truth), with the iterations and time until its cost was first within
+ * 1e-6 (relative) of its converged cost.
+ *
  * Peer, in the same run: GSL's gsl_multifit_nlinear (trust-region "lm",
  * Moré scaling) on the same residual vector and analytic Jacobian
  * (wb_fit_residual_jacobian: the weighted data rows and the ridge rows
- * √λ x), GSL's CBLAS calls bound to the same OpenBLAS. With the Cholesky
- * solver: from the same start as ours (FIGURE@gsl lines, ratio gsl/ours in
- * the report), and once from our VarPro optimum (agreement: the relative
- * cost difference where GSL stops). With GSL's QR solver only the time per
+ * √λ x), GSL's CBLAS calls bound to the same OpenBLAS; a trial point where
+ * a Reynolds factor overflows gets a huge residual, so that GSL rejects
+ * it. With the Cholesky solver: (1) from the planted coefficients, until
+ * its cost is within 1e-6 of our warm optimum's (the same optimum; time
+ * and iterations to it beside ours, the agreement where it stops; at most
+ * 3,000 iterations, 300 in quick mode); (2) from the literature start for
+ * 100 iterations (FIGURE@gsl lines: time per iteration and the cost it
+ * reaches); (3) from our VarPro optimum (agreement: the relative cost
+ * difference where GSL stops). With GSL's QR solver only the time per
  * iteration over GSL_QR_ITERATIONS. Without GSL at configure time the peer
  * is reported as "skipped: FIGURE@gsl: REASON".
  *
  * Usage: bench_fit [repeats] [--wingbeats N] [--max-iterations K]
- *                  [--lm-max-iterations K]
+ *                  [--lm-max-iterations K] [--lambda X]
  * (VarPro capped at 5,000 iterations and run min(repeats, 3) times, the
- * median reported; plain LM and GSL, which crawl along the β-γ valley at
- * this size, capped at 100 iterations and run once: their figures are the
- * time per iteration and the cost reached; benchmarks/run passes its
- * repeats; WB_BENCH_QUICK: 200 wingbeats, VarPro capped at 300, one run). A fit
+ * median reported; plain LM and GSL from the literature start, which crawl
+ * along the β-γ valley at this size, capped at 100 iterations and run once:
+ * their figures are the time per iteration and the cost reached;
+ * benchmarks/run passes its repeats; WB_BENCH_QUICK: 200 wingbeats, VarPro
+ * capped at 300, one run; λ default 0, the unregularized cost). A fit
  * that does not converge is reported with converged 0, not as a failure of
  * the program. OpenBLAS uses its default thread count (OPENBLAS_NUM_THREADS). */
 #include <math.h>
@@ -94,13 +107,44 @@ typedef struct {
   double x[128]; /* the final coefficients (nb + ng ≤ 128) */
 } fit_result;
 
+/* Cost and elapsed time after each iteration of the last run_ours call. */
+#define HISTORY_MAX 8192
+static struct {
+  int n;
+  double t0, cost[HISTORY_MAX], seconds[HISTORY_MAX];
+} history;
+
+static int record_iteration(const wb_fit *w, void *user) {
+  (void)user;
+  if (history.n < HISTORY_MAX) {
+    history.cost[history.n] = wb_fit_cost(w);
+    history.seconds[history.n++] = bench_now() - history.t0;
+  }
+  return 0;
+}
+
+/* Iterations and seconds until the last run_ours call's cost was first
+ * within 1e-6 (relative) of target; -1 when it never was. */
+static int history_reach(double target, double *seconds) {
+  for (int k = 0; k < history.n; k++)
+    if (history.cost[k] <= target * (1.0 + 1e-6)) {
+      *seconds = history.seconds[k];
+      return k;
+    }
+  *seconds = NAN;
+  return -1;
+}
+
 static fit_result run_ours(const wb_fit_problem *p, wb_fit_params par, const double *x0,
                            int max_iter, wb_context *ctx) {
   fit_result res = {0};
   wb_fit *w = wb_fit_alloc(p, &par, ctx);
   int info = 0;
   const double t0 = bench_now(), c0 = bench_cpu_now();
-  wb_status st = w ? wb_fit_run(w, x0, max_iter, 0, 0, 1e-12, NULL, NULL, &info, ctx) : WB_ERR_NOMEM;
+  history.n = 0;
+  history.t0 = t0;
+  wb_status st = w ? wb_fit_run(w, x0, max_iter, 0, 0, 1e-12, record_iteration, NULL, &info, ctx)
+                   : WB_ERR_NOMEM;
   res.seconds = bench_now() - t0;
   res.cpu = bench_cpu_now() - c0;
   if (st != WB_OK)
@@ -173,8 +217,12 @@ static int gsl_f(const gsl_vector *x, void *params, gsl_vector *f) {
   gsl_user *u = params;
   gsl_point(u, x);
   if (wb_fit_residual_jacobian(u->w, u->x, u->r, NULL, 0, u->ctx) != WB_OK) {
+    /* a trial point where a Reynolds factor overflows (GSL has no bounds):
+     * a huge residual, so that GSL rejects the step as ours does, instead
+     * of GSL_EDOM, which ends GSL's iteration */
     wb_context_clear(u->ctx);
-    return GSL_EDOM;
+    gsl_vector_set_all(f, 1e100);
+    return GSL_SUCCESS;
   }
   for (int i = 0; i < u->m; i++) gsl_vector_set(f, (size_t)i, u->r[i]);
   return GSL_SUCCESS;
@@ -199,8 +247,8 @@ static int gsl_df(const gsl_vector *x, void *params, gsl_matrix *J) {
  * the γ bounds and moves γ = (0, 0) off the stationary point), tolerances
  * xtol 1e-10 (gtol and ftol off: GSL's gradient test is absolute for a
  * cost below 1, and ours is 1e-6). */
-static fit_result run_gsl(const wb_fit_problem *p, wb_fit_params par, const double *x0,
-                          int max_iter, wb_context *ctx) {
+static fit_result run_gsl_to(const wb_fit_problem *p, wb_fit_params par, const double *x0,
+                             int max_iter, double target_cost, wb_context *ctx) {
   fit_result res = {0};
   par.method = WB_FIT_LM;
   gsl_user u = {0};
@@ -237,12 +285,34 @@ static fit_result run_gsl(const wb_fit_problem *p, wb_fit_params par, const doub
   int info = 0;
   const double t0 = bench_now(), c0 = bench_cpu_now();
   int st = gsl_multifit_nlinear_init(xs, &fdf, ws);
-  if (st == GSL_SUCCESS)
-    st = gsl_multifit_nlinear_driver((size_t)max_iter, 1e-10, 0.0, 0.0, NULL, NULL, &info, ws);
+  /* the driver's loop (iterate, then test with xtol 1e-10), stopping also
+   * once the cost is within 1e-6 of target_cost when that is > 0 */
+  int reached = 0;
+  for (int it = 0; st == GSL_SUCCESS && it < max_iter; it++) {
+    st = gsl_multifit_nlinear_iterate(ws);
+    if (st == GSL_ENOPROG && it > 0) { /* no further progress: as the driver */
+      st = GSL_SUCCESS;
+      break;
+    }
+    if (st != GSL_SUCCESS) break;
+    if (target_cost > 0.0) {
+      const gsl_vector *fr = gsl_multifit_nlinear_residual(ws);
+      double c = 0.0;
+      for (size_t i = 0; i < fr->size; i++) c += gsl_vector_get(fr, i) * gsl_vector_get(fr, i);
+      if (c <= target_cost * (1.0 + 1e-6)) {
+        reached = 1;
+        break;
+      }
+    }
+    st = gsl_multifit_nlinear_test(1e-10, 0.0, 0.0, &info, ws);
+    if (st == GSL_SUCCESS && info) break;
+    if (st == GSL_CONTINUE) st = GSL_SUCCESS;
+    if (it + 1 == max_iter) st = GSL_EMAXITER;
+  }
   res.seconds = bench_now() - t0;
   res.cpu = bench_cpu_now() - c0;
   if (st != GSL_SUCCESS) fprintf(stderr, "bench_fit: gsl: %s\n", gsl_strerror(st));
-  res.ok = st == GSL_SUCCESS;
+  res.ok = st == GSL_SUCCESS && (info || reached);
   res.iterations = (int)gsl_multifit_nlinear_niter(ws);
   res.fevals = (int)fdf.nevalf;
   res.jevals = (int)fdf.nevaldf;
@@ -259,20 +329,44 @@ static fit_result run_gsl(const wb_fit_problem *p, wb_fit_params par, const doub
   wb_fit_free(u.w);
   return res;
 }
+
+static fit_result run_gsl(const wb_fit_problem *p, wb_fit_params par, const double *x0,
+                          int max_iter, wb_context *ctx) {
+  return run_gsl_to(p, par, x0, max_iter, 0.0, ctx);
+}
 #endif
+
+/* The cost ‖r‖² of the plain formulation at x (nb + ng). */
+static double plain_cost(const wb_fit_problem *p, wb_fit_params par, const double *x,
+                         wb_context *ctx) {
+  par.method = WB_FIT_LM;
+  wb_fit *w = wb_fit_alloc(p, &par, ctx);
+  const int m = w ? wb_fit_residual_count(w) : 0;
+  double *r = malloc(sizeof(double) * (size_t)(m > 0 ? m : 1)), c = NAN;
+  if (w && r && wb_fit_residual_jacobian(w, x, r, NULL, 0, ctx) == WB_OK) {
+    c = 0.0;
+    for (int i = 0; i < m; i++) c += r[i] * r[i];
+  }
+  wb_context_clear(ctx);
+  free(r);
+  wb_fit_free(w);
+  return c;
+}
 
 int main(int argc, char **argv) {
   const int quick = getenv("WB_BENCH_QUICK") != NULL;
   int repeats = 1, beats = quick ? 200 : 1200, max_iter = quick ? 300 : 5000;
-  int lm_iter = 100;
+  int lm_iter = 100, warm_iter = quick ? 300 : 3000;
+  double lambda = 0.0;
   for (int a = 1; a < argc; a++) {
     if (!strcmp(argv[a], "--wingbeats") && a + 1 < argc) beats = atoi(argv[++a]);
     else if (!strcmp(argv[a], "--max-iterations") && a + 1 < argc) max_iter = atoi(argv[++a]);
     else if (!strcmp(argv[a], "--lm-max-iterations") && a + 1 < argc) lm_iter = atoi(argv[++a]);
+    else if (!strcmp(argv[a], "--lambda") && a + 1 < argc) lambda = atof(argv[++a]);
     else if (argv[a][0] != '-') repeats = atoi(argv[a]);
     else {
       fprintf(stderr, "usage: bench_fit [repeats] [--wingbeats N] [--max-iterations K] "
-                      "[--lm-max-iterations K]\n");
+                      "[--lm-max-iterations K] [--lambda X]\n");
       return 2;
     }
   }
@@ -335,10 +429,26 @@ int main(int argc, char **argv) {
   wb_fit_params par;
   wb_fit_params_default(&par);
   par.method = WB_FIT_VARPRO;
+  par.lambda = lambda;
   double spread = 0.0;
   fit_result v = repeat_fit(run_ours, p, par, x_lit, max_iter, repeats, &spread, ctx);
   report("fit_varpro", NULL, v, repeats, spread, v.cost);
   bench_report("fit_varpro_cost", v.cost, "N^2", 1, 0.0);
+  double reach_s = 0.0;
+  int reach_it = history_reach(v.cost, &reach_s);
+  bench_report("fit_varpro_iterations_to_1e-6", reach_it, "iterations", 1, 0.0);
+  bench_report("fit_varpro_time_to_1e-6_s", reach_s, "s", 1, 0.0);
+  /* the planted coefficients: their cost (noise makes it a little above
+   * the optimum), and VarPro started there -- the fit's landscape in γ has
+   * several local minima (fit.h), so the basin reached from the literature
+   * start need not be the one around the truth */
+  const double cost_truth = plain_cost(p, par, x_true, ctx);
+  bench_report("fit_cost_at_truth_over_varpro", cost_truth / v.cost, "1", 1, 0.0);
+  fit_result vt = run_ours(p, par, x_true, max_iter, ctx);
+  report("fit_varpro_warm", NULL, vt, 1, 0.0, v.cost);
+  reach_it = history_reach(vt.cost, &reach_s);
+  bench_report("fit_varpro_warm_iterations_to_1e-6", reach_it, "iterations", 1, 0.0);
+  bench_report("fit_varpro_warm_time_to_1e-6_s", reach_s, "s", 1, 0.0);
   for (int solver = 0; solver < 2; solver++) {
     par.method = WB_FIT_LM;
     par.solver = solver ? WB_FIT_SOLVER_CHOLESKY : WB_FIT_SOLVER_QR;
@@ -366,6 +476,19 @@ int main(int argc, char **argv) {
     bench_report("agreement.fit_gsl_from_varpro_optimum_cost_relative_difference",
                  (g.cost - v.cost) / v.cost, "1", 1, 0.0);
     bench_report("fit_gsl_from_varpro_optimum_iterations", g.iterations, "iterations", 1, 0.0);
+    /* both from the planted coefficients, to convergence: the same basin */
+    g = run_gsl_to(p, par, x_true, warm_iter, vt.cost, ctx);
+    if (g.ok) {
+      bench_report("fit_varpro_warm_iterations_to_1e-6@gsl", g.iterations, "iterations", 1, 0.0);
+      bench_report("fit_varpro_warm_time_to_1e-6_s@gsl", g.seconds, "s", 1, 0.0);
+    } else {
+      printf("skipped: fit_varpro_warm_time_to_1e-6_s@gsl: GSL's cost was not within 1e-6 of "
+             "our warm optimum after %d iterations\n", g.iterations);
+    }
+    bench_report("fit_varpro_warm_time_per_iteration_ms@gsl",
+                 1e3 * g.seconds / (g.iterations > 0 ? g.iterations : 1), "ms", 1, 0.0);
+    bench_report("agreement.fit_varpro_warm_gsl_cost_relative_difference",
+                 (g.cost - vt.cost) / vt.cost, "1", 1, 0.0);
 #else
     printf("skipped: %s_*@gsl: GSL (libgsl-dev) was not found when the benchmarks were configured\n",
            prefix);
