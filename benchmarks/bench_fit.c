@@ -53,6 +53,7 @@
 
 #define STEPS 100
 #define GSL_QR_ITERATIONS 3
+#define BENCH_STARTS 2 /* of WB_FIT_GAMMA2_STARTS */
 #define DEG (3.14159265358979323846 / 180.0)
 
 static double urand(wb_context *r, double lo, double hi) {
@@ -449,6 +450,31 @@ int main(int argc, char **argv) {
   reach_it = history_reach(vt.cost, &reach_s);
   bench_report("fit_varpro_warm_iterations_to_1e-6", reach_it, "iterations", 1, 0.0);
   bench_report("fit_varpro_warm_time_to_1e-6_s", reach_s, "s", 1, 0.0);
+  /* from the literature start again, with BENCH_STARTS starts of γ2
+   * (wb_fit_run_multistart): the lowest cost over the warm optimum's */
+  {
+    double costs[WB_FIT_MAX_STARTS];
+    int best = -1, inf = 0;
+    const double ts = bench_now();
+    wb_fit *ms = wb_fit_run_multistart(p, &par, x_lit, BENCH_STARTS, max_iter, 0, 0, 1e-12,
+                                       &inf, &best, costs, ctx);
+    const double secs = bench_now() - ts;
+    if (!ms) {
+      fprintf(stderr, "bench_fit: multistart: %s\n", wb_context_message(ctx));
+      wb_context_clear(ctx);
+    }
+    bench_report("fit_varpro_multistart_converged", ms != NULL, "bool", 1, 0.0);
+    bench_report("fit_varpro_multistart_time_s", secs, "s", 1, 0.0);
+    bench_report("fit_varpro_multistart_kept_start", best, "index", 1, 0.0);
+    bench_report("fit_varpro_multistart_cost_over_warm", ms ? wb_fit_cost(ms) / vt.cost : NAN,
+                 "1", 1, 0.0);
+    for (int k = 0; k < BENCH_STARTS; k++) {
+      char name[96];
+      snprintf(name, sizeof name, "fit_varpro_start%d_cost_over_warm", k);
+      bench_report(name, costs[k] / vt.cost, "1", 1, 0.0);
+    }
+    wb_fit_free(ms);
+  }
   for (int solver = 0; solver < 2; solver++) {
     par.method = WB_FIT_LM;
     par.solver = solver ? WB_FIT_SOLVER_CHOLESKY : WB_FIT_SOLVER_QR;

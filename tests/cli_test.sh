@@ -251,6 +251,15 @@ expect 2 "$bin" fit --data "$tmp/fit-ref.csv" --train-wingbeats 0-x --validate-w
 expect 2 "$bin" fit --data "$tmp/fit-ref.csv" --train-wingbeats 0-2 --validate-wingbeats 2 --out "$tmp/x.ini"
 expect 1 "$bin" fit --data "$tmp/fit-ref.csv" --train-wingbeats 0 --validate-wingbeats 9 --out "$tmp/x.ini"
 contains "$tmp/err" "matches none" "fit --validate-wingbeats with no such wingbeat"
+# fit --starts K: K starts of the Reynolds exponents, the lowest cost kept
+expect 0 "$bin" fit --model conventional --data "$tmp/fit-ref.csv" --starts 3 \
+  --out "$tmp/fit-ms.ini"
+contains "$tmp/out" "start 2 (gamma2 2)" "fit --starts lists every start"
+[ "$(grep -c '(kept)' "$tmp/out")" = 1 ] || fail "fit --starts keeps exactly one start"
+[ -s "$tmp/fit-ms.ini" ] || fail "fit --starts wrote no coefficient file"
+expect 2 "$bin" fit --data "$tmp/fit-ref.csv" --starts 5 --out "$tmp/x.ini"
+contains "$tmp/err" "--starts" "fit --starts out of range names the option"
+expect 2 "$bin" fit --data "$tmp/fit-ref.csv" --starts x --out "$tmp/x.ini"
 
 # Discovered candidates as extra QSM terms: discover --export writes a model
 # file that fit --model fits (one coefficient e<id> per extra term) and eval

@@ -463,6 +463,62 @@ static void test_planted_noisy(void **state) {
   }
 }
 
+/* wb_fit_run_multistart: start k is wb_fit_run with gamma2_start =
+ * WB_FIT_GAMMA2_STARTS[k] (the γ2 a group at γ = (0, 0) starts at), and
+ * the solver kept is the one of the lowest cost. */
+static void test_multistart(void **state) {
+  (void)state;
+  const fixture *fx = FX[1];
+  wb_fit_params par;
+  wb_fit_params_default(&par);
+  par.method = WB_FIT_VARPRO;
+  wb_context *ctx = wb_context_create(0);
+  double costs[WB_FIT_MAX_STARTS], alone[WB_FIT_MAX_STARTS];
+  int best = -1, info = 0;
+  wb_fit *ms = wb_fit_run_multistart(fx->noisy, &par, fx->x_lit, WB_FIT_MAX_STARTS, 2000, 0, 0,
+                                     0, &info, &best, costs, ctx);
+  if (!ms) fail_msg("multistart: %s", wb_context_message(ctx));
+  assert_true(best >= 0 && best < WB_FIT_MAX_STARTS);
+  assert_true(info != WB_FIT_CONTINUE);
+  double lowest = HUGE_VAL;
+  for (int k = 0; k < WB_FIT_MAX_STARTS; k++) {
+    par.gamma2_start = WB_FIT_GAMMA2_STARTS[k];
+    wb_fit *w = alloc_ok(fx->noisy, &par);
+    /* the start: every group of the literature set is at γ = (0, 0) */
+    assert_int_equal(wb_fit_init(w, fx->x_lit, ctx), WB_OK);
+    assert_true(fx->x_lit[fx->nb + 1] == 0.0);
+    assert_close(wb_fit_x(w)[fx->nb + 1], WB_FIT_GAMMA2_STARTS[k], 0.0, 1e-15);
+    run_ok(w, fx->x_lit, 2000, NULL);
+    alone[k] = wb_fit_cost(w);
+    printf("# multistart: start %d (gamma2 %g): cost %.10e, %d iterations\n", k,
+           WB_FIT_GAMMA2_STARTS[k], alone[k], wb_fit_iterations(w));
+    assert_close(costs[k], alone[k], 0.0, 1e-14);
+    lowest = fmin(lowest, alone[k]);
+    wb_fit_free(w);
+  }
+  /* the starts reach different minima here (so the choice is tested) */
+  double highest = 0.0;
+  for (int k = 0; k < WB_FIT_MAX_STARTS; k++) highest = fmax(highest, alone[k]);
+  assert_true(lowest < highest * (1.0 - 1e-6));
+  assert_close(wb_fit_cost(ms), lowest, 0.0, 1e-14);
+  assert_close(costs[best], lowest, 0.0, 0.0);
+  wb_fit_free(ms);
+  /* start counts outside 1..WB_FIT_MAX_STARTS */
+  assert_null(wb_fit_run_multistart(fx->noisy, &par, fx->x_lit, 0, 10, 0, 0, 0, NULL, NULL, NULL,
+                                    ctx));
+  assert_int_equal(wb_context_status(ctx), WB_ERR_DOMAIN);
+  wb_context_clear(ctx);
+  assert_null(wb_fit_run_multistart(fx->noisy, &par, fx->x_lit, WB_FIT_MAX_STARTS + 1, 10, 0, 0,
+                                    0, NULL, NULL, NULL, ctx));
+  /* no start converges: NULL with the failure, costs NaN */
+  wb_context_clear(ctx);
+  assert_null(wb_fit_run_multistart(fx->noisy, &par, fx->x_lit, 2, 1, 0, 0, 0, NULL, NULL, costs,
+                                    ctx));
+  assert_int_equal(wb_context_status(ctx), WB_ERR_NOT_CONVERGED);
+  assert_true(isnan(costs[0]) && isnan(costs[1]));
+  wb_context_destroy(ctx);
+}
+
 /* Calibration of the reported standard errors: K realizations of 2 %
  * Gaussian noise on a planted problem, each fitted by VarPro from the
  * truth, z = |fitted − true| / σ pooled over the fitted coefficients
@@ -940,6 +996,7 @@ int main(void) {
       cmocka_unit_test(test_planted_extra_terms),
       cmocka_unit_test(test_planted_noisy),
       cmocka_unit_test(test_uncertainty_coverage),
+      cmocka_unit_test(test_multistart),
       cmocka_unit_test(test_fit_with_fd_jacobian),
       cmocka_unit_test(test_lambda_auto),
       cmocka_unit_test(test_fixed_and_excluded),

@@ -365,6 +365,7 @@ void wb_fit_params_default(wb_fit_params *params) {
   params->gamma2_min = -3.0;
   params->gamma2_max = 3.0;
   params->exponent_max = 100.0;
+  params->gamma2_start = 0.5;
   params->mu0 = 1e-3;
   params->max_trials = 40;
 }
@@ -653,6 +654,7 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
   }
   if (!(params->lambda >= 0.0) || !isfinite(params->lambda) ||
       !(params->gamma2_min <= params->gamma2_max) || !(params->exponent_max > 0.0) ||
+      !isfinite(params->gamma2_start) ||
       (params->method != WB_FIT_LM && params->method != WB_FIT_VARPRO) ||
       (params->solver != WB_FIT_SOLVER_QR && params->solver != WB_FIT_SOLVER_CHOLESKY)) {
     wb_fail(ctx, WB_ERR_DOMAIN, "wb_fit_alloc: bad parameters (lambda %g, gamma2 [%g, %g], "
@@ -822,9 +824,9 @@ static wb_status fit_init(wb_fit *w, const double *x0, wb_context *ctx) {
    * is a constant factor that the group's β absorb, and γ2 has no effect
    * while γ1 = 0 -- every γ derivative of the reduced (VarPro) cost vanishes
    * and plain LM starts in a flat, curved valley. A group with both γ free
-   * and at (0, 0) therefore starts at γ2 = 0.5, γ1 = 0.05 / Re_typ^0.5
-   * (a factor within e^±0.05 at the data's geometric-mean Re), the same
-   * point for both methods. */
+   * and at (0, 0) therefore starts at γ2 = gamma2_start (default 0.5),
+   * γ1 = 0.05 / Re_typ^γ2 (a factor within e^±0.05 at the data's
+   * geometric-mean Re), the same point for both methods. */
   for (int g = 0; g < w->ngr; g++) {
     const int i1 = w->nb + 2 * g, i2 = i1 + 1;
     if (w->state[i1] != FIT_FREE || w->state[i2] != FIT_FREE || w->x[i1] != 0.0 ||
@@ -839,7 +841,7 @@ static wb_status fit_init(wb_fit *w, const double *x0, wb_context *ctx) {
         cnt++;
       }
     }
-    const double g2 = fmin(fmax(0.5, w->par.gamma2_min), w->par.gamma2_max);
+    const double g2 = fmin(fmax(w->par.gamma2_start, w->par.gamma2_min), w->par.gamma2_max);
     w->x[i2] = g2;
     w->x[i1] = cnt ? 0.05 / exp(g2 * sl / cnt) : 0.05;
   }
@@ -994,6 +996,58 @@ wb_status wb_fit_run(wb_fit *w, const double *x0, int max_iter, double xtol, dou
   }
   if (info) *info = why;
   return WB_OK;
+}
+
+/* Start 0 is the default; then a steeper exponent, a still steeper one
+ * and a flatter one (bench_fit at 300 and 1,200 wingbeats: from the
+ * literature start 0.5 and 0.25 reached basins above the one around the
+ * planted coefficients, 1.0 and 1.5 reached that one). */
+const double WB_FIT_GAMMA2_STARTS[WB_FIT_MAX_STARTS] = {0.5, 1.0, 2.0, 0.25};
+
+wb_fit *wb_fit_run_multistart(const wb_fit_problem *p, const wb_fit_params *params,
+                              const double *x0, int starts, int max_iter, double xtol,
+                              double gtol, double ftol, int *info, int *best,
+                              double *costs, wb_context *ctx) {
+  if (starts < 1 || starts > WB_FIT_MAX_STARTS) {
+    wb_fail(ctx, WB_ERR_DOMAIN, "fit: %d starts (1..%d)", starts, WB_FIT_MAX_STARTS);
+    return NULL;
+  }
+  wb_fit_params par;
+  if (params) par = *params;
+  else wb_fit_params_default(&par);
+  wb_fit *kept = NULL;
+  wb_status last = WB_OK;
+  char why[512] = "";
+  for (int k = 0; k < starts; k++) {
+    if (costs) costs[k] = NAN;
+    par.gamma2_start = WB_FIT_GAMMA2_STARTS[k];
+    wb_fit *w = wb_fit_alloc(p, &par, ctx);
+    if (!w) { /* the problem or the parameters: the same for every start */
+      wb_fit_free(kept);
+      return NULL;
+    }
+    int inf = 0;
+    wb_status st = wb_fit_run(w, x0, max_iter, xtol, gtol, ftol, NULL, NULL, &inf, ctx);
+    if (st != WB_OK) {
+      last = st;
+      snprintf(why, sizeof why, "%s", wb_context_message(ctx));
+      wb_context_clear(ctx);
+      wb_fit_free(w);
+      continue;
+    }
+    const double c = wb_fit_cost(w);
+    if (costs) costs[k] = c;
+    if (!kept || c < wb_fit_cost(kept)) {
+      wb_fit_free(kept);
+      kept = w;
+      if (info) *info = inf;
+      if (best) *best = k;
+    } else {
+      wb_fit_free(w);
+    }
+  }
+  if (!kept) wb_fail(ctx, last, "%s", why);
+  return kept;
 }
 
 const double *wb_fit_x(const wb_fit *w) { return w ? w->x : NULL; }

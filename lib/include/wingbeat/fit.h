@@ -238,6 +238,8 @@ typedef struct wb_fit_params {
                            of the analytic Jacobian (tests; default 0) */
   double gamma2_min, gamma2_max; /* default −3, 3 */
   double exponent_max;  /* bound on |γ1| max Re^γ2 (default 100) */
+  double gamma2_start;  /* γ2 given to a group that starts at γ = (0, 0) with
+                           both γ free (default 0.5; wb_fit_init) */
   double mu0;           /* initial damping relative to D² (default 1e-3) */
   int max_trials;       /* rejected trial steps before a stall (default 40) */
   /* nb + ng flags, nonzero = held at the initial value; NULL: none.
@@ -295,6 +297,23 @@ typedef int (*wb_fit_callback)(const wb_fit *w, void *user);
 wb_status wb_fit_run(wb_fit *w, const double *x0, int max_iter, double xtol,
                      double gtol, double ftol, wb_fit_callback callback,
                      void *user, int *info, wb_context *ctx) WB_MUST_CHECK;
+
+/* Multistart over the Reynolds exponents. The cost has several local
+ * minima in γ (see wb_fit_uncertainty: over one insect's narrow Re range a
+ * group's γ1 and γ2 trade off), and which one a fit reaches depends on
+ * where it starts. Runs wb_fit_run `starts` times (1..WB_FIT_MAX_STARTS),
+ * start k with params->gamma2_start = WB_FIT_GAMMA2_STARTS[k] (start 0 is
+ * the default 0.5; the starts differ only for groups that start at
+ * γ = (0, 0)), and returns the solver of the lowest cost among the fits
+ * that converged (the caller frees it), *best its start index, costs[k]
+ * (NULL allowed) each start's final cost, NaN where it failed. NULL with
+ * the last failure when no start converged. */
+#define WB_FIT_MAX_STARTS 4
+extern const double WB_FIT_GAMMA2_STARTS[WB_FIT_MAX_STARTS];
+wb_fit *wb_fit_run_multistart(const wb_fit_problem *p, const wb_fit_params *params,
+                              const double *x0, int starts, int max_iter, double xtol,
+                              double gtol, double ftol, int *info, int *best,
+                              double *costs, wb_context *ctx);
 
 /* State: x (nb + ng, the current point; for VarPro β = β*(γ)), the cost
  * C = ‖r‖² (data part plus penalty) and its data part (weighted MSE),
