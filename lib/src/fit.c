@@ -774,7 +774,8 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
       return NULL;
     }
     if (w->ngf > 0) {
-      w->lm = fit_lm_alloc(w->m, w->ngf, WB_FIT_SOLVER_QR, fit_varpro_f,
+      /* the reduced problem's damped normal equations (fit_varpro.c) */
+      w->lm = fit_lm_alloc(w->m, w->ngf, WB_FIT_SOLVER_CHOLESKY, fit_varpro_f,
                            params->fd_jacobian ? NULL : fit_varpro_df, varpro_bounds, w,
                            params->mu0, params->max_trials, ctx);
       if (!w->lm) {

@@ -15,7 +15,12 @@
  * r(β*(γ), γ) -- the same vector as the plain formulation's, so the cost is
  * the same -- and Kaufman's Jacobian (I − Q₁Q₁ᵀ) ∂r/∂γ on the first N + nβ
  * rows (the γ penalty rows untouched). Its gradient Jᵀr equals the exact
- * gradient of the reduced cost, because Q₁ᵀ r = 0 at β*. */
+ * gradient of the reduced cost, because Q₁ᵀ r = 0 at β*. The outer LM
+ * solves its damped normal equations (fit_lm.c, Cholesky solver): the
+ * reduced Jacobian has only the free γ as columns, its Gram by dsyrk costs
+ * half of its QR, and on bench_fit (120,000 × 18) and the planted tests
+ * both solvers took the same iterations to the same cost (printed to 10
+ * digits), 96 against 114 ms an iteration in one noisy run. */
 #include <cblas.h>
 #include <lapacke.h>
 #include <math.h>

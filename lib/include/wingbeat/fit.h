@@ -227,7 +227,8 @@ typedef enum wb_fit_method {
 
 typedef enum wb_fit_solver {
   WB_FIT_SOLVER_QR = 0,      /* QR of J, then [R; √μ D] per trial (default) */
-  WB_FIT_SOLVER_CHOLESKY = 1 /* damped normal equations (LM only) */
+  WB_FIT_SOLVER_CHOLESKY = 1 /* damped normal equations (plain LM; VarPro's
+                                outer LM on γ always uses them) */
 } wb_fit_solver;
 
 typedef struct wb_fit_params {
