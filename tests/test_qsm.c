@@ -2186,6 +2186,84 @@ static void test_extra_terms_derivatives(void **state) {
   wb_context_destroy(r);
 }
 
+/* The per-term rows dterm, formed when first asked for: they sum to dFz,
+ * follow each derivative evaluation (a new parameter selection, the
+ * Wagner table shift or not), are those of the evaluation's coefficients,
+ * switches and mode when the model is changed before they are read, and
+ * leave the changed model as it was. */
+static void test_term_rows_on_demand(void **state) {
+  (void)state;
+  wb_context *r = wb_context_create(71);
+  wb_context *ctx = wb_context_create(0);
+  wb_wing *w = test_wing();
+  for (int mk = 0; mk < 2; mk++) {
+    wb_model *m = mk ? random_extra_model(r, WB_MODEL_CONVENTIONAL)
+                     : random_full_model(r, WB_MODEL_DATA_DRIVEN, 1);
+    wb_qsm *q = make_qsm(m, w, 16);
+    wb_kinematics *k = random_kinematics_all(r, 1, 0);
+    const int np = wb_kinematics_param_count(k), nt = wb_model_term_count(m);
+    const int nb = wb_model_beta_count(m);
+    const double hinge[3] = {0.001, 0.003, 0};
+    for (int steps = 12; steps <= 16; steps += 4) {
+      const size_t nrow = (size_t)steps * (size_t)nt * (size_t)np;
+      double *first = malloc(sizeof(double) * nrow);
+      /* a smaller selection first: stale rows from it would not sum to dFz */
+      int sel[2] = {1, 0};
+      assert_int_equal(wb_qsm_eval_derivatives(q, k, hinge, 0.01, steps, sel, 2, NULL, NULL, ctx),
+                       WB_OK);
+      assert_non_null(wb_qsm_output_derivatives(q, WB_RIGHT)->dterm);
+      for (int pass = 0; pass < 2; pass++) {
+        assert_int_equal(
+            wb_qsm_eval_derivatives(q, k, hinge, 0.01, steps, NULL, 0, NULL, NULL, ctx), WB_OK);
+        wb_model *qm = wb_qsm_model(q);
+        double beta[QSM_MAX_BETA];
+        memcpy(beta, wb_model_beta(qm), sizeof(double) * (size_t)nb);
+        if (pass == 1) {
+          /* change everything the rows depend on, then read them */
+          double b2[QSM_MAX_BETA];
+          for (int j = 0; j < nb; j++) b2[j] = 2.0 * beta[j] + 0.1;
+          assert_int_equal(wb_model_set_beta(qm, b2, ctx), WB_OK);
+          assert_int_equal(wb_model_set_term_enabled(qm, 1, 0, ctx), WB_OK);
+          assert_int_equal(wb_qsm_set_mode(q, WB_QSM_BLADE_ELEMENT, ctx), WB_OK);
+        }
+        for (int side = 0; side < 2; side++) {
+          const wb_qsm_wing_derivatives *D = wb_qsm_output_derivatives(q, (wb_side)side);
+          assert_int_equal(D->nparams, np);
+          double scale = 0.0;
+          for (size_t e = 0; e < (size_t)steps * (size_t)np; e++)
+            scale = fmax(scale, fabs(D->dFz[e]));
+          for (int i = 0; i < steps; i++)
+            for (int j = 0; j < np; j++) {
+              double sum = 0.0;
+              for (int t = 0; t < nt; t++)
+                sum += D->dterm[((size_t)i * (size_t)nt + (size_t)t) * (size_t)np + (size_t)j];
+              assert_close(sum, D->dFz[(size_t)i * (size_t)np + (size_t)j], 1e-12 * scale, 0);
+            }
+          if (side == WB_LEFT && pass == 0) memcpy(first, D->dterm, sizeof(double) * nrow);
+          if (side == WB_LEFT && pass == 1)
+            assert_memory_equal(first, D->dterm, sizeof(double) * nrow);
+        }
+        if (pass == 1) {
+          /* the changed model stays changed */
+          assert_int_equal(wb_qsm_mode_of(q), WB_QSM_BLADE_ELEMENT);
+          assert_false(wb_model_term_enabled(qm, 1));
+          assert_close(wb_model_beta(qm)[nb - 1], 2.0 * beta[nb - 1] + 0.1, 0, 0);
+          assert_int_equal(wb_qsm_set_mode(q, WB_QSM_REPRESENTATIVE, ctx), WB_OK);
+          assert_int_equal(wb_model_set_term_enabled(qm, 1, 1, ctx), WB_OK);
+          assert_int_equal(wb_model_set_beta(qm, beta, ctx), WB_OK);
+        }
+      }
+      free(first);
+    }
+    wb_kinematics_destroy(k);
+    wb_qsm_destroy(q);
+    wb_model_destroy(m);
+  }
+  wb_wing_destroy(w);
+  wb_context_destroy(ctx);
+  wb_context_destroy(r);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_term_tables),
@@ -2219,6 +2297,7 @@ int main(void) {
       cmocka_unit_test(test_extra_terms_file),
       cmocka_unit_test(test_extra_terms_closed_form),
       cmocka_unit_test(test_extra_terms_derivatives),
+      cmocka_unit_test(test_term_rows_on_demand),
   };
   return cmocka_run_group_tests_name("qsm", tests, NULL, NULL);
 }

@@ -984,6 +984,19 @@ static void contract(double *restrict y, const double *g, const double *const *r
   }
 }
 
+/* The 18 tangent rows of the local-gradient scalars (QSM_G_*) of a step. */
+static void gradient_rows(const double *ts, const double *tse_w, const double *tse_vb,
+                          size_t n, const double *rows[QSM_G_N]) {
+  for (int c = 0; c < 3; c++) {
+    rows[QSM_G_W + c] = ts + (QSM_TS_W + c) * n;
+    rows[QSM_G_PSI + c] = ts + (QSM_TS_PSI + c) * n;
+    rows[QSM_G_VB + c] = ts + (QSM_TS_VB + c) * n;
+    rows[QSM_G_AB + c] = ts + (QSM_TS_AB + c) * n;
+    rows[QSM_G_WE + c] = tse_w + c * n;
+    rows[QSM_G_VBE + c] = tse_vb + c * n;
+  }
+}
+
 void wb_qsm_deriv_outputs(wb_qsm *q, qsm_dsel *d, wb_side side, int i,
                           const wb_wing_state *s, const wb_wing_state *se,
                           const qsm_plan *pl, const qsm_stepvals *sv,
@@ -993,25 +1006,17 @@ void wb_qsm_deriv_outputs(wb_qsm *q, qsm_dsel *d, wb_side side, int i,
   qsm_wing_buf *b = &q->wing_buf[side];
   const int nd = d->nd, nt = md->term_count;
   const size_t n = (size_t)nd;
-  double *gterm = d->gterm, gM[2 * QSM_G_N];
+  double *gterm = d->gterm, gM[2 * QSM_G_N], gF[QSM_G_N];
   step_gradient_planned(q, pl, s, se, sv, gterm, gM);
   const double *rows[QSM_G_N];
-  for (int c = 0; c < 3; c++) {
-    rows[QSM_G_W + c] = ts + (QSM_TS_W + c) * n;
-    rows[QSM_G_PSI + c] = ts + (QSM_TS_PSI + c) * n;
-    rows[QSM_G_VB + c] = ts + (QSM_TS_VB + c) * n;
-    rows[QSM_G_AB + c] = ts + (QSM_TS_AB + c) * n;
-    rows[QSM_G_WE + c] = tse_w + c * n;
-    rows[QSM_G_VBE + c] = tse_vb + c * n;
-  }
+  gradient_rows(ts, tse_w, tse_vb, n, rows);
+  /* F_z is the sum of the terms: one contraction of the summed gradient
+   * (the per-term rows dterm are formed only when asked for, term_rows) */
+  memset(gF, 0, sizeof gF);
+  for (int t = 0; t < nt; t++)
+    for (int e = 0; e < QSM_G_N; e++) gF[e] += gterm[(size_t)t * QSM_G_N + e];
   double *restrict dFz = b->dFz + (size_t)i * n;
-  double *dterm = b->dterm + (size_t)i * (size_t)nt * n;
-  memset(dFz, 0, sizeof(double) * n);
-  for (int t = 0; t < nt; t++) {
-    double *restrict row = dterm + (size_t)t * n;
-    contract(row, gterm + (size_t)t * QSM_G_N, rows, nd);
-    for (int j = 0; j < nd; j++) dFz[j] += row[j];
-  }
+  contract(dFz, gF, rows, nd);
   double *restrict dM = b->dM + 3 * (size_t)i * n;
   double *restrict dMx = dM, *restrict dMy = dM + n;
   contract(dMx, gM, rows, nd);
@@ -1187,9 +1192,15 @@ wb_status wb_qsm_eval_derivatives(wb_qsm *q, const wb_kinematics *k,
   st = wb_qsm_eval_core(q, &src, hinge, steps, summary, &d, ctx);
   if (st != WB_OK) return st;
   q->nd = nd;
+  const wb_model *md = q->model;
+  memcpy(q->d_beta, md->beta, sizeof q->d_beta);
+  memcpy(q->d_gamma, md->gamma, sizeof q->d_gamma);
+  memcpy(q->d_enabled, md->enabled, sizeof q->d_enabled);
+  q->d_mode = q->mode;
   for (int side = 0; side < 2; side++) {
     qsm_wing_buf *b = &q->wing_buf[side];
     b->dout = (wb_qsm_wing_derivatives){nd, b->dFz, b->dF, b->dM, b->dP, b->dterm, b->dPin};
+    b->dterm_ready = 0;
   }
   if (q->test_fault != 0.0) q->wing_buf[WB_RIGHT].dFz[0] += q->test_fault;
   if (dsummary)
@@ -1198,8 +1209,58 @@ wb_status wb_qsm_eval_derivatives(wb_qsm *q, const wb_kinematics *k,
   return WB_OK;
 }
 
-const wb_qsm_wing_derivatives *wb_qsm_output_derivatives(const wb_qsm *q, wb_side side) {
+/* The per-term rows dterm of one wing (qsm.h): every step's local
+ * gradients again, from the stored states and tangents, with the
+ * coefficients, switches and mode of the evaluation (put back for the
+ * duration if they were changed since), each term's contracted with the
+ * tangents. */
+static void term_rows(wb_qsm *q, wb_side side) {
+  wb_model *md = q->model;
+  qsm_wing_buf *b = &q->wing_buf[side];
+  const int nd = q->nd, nt = md->term_count, steps = b->steps;
+  const size_t n = (size_t)nd, ts_stride = (size_t)QSM_TS_N * n;
+  double beta[QSM_MAX_BETA], gamma[QSM_MAX_GAMMA];
+  int enabled[QSM_MAX_TERMS];
+  const wb_qsm_mode mode = q->mode;
+  memcpy(beta, md->beta, sizeof beta);
+  memcpy(gamma, md->gamma, sizeof gamma);
+  memcpy(enabled, md->enabled, sizeof enabled);
+  memcpy(md->beta, q->d_beta, sizeof beta);
+  memcpy(md->gamma, q->d_gamma, sizeof gamma);
+  memcpy(md->enabled, q->d_enabled, sizeof enabled);
+  q->mode = q->d_mode;
+  qsm_plan pl;
+  wb_qsm_plan_init(q, &pl);
+  /* the scratch of wb_qsm_eval_derivatives (reserve) */
+  double *gterm = q->dwork + (size_t)(WB_POSE_N + QSM_CHAIN_SCRATCH + WB_QSM_FIGURE_COUNT) *
+                                 (size_t)q->max_params;
+  double gM[2 * QSM_G_N];
+  for (int i = 0; i < steps; i++) {
+    const int ieq = (i + steps - steps / 8) % steps;
+    const wb_wing_state *s = &b->state[i];
+    const wb_wing_state *se = b->shift ? &b->state[ieq] : &b->state_eq[i];
+    qsm_stepvals sv;
+    wb_qsm_step_values(q, &pl, s, se, &sv);
+    step_gradient_planned(q, &pl, s, se, &sv, gterm, gM);
+    const double *ts = b->dstate + ts_stride * (size_t)i;
+    const double *te = b->shift ? b->dstate + ts_stride * (size_t)ieq : ts;
+    const double *rows[QSM_G_N];
+    gradient_rows(ts, te + (b->shift ? QSM_TS_W : QSM_TS_WE) * n,
+                  te + (b->shift ? QSM_TS_VB : QSM_TS_VBE) * n, n, rows);
+    for (int t = 0; t < nt; t++)
+      contract(b->dterm + ((size_t)i * (size_t)nt + (size_t)t) * n,
+               gterm + (size_t)t * QSM_G_N, rows, nd);
+  }
+  memcpy(md->beta, beta, sizeof beta);
+  memcpy(md->gamma, gamma, sizeof gamma);
+  memcpy(md->enabled, enabled, sizeof enabled);
+  q->mode = mode;
+  b->dterm_ready = 1;
+}
+
+const wb_qsm_wing_derivatives *wb_qsm_output_derivatives(wb_qsm *q, wb_side side) {
   if (!q || (side != WB_RIGHT && side != WB_LEFT) || q->nd < 1) return NULL;
+  if (!q->wing_buf[side].dterm_ready) term_rows(q, side);
   return &q->wing_buf[side].dout;
 }
 

@@ -976,6 +976,7 @@ wb_status wb_qsm_eval_core(wb_qsm *q, const qsm_source *src, const double hinge[
   for (int side = 0; side < 2; side++) {
     qsm_wing_buf *b = &q->wing_buf[side];
     b->steps = 0;
+    b->shift = shift;
     for (int i = 0; i < steps; i++) {
       double t = rec_t ? rec_t[i] : t0 + i * T / steps, pose[WB_POSE_N], Rb[9];
       b->t[i] = t;

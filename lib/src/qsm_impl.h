@@ -335,6 +335,8 @@ typedef struct qsm_wing_buf {
   double *dFz, *dF, *dM, *dP, *dterm, *dPin;
   double *dstate;    /* steps × QSM_TS_N × nd */
   double *hw;        /* pivot in wing components, 3 per step */
+  int shift;         /* the t_eq states are the table shifted by steps/8 */
+  int dterm_ready;   /* dterm formed since the last derivative evaluation */
 } qsm_wing_buf;
 
 /* Rows of a step's state tangent (each nd values, one per direction):
@@ -383,6 +385,11 @@ struct wb_qsm {
   double *dwork;      /* selected pose directions, scratch, summary sums */
   double *pose_work;  /* 3 × np_full_cap (wb_kinematics_pose_columns) */
   int *dparams;       /* max_params indices (params = NULL) */
+  /* the coefficients, switches and mode of the last derivative evaluation,
+   * with which the per-term rows dterm are formed when asked for */
+  double d_beta[QSM_MAX_BETA], d_gamma[QSM_MAX_GAMMA];
+  int d_enabled[QSM_MAX_TERMS];
+  wb_qsm_mode d_mode;
   /* Test hook (tests/test_qsm.c): added to the right wing's dFz[0] column 0
    * after each derivative evaluation, to check that the checker sees it. */
   double test_fault;

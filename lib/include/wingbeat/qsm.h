@@ -457,13 +457,18 @@ wb_status wb_qsm_reserve_params(wb_qsm *q, int max_params,
  * owned by the evaluator:
  *   dFz[i * np + j], dpower[i * np + j], dinertial_power[i * np + j],
  *   dF_global[(3 i + c) * np + j], dM_hinge[(3 i + c) * np + j],
- *   dterm[(i * term_count + t) * np + j]. */
+ *   dterm[(i * term_count + t) * np + j].
+ * dF_global, dpower and the summary derivatives use F_z's summed gradient;
+ * the per-term rows dterm are formed at the first call for that wing after
+ * the evaluation (each step's term gradients again, from the stored wing
+ * states and tangents, with the evaluation's coefficients, term switches
+ * and mode even if the model was changed since; about the evaluation's
+ * gradient cost once more), which is why the call takes a modifiable q. */
 typedef struct wb_qsm_wing_derivatives {
   int nparams;
   const double *dFz, *dF_global, *dM_hinge, *dpower, *dterm, *dinertial_power;
 } wb_qsm_wing_derivatives;
-const wb_qsm_wing_derivatives *wb_qsm_output_derivatives(const wb_qsm *q,
-                                                         wb_side side);
+const wb_qsm_wing_derivatives *wb_qsm_output_derivatives(wb_qsm *q, wb_side side);
 
 /* ---- derivative checker ---------------------------------------------------- */
 
