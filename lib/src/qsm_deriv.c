@@ -409,44 +409,44 @@ static inline void cl_value(double alpha, double b1, double b2, double *cl, doub
   *dcl = b1 * (2.0 * a - 0.5 * WB_PI) + b2 * (3.0 * a * a - WB_PI * a);
 }
 
-/* One-point quantities of a representative point: v, flow, ∇speed, ∇α. */
-typedef struct rpoint {
-  double x, y, v[3];
-  qsm_flow f;
-  grad gs, ga;
-} rpoint;
+/* ---- representative mode: adjoints of the one-point quantities -------------
+ *
+ * Every term of the representative mode reads a few one-point quantities
+ * (speed and α of the flow at its point p̂ at t and t_eq, the in-plane
+ * acceleration a_i(p̂)), the dynamic-pressure integrals, its Reynolds factor
+ * and some state scalars directly. The sensitivities of the outputs (F_z,
+ * M_x, M_y, or one term's part of F_z) to those quantities are summed over
+ * the terms with scalar arithmetic (adj_term) and turned into gradients
+ * with respect to the 18 state scalars once (adj_finish): the chain
+ * v(p̂) = v_b + ω × p̂ per point instead of per term and output. */
 
-/* From v(p) and its flow (qsm_stepvals) of the state whose ω, v_b sit at
- * bw, bv. */
-static void rpoint_init(rpoint *r, const double *p, const double v[3], const qsm_flow *f,
-                        int spanwise, int bw, int bv) {
-  r->x = p[0];
-  r->y = p[1];
-  r->v[0] = v[0];
-  r->v[1] = v[1];
-  r->v[2] = v[2];
-  r->f = *f;
-  double ds[3], da[3];
-  flow_partials(r->v, spanwise, &r->f, ds, da);
-  g_zero(r->gs);
-  g_zero(r->ga);
-  g_point(r->gs, 1.0, ds, r->x, r->y, bw, bv);
-  g_point(r->ga, 1.0, da, r->x, r->y, bw, bv);
-}
+enum { ADJ_OUT = 3 }; /* F_z, M_x, M_y */
 
-/* Gradient triple of a term's (F_z, M_x, M_y) parts, without the Reynolds
- * factor, and their values. */
-typedef struct gtri {
-  double val[3];
-  grad g[3];
-} gtri;
+typedef struct adj {
+  double speed[QSM_PT_COUNT][ADJ_OUT], alpha[QSM_PT_COUNT][ADJ_OUT];     /* at t */
+  double speed_e[QSM_PT_COUNT][ADJ_OUT], alpha_e[QSM_PT_COUNT][ADJ_OUT]; /* at t_eq */
+  double acc[QSM_PT_COUNT][ADJ_OUT];  /* in-plane acceleration a_i(p̂) */
+  double re[QSM_MAX_GROUPS][ADJ_OUT]; /* ∂out/∂f_Re,g: the group's terms without f */
+  double quad[2][4];                  /* f C of the terms C (I0, Iy, −Ix) */
+  double g[ADJ_OUT][QSM_G_N];         /* state scalars read directly */
+} adj;
 
-/* Quadratic-form integrals I0, Ix, Iy (term_features_rep) and their
- * gradients in ω and v_b. */
-static void quad_integrals(const qsm_moments *m, const wb_wing_state *s, int sp, qsm_part part,
-                           double I[3], double gI[3][QSM_G_N]) {
+/* A step's partial derivatives of the one-point quantities and integrals,
+ * computed once for the planned points and parts (wb_qsm_plan_init). */
+typedef struct gstep {
+  double ds[QSM_PT_COUNT][3], da[QSM_PT_COUNT][3];   /* ∂speed/∂v, ∂α/∂v at t */
+  double dse[QSM_PT_COUNT][3], dae[QSM_PT_COUNT][3]; /* at t_eq */
+  double dI[2][4][3][6]; /* ∂I_n/∂(a0, b0, c0, a1, b1, c1), quad_partials */
+  double dre[QSM_MAX_GROUPS][3]; /* ∂f_Re,g/∂v at the group's point */
+  int re_live[QSM_MAX_GROUPS];   /* 0: f_Re,g does not vary (γ1 = 0, Re ≤ 0) */
+} gstep;
+
+/* ∂I_n/∂(a, b, c) of the in-plane (0) and normal (1) velocity components
+ * a + b x + c y of the quadratic-form integrals I0, Ix, Iy (qsm_eval.c
+ * quad_integrals) of one velocity part. */
+static void quad_partials(const qsm_moments *m, const wb_wing_state *s, int sp, qsm_part part,
+                          double P[3][6]) {
   const double *w = s->omega, *vb = s->v_b;
-  /* components a + b x + c y of the in-plane (0) and normal (1) velocity */
   double a0, b0, c0;
   if (sp)
     a0 = vb[1], b0 = w[2], c0 = 0.0;
@@ -462,227 +462,208 @@ static void quad_integrals(const qsm_moments *m, const wb_wing_state *s, int sp,
   const double wt[3][6] = {{m->M00, m->M10, m->M01, m->M20, m->M11, m->M02},
                            {m->M10, m->M20, m->M11, m->M30, m->M21, m->M12},
                            {m->M01, m->M11, m->M02, m->M21, m->M12, m->M03}};
-  const double k[6] = {a0 * a0 + a1 * a1,           2 * (a0 * b0 + a1 * b1),
-                       2 * (a0 * c0 + a1 * c1),     b0 * b0 + b1 * b1,
-                       2 * (b0 * c0 + b1 * c1),     c0 * c0 + c1 * c1};
   for (int n = 0; n < 3; n++) {
     double W[6];
     for (int e = 0; e < 6; e++) W[e] = mk[e] * wt[n][e];
-    I[n] = k[0] * W[0] + k[1] * W[1] + k[2] * W[2] + k[3] * W[3] + k[4] * W[4] + k[5] * W[5];
-    /* ∂I/∂(a, b, c) of each velocity component */
-    const double pa0 = 2 * (a0 * W[0] + b0 * W[1] + c0 * W[2]);
-    const double pb0 = 2 * (a0 * W[1] + b0 * W[3] + c0 * W[4]);
-    const double pc0 = 2 * (a0 * W[2] + b0 * W[4] + c0 * W[5]);
-    const double pa1 = 2 * (a1 * W[0] + b1 * W[1] + c1 * W[2]);
-    const double pb1 = 2 * (a1 * W[1] + b1 * W[3] + c1 * W[4]);
-    const double pc1 = 2 * (a1 * W[2] + b1 * W[4] + c1 * W[5]);
-    double *g = gI[n];
-    g_zero(g);
-    if (sp) {
-      g[QSM_G_VB + 1] += pa0;
-      g[QSM_G_W + 2] += pb0;
-    } else {
-      g[QSM_G_VB] += pa0;
-      g[QSM_G_W + 2] -= pc0;
-    }
-    g[QSM_G_VB + 2] += pa1;
-    g[QSM_G_W + 1] -= pb1;
-    g[QSM_G_W] += pc1;
+    P[n][0] = 2 * (a0 * W[0] + b0 * W[1] + c0 * W[2]);
+    P[n][1] = 2 * (a0 * W[1] + b0 * W[3] + c0 * W[4]);
+    P[n][2] = 2 * (a0 * W[2] + b0 * W[4] + c0 * W[5]);
+    P[n][3] = 2 * (a1 * W[0] + b1 * W[1] + c1 * W[2]);
+    P[n][4] = 2 * (a1 * W[1] + b1 * W[3] + c1 * W[4]);
+    P[n][5] = 2 * (a1 * W[2] + b1 * W[4] + c1 * W[5]);
   }
 }
 
-/* A step's one-point gradients and dynamic-pressure integrals, computed
- * once per step for the planned points and parts (wb_qsm_plan_init) and
- * read by every term: r at t, re at t_eq (Wagner points). */
-typedef struct gcache {
-  rpoint r[QSM_PT_COUNT], re[QSM_PT_COUNT];
-  double I[2][4][3];
-  double gI[2][4][3][QSM_G_N];
-} gcache;
+/* g += c ∇I from its partials P (quad_partials): a0 = v_bx or v_by, b0 =
+ * 0 or ω_z, c0 = −ω_z or 0, a1 = v_bz, b1 = −ω_y, c1 = ω_x. */
+static void quad_chain(double *g, double c, const double P[6], int sp) {
+  if (sp) {
+    g[QSM_G_VB + 1] += c * P[0];
+    g[QSM_G_W + 2] += c * P[1];
+  } else {
+    g[QSM_G_VB] += c * P[0];
+    g[QSM_G_W + 2] -= c * P[2];
+  }
+  g[QSM_G_VB + 2] += c * P[3];
+  g[QSM_G_W + 1] -= c * P[4];
+  g[QSM_G_W] += c * P[5];
+}
 
-static void gcache_init(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state *s,
-                        const qsm_stepvals *sv, gcache *c) {
+/* ∂f_Re,g/∂v(p̂_g) for every group with a varying factor. */
+static void gstep_reynolds(const wb_qsm *q, const qsm_stepvals *sv, gstep *G) {
+  const wb_model *md = q->model;
+  const double kre = q->mean_chord / q->nu;
+  for (int g = 0; g < md->group_count; g++) {
+    G->re_live[g] = 0;
+    const qsm_group_desc *gd = &md->groups[g];
+    const double *v = sv->pt[gd->point].v;
+    const double g1 = md->gamma[2 * g], g2 = md->gamma[2 * g + 1];
+    const double re = sv->pt[gd->point].re[gd->re];
+    if (g1 == 0.0 || !(re > 0.0)) continue;
+    /* df/dRe = f g1 g2 Re^γ2 / Re (exp) or g1 g2 Re^γ2 / Re (linear) */
+    const double u = pow(re, g2), dudre = g2 * u / re;
+    const double dfdre = gd->factor == QSM_FACTOR_EXP ? sv->fg[g] * g1 * dudre : g1 * dudre;
+    double hv[3] = {v[0], v[1], v[2]};
+    if (gd->re == QSM_RE_X) hv[1] = 0.0;
+    if (gd->re == QSM_RE_Y) hv[0] = 0.0;
+    const double nrm = sqrt(hv[0] * hv[0] + hv[1] * hv[1] + hv[2] * hv[2]);
+    if (!(nrm > 0.0)) continue;
+    for (int c = 0; c < 3; c++) G->dre[g][c] = dfdre * kre * hv[c] / nrm;
+    G->re_live[g] = 1;
+  }
+}
+
+static void gstep_init(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state *s,
+                       const qsm_stepvals *sv, gstep *G) {
   for (int pt = 0; pt < QSM_PT_COUNT; pt++) {
     const unsigned need = pl->point[pt];
-    const double *p = wb_qsm_point_of(&q->points, (qsm_point)pt);
     const qsm_pointval *P = &sv->pt[pt];
     const int sp = pt >= QSM_PT_TC_SP;
-    if (need & QSM_NEED_FLOW) rpoint_init(&c->r[pt], p, P->v, &P->f, sp, QSM_G_W, QSM_G_VB);
-    if (need & QSM_NEED_EQ) rpoint_init(&c->re[pt], p, P->ve, &P->fe, sp, QSM_G_WE, QSM_G_VBE);
+    if (need & QSM_NEED_FLOW) flow_partials(P->v, sp, &P->f, G->ds[pt], G->da[pt]);
+    if (need & QSM_NEED_EQ) flow_partials(P->ve, sp, &P->fe, G->dse[pt], G->dae[pt]);
   }
   for (int sp = 0; sp < 2; sp++)
     for (int part = 0; part < 4; part++)
-      if (pl->quad[sp] & (1u << part))
-        quad_integrals(&q->mom, s, sp, (qsm_part)part, c->I[sp][part], c->gI[sp][part]);
+      if (pl->quad[sp] & (1u << part)) quad_partials(&q->mom, s, sp, (qsm_part)part, G->dI[sp][part]);
+  gstep_reynolds(q, sv, G);
 }
 
-/* T = C (I0, Iy, −Ix) with ∇T (term_features_rep's shape()). */
-static void tri_shape_grad(gtri *T, double C, const double *gC, const double I[3],
-                           const double gI[3][QSM_G_N]) {
-  T->val[0] = C * I[0];
-  T->val[1] = C * I[2];
-  T->val[2] = -C * I[1];
-  for (int b = 0; b < QSM_G_N; b++) {
-    T->g[0][b] = C * gI[0][b] + I[0] * gC[b];
-    T->g[1][b] = C * gI[2][b] + I[2] * gC[b];
-    T->g[2][b] = -(C * gI[1][b] + I[1] * gC[b]);
-  }
+/* slot[n] += W[n] dC for the nout outputs. */
+static inline void adj_add(double *slot, const double W[ADJ_OUT], double dC, int nout) {
+  for (int n = 0; n < nout; n++) slot[n] += W[n] * dC;
 }
 
-/* T = C (s0, s1, s2) for constant shape numbers. */
-static void tri_const_grad(gtri *T, double C, const double *gC, double s0, double s1,
-                           double s2) {
-  const double sh[3] = {s0, s1, s2};
-  for (int n = 0; n < 3; n++) {
-    T->val[n] = C * sh[n];
-    for (int b = 0; b < QSM_G_N; b++) T->g[n][b] = sh[n] * gC[b];
-  }
-}
-
-/* Representative-mode (F_z, M_x, M_y) parts of term d, β-weighted, with
- * gradients (the derivative of term_features_rep in qsm_eval.c). */
-static void term_grad_rep(const wb_qsm *q, const qsm_term_desc *d, const double *beta,
-                          const wb_wing_state *s, const wb_wing_state *se,
-                          const qsm_stepvals *sv, const gcache *gc, gtri *T) {
+/* Adds term tp's sensitivities (β-weighted, Reynolds factor included) to
+ * A for the first nout outputs (term_features_rep in qsm_eval.c is the
+ * value). */
+static void adj_term(const wb_qsm *q, const qsm_plan *pl, const qsm_term_plan *tp,
+                     const wb_wing_state *s, const wb_wing_state *se, const qsm_stepvals *sv,
+                     adj *A, int nout) {
+  const qsm_term_desc *d = tp->d;
   const qsm_moments *m = &q->mom;
-  const wb_representative_points *P = &q->points;
-  const int base = d->spanwise ? QSM_PT_TC_SP : QSM_PT_TC; /* qsm_point order */
+  const double *beta = q->model->beta + tp->j0;
   const double rho = q->rho, *w = s->omega, *vb = s->v_b;
-  const double xc = m->M10 / m->M00, yc = m->M01 / m->M00;
-  const int sp = d->spanwise;
-  grad gC;
-  g_zero(gC);
+  const int sp = d->spanwise, pt = tp->pt;
+  const double f = sv->fg[tp->fg];
+  double sh[ADJ_OUT] = {1.0, pl->yc, -pl->xc}; /* T_n = C sh_n */
+  double C = 0.0, W[ADJ_OUT];
   switch (d->mech) {
   case QSM_MECH_B0:
-    tri_const_grad(T, beta[0], gC, 1.0, yc, -xc);
-    return;
-  case QSM_MECH_EXTRA: /* wb_qsm_extra_gradient */
-    tri_const_grad(T, 0.0, gC, 0.0, 0.0, 0.0);
+  case QSM_MECH_EXTRA: /* no state gradient; extra terms: wb_qsm_extra_gradient */
     return;
   case QSM_MECH_TC:
   case QSM_MECH_TD: {
-    const double *I = gc->I[sp][d->part];
-    const rpoint *r = &gc->r[base + (d->mech == QSM_MECH_TC ? 0 : 1)];
-    double C;
+    const double *I = sv->quad[sp][d->part];
+    const qsm_flow *fl = &sv->pt[pt].f;
+    sh[0] = I[0];
+    sh[1] = I[2];
+    sh[2] = -I[1];
+    for (int n = 0; n < nout; n++) W[n] = f * sh[n];
+    double dCda;
     if (d->mech == QSM_MECH_TC) {
       double cl, dcl;
-      cl_value(r->f.alpha, beta[0], beta[1], &cl, &dcl);
-      C = 0.5 * rho * cl * r->f.cos_a;
-      g_axpy(gC, 0.5 * rho * (dcl * r->f.cos_a - cl * r->f.sin_a), r->ga);
+      cl_value(fl->alpha, beta[0], beta[1], &cl, &dcl);
+      C = 0.5 * rho * cl * fl->cos_a;
+      dCda = 0.5 * rho * (dcl * fl->cos_a - cl * fl->sin_a);
     } else {
-      const double sn = r->f.sin_a;
+      const double sn = fl->sin_a;
       C = 0.5 * rho * beta[0] * sn * sn * sn;
-      g_axpy(gC, 1.5 * rho * beta[0] * sn * sn * r->f.cos_a, r->ga);
+      dCda = 1.5 * rho * beta[0] * sn * sn * fl->cos_a;
     }
-    tri_shape_grad(T, C, gC, I, gc->gI[sp][d->part]);
-    return;
+    adj_add(A->alpha[pt], W, dCda, nout);
+    A->quad[sp][d->part] += f * C;
+    break;
   }
   case QSM_MECH_TC_WG:
   case QSM_MECH_TD_WG: {
-    const double *p = sp ? P->wg_sp : P->wg;
     const double L = sp ? q->length : q->mean_chord;
-    const rpoint *rp = &gc->r[base + 2], *rpe = &gc->re[base + 2];
-    const double ai = sv->pt[base + 2].a[sp ? 1 : 0], k = sv->pt[base + 2].k;
-    const double S = 0.5 * rho * k * m->M00;
-    grad gS;
-    g_zero(gS);
-    g_accel(gS, 0.5 * rho * m->M00 * wagner_slope(ai, L), s, p[0], p[1], sp);
-    const qsm_flow *f = &rp->f, *fe = &rpe->f;
-    double C;
+    const qsm_pointval *P = &sv->pt[pt];
+    const double ai = P->a[sp ? 1 : 0];
+    const double S = 0.5 * rho * P->k * m->M00, dSda = 0.5 * rho * m->M00 * wagner_slope(ai, L);
+    const qsm_flow *fl = &P->f, *fe = &P->fe;
+    for (int n = 0; n < nout; n++) W[n] = f * sh[n];
+    /* ∂C = X cos ∂S + S cos ∂X − S X sin ∂α (C_L) or the sin³ analogue */
     if (d->mech == QSM_MECH_TC_WG) {
       double cl, dcl, cle, dcle;
-      cl_value(f->alpha, beta[0], beta[1], &cl, &dcl);
+      cl_value(fl->alpha, beta[0], beta[1], &cl, &dcl);
       cl_value(fe->alpha, beta[0], beta[1], &cle, &dcle);
-      const double X = fe->speed * cle - f->speed * cl;
-      C = S * X * f->cos_a;
-      /* ∇C = X cos ∇S + S cos ∇X − S X sin ∇α */
-      g_axpy(gC, X * f->cos_a, gS);
-      const double sc = S * f->cos_a;
-      g_axpy(gC, sc * cle, rpe->gs);
-      g_axpy(gC, sc * fe->speed * dcle, rpe->ga);
-      g_axpy(gC, -sc * cl, rp->gs);
-      g_axpy(gC, -sc * f->speed * dcl - S * X * f->sin_a, rp->ga);
+      const double X = fe->speed * cle - fl->speed * cl, sc = S * fl->cos_a;
+      C = S * X * fl->cos_a;
+      adj_add(A->acc[pt], W, X * fl->cos_a * dSda, nout);
+      adj_add(A->speed_e[pt], W, sc * cle, nout);
+      adj_add(A->alpha_e[pt], W, sc * fe->speed * dcle, nout);
+      adj_add(A->speed[pt], W, -sc * cl, nout);
+      adj_add(A->alpha[pt], W, -sc * fl->speed * dcl - S * X * fl->sin_a, nout);
     } else {
-      const double sn = f->sin_a, sne = fe->sin_a;
-      const double Y = fe->speed * sne * sne - f->speed * sn * sn;
-      C = beta[0] * S * Y * sn;
-      const double b = beta[0];
-      g_axpy(gC, b * Y * sn, gS);
-      const double sc = b * S * sn;
-      g_axpy(gC, sc * sne * sne, rpe->gs);
-      g_axpy(gC, sc * fe->speed * 2.0 * sne * fe->cos_a, rpe->ga);
-      g_axpy(gC, -sc * sn * sn, rp->gs);
-      g_axpy(gC, -sc * f->speed * 2.0 * sn * f->cos_a + b * S * Y * f->cos_a, rp->ga);
+      const double b = beta[0], sn = fl->sin_a, sne = fe->sin_a;
+      const double Y = fe->speed * sne * sne - fl->speed * sn * sn, sc = b * S * sn;
+      C = b * S * Y * sn;
+      adj_add(A->acc[pt], W, b * Y * sn * dSda, nout);
+      adj_add(A->speed_e[pt], W, sc * sne * sne, nout);
+      adj_add(A->alpha_e[pt], W, sc * fe->speed * 2.0 * sne * fe->cos_a, nout);
+      adj_add(A->speed[pt], W, -sc * sn * sn, nout);
+      adj_add(A->alpha[pt], W,
+              -sc * fl->speed * 2.0 * sn * fl->cos_a + b * S * Y * fl->cos_a, nout);
     }
-    tri_const_grad(T, C, gC, 1.0, yc, -xc);
-    return;
+    break;
   }
   case QSM_MECH_RC: {
+    /* T_n = β (c_b sb_n + c_f sf_n): c_b = ∓ρ ω v_b (bd), c_f = ±ρ ω ω_z (fl) */
     const double b = beta[0];
-    double cb, cf;
-    grad gb, gf;
-    g_zero(gb);
-    g_zero(gf);
-    if (!sp) {
-      cb = d->part == QSM_PART_FL ? 0.0 : -rho * w[1] * vb[0];
-      cf = d->part == QSM_PART_BD ? 0.0 : rho * w[1] * w[2];
-      if (d->part != QSM_PART_FL) {
-        gb[QSM_G_W + 1] = -rho * vb[0];
-        gb[QSM_G_VB] = -rho * w[1];
+    const int bd = d->part != QSM_PART_FL, fl = d->part != QSM_PART_BD;
+    const int c = sp ? 0 : 1, cv = sp ? 1 : 0; /* ω_x, v_by spanwise; ω_y, v_bx chordwise */
+    const double sg = sp ? rho : -rho;
+    const double cb = bd ? sg * w[c] * vb[cv] : 0.0, cf = fl ? rho * w[c] * w[2] : 0.0;
+    const double sb[3] = {sp ? m->S_s : m->S_c, sp ? m->S_yms : m->S_cy,
+                          sp ? -m->S_sx : -m->S_xmc};
+    const double sf[3] = {sp ? m->S_sx : m->S_cy, sp ? m->S_ymsx : m->S_cyy,
+                          sp ? -m->S_sxx : -m->S_xmcy};
+    for (int n = 0; n < nout; n++) {
+      double *g = A->g[n];
+      const double eb = f * b * sb[n], ef = f * b * sf[n];
+      if (bd) {
+        g[QSM_G_W + c] += eb * sg * vb[cv];
+        g[QSM_G_VB + cv] += eb * sg * w[c];
       }
-      if (d->part != QSM_PART_BD) {
-        gf[QSM_G_W + 1] = rho * w[2];
-        gf[QSM_G_W + 2] = rho * w[1];
-      }
-      const double sb[3] = {m->S_c, m->S_cy, -m->S_xmc}, sf[3] = {m->S_cy, m->S_cyy, -m->S_xmcy};
-      for (int n = 0; n < 3; n++) {
-        T->val[n] = b * (cb * sb[n] + cf * sf[n]);
-        for (int e = 0; e < QSM_G_N; e++) T->g[n][e] = b * (sb[n] * gb[e] + sf[n] * gf[e]);
-      }
-    } else {
-      cb = d->part == QSM_PART_FL ? 0.0 : rho * w[0] * vb[1];
-      cf = d->part == QSM_PART_BD ? 0.0 : rho * w[0] * w[2];
-      if (d->part != QSM_PART_FL) {
-        gb[QSM_G_W] = rho * vb[1];
-        gb[QSM_G_VB + 1] = rho * w[0];
-      }
-      if (d->part != QSM_PART_BD) {
-        gf[QSM_G_W] = rho * w[2];
-        gf[QSM_G_W + 2] = rho * w[0];
-      }
-      const double sb[3] = {m->S_s, m->S_yms, -m->S_sx}, sf[3] = {m->S_sx, m->S_ymsx, -m->S_sxx};
-      for (int n = 0; n < 3; n++) {
-        T->val[n] = b * (cb * sb[n] + cf * sf[n]);
-        for (int e = 0; e < QSM_G_N; e++) T->g[n][e] = b * (sb[n] * gb[e] + sf[n] * gf[e]);
+      if (fl) {
+        g[QSM_G_W + c] += ef * rho * w[2];
+        g[QSM_G_W + 2] += ef * rho * w[c];
       }
     }
+    if (tp->group >= 0)
+      for (int n = 0; n < nout; n++) A->re[tp->group][n] += b * (cb * sb[n] + cf * sf[n]);
     return;
   }
   case QSM_MECH_RC_WG: {
-    const double *p = sp ? P->wg_sp : P->wg;
     const double L = sp ? q->length : q->mean_chord;
-    const double ai = sv->pt[base + 2].a[sp ? 1 : 0], k = sv->pt[base + 2].k;
+    const qsm_pointval *P = &sv->pt[pt];
+    const double ai = P->a[sp ? 1 : 0];
     const int c = sp ? 0 : 1; /* ω_x spanwise, ω_y chordwise */
     const double dw = se->omega[c] - w[c], b = beta[0];
-    const double C = rho * b * dw * k;
-    gC[QSM_G_WE + c] += rho * b * k;
-    gC[QSM_G_W + c] -= rho * b * k;
-    g_accel(gC, rho * b * dw * wagner_slope(ai, L), s, p[0], p[1], sp);
-    if (!sp)
-      tri_const_grad(T, C, gC, m->S_c, m->S_cy, -m->S_xmc);
-    else
-      tri_const_grad(T, C, gC, m->S_s, m->S_yms, -m->S_sx);
-    return;
+    C = rho * b * dw * P->k;
+    if (!sp) {
+      sh[0] = m->S_c, sh[1] = m->S_cy, sh[2] = -m->S_xmc;
+    } else {
+      sh[0] = m->S_s, sh[1] = m->S_yms, sh[2] = -m->S_sx;
+    }
+    for (int n = 0; n < nout; n++) {
+      W[n] = f * sh[n];
+      A->g[n][QSM_G_WE + c] += W[n] * rho * b * P->k;
+      A->g[n][QSM_G_W + c] -= W[n] * rho * b * P->k;
+    }
+    adj_add(A->acc[pt], W, rho * b * dw * wagner_slope(ai, L), nout);
+    break;
   }
   case QSM_MECH_RD: {
     const int c = sp ? 0 : 1;
-    const double C = 0.5 * rho * beta[0] * w[c] * fabs(w[c]);
-    gC[QSM_G_W + c] = rho * beta[0] * fabs(w[c]);
-    if (!sp)
-      tri_const_grad(T, C, gC, m->S_xabsx, m->S_yxabsx, -m->S_xxabsx);
-    else
-      tri_const_grad(T, C, gC, m->S_yabsy, m->S_yyabsy, -m->S_xyabsy);
-    return;
+    C = 0.5 * rho * beta[0] * w[c] * fabs(w[c]);
+    if (!sp) {
+      sh[0] = m->S_xabsx, sh[1] = m->S_yxabsx, sh[2] = -m->S_xxabsx;
+    } else {
+      sh[0] = m->S_yabsy, sh[1] = m->S_yyabsy, sh[2] = -m->S_xyabsy;
+    }
+    for (int n = 0; n < nout; n++) A->g[n][QSM_G_W + c] += f * sh[n] * rho * beta[0] * fabs(w[c]);
+    break;
   }
   case QSM_MECH_AM: {
     /* βt c (a_bz S + k_z S_y) + βr c2 ψ_y S (term_features_rep) */
@@ -691,25 +672,73 @@ static void term_grad_rep(const wb_qsm *q, const qsm_term_desc *d, const double 
     const double bt = beta[0], br = beta[1];
     const double sa[3] = {m->S_c, m->S_cy, -m->S_xmc}, sk[3] = {m->S_cy, m->S_cyy, -m->S_xmcy};
     const double sr[3] = {m->S_xmc, m->S_xmcy, -m->S_xmxmc};
-    for (int n = 0; n < 3; n++) {
-      T->val[n] = bt * c * (az * sa[n] + kz * sk[n]) + br * c2 * py * sr[n];
-      double *g = T->g[n];
-      g_zero(g);
-      g[QSM_G_AB + 2] = bt * c * sa[n];
-      const double ek = bt * c * sk[n];
-      g[QSM_G_PSI] = ek;
-      g[QSM_G_W + 1] = ek * w[2];
-      g[QSM_G_W + 2] = ek * w[1];
-      g[QSM_G_PSI + 1] = br * c2 * sr[n];
+    for (int n = 0; n < nout; n++) {
+      double *g = A->g[n];
+      const double ek = f * bt * c * sk[n];
+      g[QSM_G_AB + 2] += f * bt * c * sa[n];
+      g[QSM_G_PSI] += ek;
+      g[QSM_G_W + 1] += ek * w[2];
+      g[QSM_G_W + 2] += ek * w[1];
+      g[QSM_G_PSI + 1] += f * br * c2 * sr[n];
     }
+    if (tp->group >= 0)
+      for (int n = 0; n < nout; n++)
+        A->re[tp->group][n] += bt * c * (az * sa[n] + kz * sk[n]) + br * c2 * py * sr[n];
     return;
   }
   }
-  for (int n = 0; n < 3; n++) {
-    T->val[n] = 0.0;
-    g_zero(T->g[n]);
+  if (tp->group >= 0)
+    for (int n = 0; n < nout; n++) A->re[tp->group][n] += C * sh[n];
+}
+
+/* The state-scalar gradients of the first nout outputs from the adjoints:
+ * out[n] = A->g[n] + the chain through v(p̂), v(p̂) at t_eq, a_i(p̂) and
+ * the integrals. */
+static void adj_finish(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state *s,
+                       const gstep *G, const adj *A, int nout, double *const *out) {
+  const wb_model *md = q->model;
+  for (int n = 0; n < nout; n++) {
+    double *g = out[n];
+    memcpy(g, A->g[n], sizeof(grad));
+    for (int pt = 0; pt < QSM_PT_COUNT; pt++) {
+      const unsigned need = pl->point[pt];
+      if (!need) continue;
+      const double *p = wb_qsm_point_of(&q->points, (qsm_point)pt);
+      const int sp = pt >= QSM_PT_TC_SP;
+      double hv[3] = {0.0, 0.0, 0.0};
+      if (need & QSM_NEED_FLOW)
+        for (int c = 0; c < 3; c++)
+          hv[c] = A->speed[pt][n] * G->ds[pt][c] + A->alpha[pt][n] * G->da[pt][c];
+      for (int gr = 0; gr < md->group_count; gr++)
+        if (G->re_live[gr] && pl->group_point[gr] == pt)
+          for (int c = 0; c < 3; c++) hv[c] += A->re[gr][n] * G->dre[gr][c];
+      g_point(g, 1.0, hv, p[0], p[1], QSM_G_W, QSM_G_VB);
+      if (need & QSM_NEED_EQ) {
+        double he[3];
+        for (int c = 0; c < 3; c++)
+          he[c] = A->speed_e[pt][n] * G->dse[pt][c] + A->alpha_e[pt][n] * G->dae[pt][c];
+        g_point(g, 1.0, he, p[0], p[1], QSM_G_WE, QSM_G_VBE);
+      }
+      if (need & QSM_NEED_ACC) g_accel(g, A->acc[pt][n], s, p[0], p[1], sp);
+    }
+    /* T_n = C (I0, Iy, −Ix)_n */
+    static const int imap[ADJ_OUT] = {0, 2, 1};
+    static const double isg[ADJ_OUT] = {1.0, 1.0, -1.0};
+    for (int sp = 0; sp < 2; sp++)
+      for (int part = 0; part < 4; part++)
+        if (pl->quad[sp] & (1u << part))
+          quad_chain(g, isg[n] * A->quad[sp][part], G->dI[sp][part][imap[n]], sp);
   }
 }
+
+/* ---- blade-element mode: per-term gradients ------------------------------- */
+
+/* Gradient triple of a term's (F_z, M_x, M_y) parts, without the Reynolds
+ * factor, and their values. */
+typedef struct gtri {
+  double val[3];
+  grad g[3];
+} gtri;
 
 /* Area density part of the dynamic pressure (quad_at in qsm_eval.c) and
  * its gradient. */
@@ -899,76 +928,80 @@ static void terms_grad_be(const wb_qsm *q, const wb_wing_state *s, const wb_wing
   }
 }
 
-/* wb_qsm_step_gradient from the step's shared values (wb_qsm_step_values
- * with plan pl). */
+/* Local gradients of one step from its shared values (wb_qsm_step_values
+ * with plan pl): of F_z (gF), M_x and M_y (gM) and, when per_term, of each
+ * term's part of F_z (the rows of gterm, wb_qsm_step_gradient); otherwise
+ * gterm (term_count rows) is scratch. */
 static void step_gradient_planned(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state *s,
                                   const wb_wing_state *s_eq, const qsm_stepvals *sv,
-                                  double *gterm, double *gM) {
+                                  int per_term, double *gterm, double *gF, double *gM) {
   const wb_model *md = q->model;
-  /* gradients of the Reynolds factors (wb_qsm_step) */
-  grad gfg[QSM_MAX_GROUPS];
-  int gf_live[QSM_MAX_GROUPS]; /* 0: ∇f_Re,g = 0 (γ1 = 0, the literature sets) */
-  const double kre = q->mean_chord / q->nu;
-  for (int g = 0; g < md->group_count; g++) {
-    gf_live[g] = 0;
-    const qsm_group_desc *gd = &md->groups[g];
-    const double *p = wb_qsm_point_of(&q->points, gd->point);
-    const double *v = sv->pt[gd->point].v;
-    const double g1 = md->gamma[2 * g], g2 = md->gamma[2 * g + 1];
-    const double re = sv->pt[gd->point].re[gd->re];
-    g_zero(gfg[g]);
-    if (g1 == 0.0 || !(re > 0.0)) continue;
-    /* df/dRe = f g1 g2 Re^γ2 / Re (exp) or g1 g2 Re^γ2 / Re (linear) */
-    const double u = pow(re, g2), dudre = g2 * u / re;
-    const double dfdre = gd->factor == QSM_FACTOR_EXP ? sv->fg[g] * g1 * dudre : g1 * dudre;
-    double hv[3] = {v[0], v[1], v[2]};
-    if (gd->re == QSM_RE_X) hv[1] = 0.0;
-    if (gd->re == QSM_RE_Y) hv[0] = 0.0;
-    const double nrm = sqrt(hv[0] * hv[0] + hv[1] * hv[1] + hv[2] * hv[2]);
-    if (!(nrm > 0.0)) continue;
-    for (int c = 0; c < 3; c++) hv[c] /= nrm;
-    g_point(gfg[g], dfdre * kre, hv, p[0], p[1], QSM_G_W, QSM_G_VB);
-    gf_live[g] = 1;
-  }
-  gtri T[QSM_MAX_TERMS];
-  gcache gc;
-  if (q->mode == WB_QSM_BLADE_ELEMENT)
+  memset(gF, 0, sizeof(grad));
+  memset(gM, 0, 2 * sizeof(grad));
+  if (per_term) memset(gterm, 0, sizeof(grad) * (size_t)md->term_count);
+  gstep G;
+  if (q->mode == WB_QSM_REPRESENTATIVE) {
+    gstep_init(q, pl, s, sv, &G);
+    adj A;
+    memset(&A, 0, sizeof A);
+    for (int k = 0; k < pl->nterm; k++) adj_term(q, pl, &pl->term[k], s, s_eq, sv, &A, ADJ_OUT);
+    double *const out[ADJ_OUT] = {gF, gM, gM + QSM_G_N};
+    adj_finish(q, pl, s, &G, &A, ADJ_OUT, out);
+    for (int k = 0; per_term && k < pl->nterm; k++) {
+      memset(&A, 0, sizeof A);
+      adj_term(q, pl, &pl->term[k], s, s_eq, sv, &A, 1);
+      double *const row = gterm + (size_t)pl->term[k].t * QSM_G_N;
+      adj_finish(q, pl, s, &G, &A, 1, &row);
+    }
+  } else {
+    /* blade elements: every term's (F_z, M_x, M_y) gradient, then the sums */
+    gstep_reynolds(q, sv, &G);
+    grad gfg[QSM_MAX_GROUPS];
+    for (int g = 0; g < md->group_count; g++)
+      if (G.re_live[g]) {
+        const double *p = wb_qsm_point_of(&q->points, md->groups[g].point);
+        g_zero(gfg[g]);
+        g_point(gfg[g], 1.0, G.dre[g], p[0], p[1], QSM_G_W, QSM_G_VB);
+      }
+    gtri T[QSM_MAX_TERMS];
     terms_grad_be(q, s, s_eq, T);
-  else
-    gcache_init(q, pl, s, sv, &gc);
-  memset(gM, 0, sizeof(double) * 2 * QSM_G_N);
-  for (int t = 0; t < md->term_count; t++) {
-    const qsm_term_desc *d = &md->terms[t];
-    double *gt = gterm + (size_t)t * QSM_G_N;
-    if (!md->enabled[t] || d->mech == QSM_MECH_EXTRA) {
-      g_zero(gt);
-      continue;
-    }
-    if (q->mode == WB_QSM_REPRESENTATIVE || d->mech == QSM_MECH_B0)
-      term_grad_rep(q, d, md->beta + md->term_beta[t], s, s_eq, sv, &gc, &T[t]);
-    const double f = d->group >= 0 ? sv->fg[d->group] : 1.0;
-    const double *gf = d->group >= 0 && gf_live[d->group] ? gfg[d->group] : NULL;
-    for (int b = 0; b < QSM_G_N; b++) {
-      gt[b] = f * T[t].g[0][b];
-      gM[b] += f * T[t].g[1][b];
-      gM[QSM_G_N + b] += f * T[t].g[2][b];
-    }
-    if (gf) {
-      g_axpy(gt, T[t].val[0], gf);
-      g_axpy(gM, T[t].val[1], gf);
-      g_axpy(gM + QSM_G_N, T[t].val[2], gf);
+    for (int k = 0; k < pl->nterm; k++) {
+      const qsm_term_plan *tp = &pl->term[k];
+      if (tp->d->mech == QSM_MECH_B0) continue; /* constant */
+      const gtri *Tt = &T[tp->t];
+      const double f = sv->fg[tp->fg];
+      grad gt;
+      for (int b = 0; b < QSM_G_N; b++) {
+        gt[b] = f * Tt->g[0][b];
+        gM[b] += f * Tt->g[1][b];
+        gM[QSM_G_N + b] += f * Tt->g[2][b];
+      }
+      if (tp->group >= 0 && G.re_live[tp->group]) {
+        g_axpy(gt, Tt->val[0], gfg[tp->group]);
+        g_axpy(gM, Tt->val[1], gfg[tp->group]);
+        g_axpy(gM + QSM_G_N, Tt->val[2], gfg[tp->group]);
+      }
+      for (int b = 0; b < QSM_G_N; b++) gF[b] += gt[b];
+      if (per_term) memcpy(gterm + (size_t)tp->t * QSM_G_N, gt, sizeof gt);
     }
   }
-  if (md->extra_count) wb_qsm_extra_gradient(q, s, gterm, gM);
+  if (md->extra_count) {
+    wb_qsm_extra_gradient(q, s, gterm, gM);
+    for (int k = 0; k < md->extra_count; k++) {
+      const int t = md->extra_first + k;
+      if (md->enabled[t]) g_axpy(gF, 1.0, gterm + (size_t)t * QSM_G_N);
+    }
+  }
 }
 
 void wb_qsm_step_gradient(const wb_qsm *q, const wb_wing_state *s,
                           const wb_wing_state *s_eq, double *gterm, double *gM) {
   qsm_plan pl;
   qsm_stepvals sv;
+  grad gF;
   wb_qsm_plan_init(q, &pl);
   wb_qsm_step_values(q, &pl, s, s_eq, &sv);
-  step_gradient_planned(q, &pl, s, s_eq, &sv, gterm, gM);
+  step_gradient_planned(q, &pl, s, s_eq, &sv, 1, gterm, gF, gM);
 }
 
 /* ---- contraction with the state tangents, per step ---------------------------- */
@@ -1002,19 +1035,15 @@ void wb_qsm_deriv_outputs(wb_qsm *q, qsm_dsel *d, wb_side side, int i,
                           const qsm_plan *pl, const qsm_stepvals *sv,
                           const double *ts, const double *tse_w,
                           const double *tse_vb, const double hw[3]) {
-  const wb_model *md = q->model;
   qsm_wing_buf *b = &q->wing_buf[side];
-  const int nd = d->nd, nt = md->term_count;
+  const int nd = d->nd;
   const size_t n = (size_t)nd;
-  double *gterm = d->gterm, gM[2 * QSM_G_N], gF[QSM_G_N];
-  step_gradient_planned(q, pl, s, se, sv, gterm, gM);
+  double gM[2 * QSM_G_N], gF[QSM_G_N];
+  /* the summed gradients only: the per-term rows dterm are formed when
+   * asked for (term_rows) */
+  step_gradient_planned(q, pl, s, se, sv, 0, d->gterm, gF, gM);
   const double *rows[QSM_G_N];
   gradient_rows(ts, tse_w, tse_vb, n, rows);
-  /* F_z is the sum of the terms: one contraction of the summed gradient
-   * (the per-term rows dterm are formed only when asked for, term_rows) */
-  memset(gF, 0, sizeof gF);
-  for (int t = 0; t < nt; t++)
-    for (int e = 0; e < QSM_G_N; e++) gF[e] += gterm[(size_t)t * QSM_G_N + e];
   double *restrict dFz = b->dFz + (size_t)i * n;
   contract(dFz, gF, rows, nd);
   double *restrict dM = b->dM + 3 * (size_t)i * n;
@@ -1234,14 +1263,14 @@ static void term_rows(wb_qsm *q, wb_side side) {
   /* the scratch of wb_qsm_eval_derivatives (reserve) */
   double *gterm = q->dwork + (size_t)(WB_POSE_N + QSM_CHAIN_SCRATCH + WB_QSM_FIGURE_COUNT) *
                                  (size_t)q->max_params;
-  double gM[2 * QSM_G_N];
+  double gF[QSM_G_N], gM[2 * QSM_G_N];
   for (int i = 0; i < steps; i++) {
     const int ieq = (i + steps - steps / 8) % steps;
     const wb_wing_state *s = &b->state[i];
     const wb_wing_state *se = b->shift ? &b->state[ieq] : &b->state_eq[i];
     qsm_stepvals sv;
     wb_qsm_step_values(q, &pl, s, se, &sv);
-    step_gradient_planned(q, &pl, s, se, &sv, gterm, gM);
+    step_gradient_planned(q, &pl, s, se, &sv, 1, gterm, gF, gM);
     const double *ts = b->dstate + ts_stride * (size_t)i;
     const double *te = b->shift ? b->dstate + ts_stride * (size_t)ieq : ts;
     const double *rows[QSM_G_N];
