@@ -574,29 +574,32 @@ static double signal_jerk(const wb_signal *sig, double t) {
  * columns): column j gets scale[r] · d[r * nc + params[j] − first] when
  * params[j] is one of the block's nc parameters, 0 otherwise (all 0 for
  * d = NULL, no parameter of the block selected); live[r · stride] whether
- * any is non-zero. Every row of dpose belongs to one block, so this writes
- * each entry once. */
+ * any is non-zero. Every row of dpose belongs to one block. The rows are
+ * zeroed, then only the selected columns written. */
 static void block_rows(const double *d, int nc, int nr, const double *scale,
                        const int *params, int nd, int first, double *dst, int stride,
                        int *live) {
   for (int r = 0; r < nr; r++) {
-    double *restrict row = dst + (size_t)r * (size_t)stride * (size_t)nd;
-    int nz = 0;
-    if (d) {
-      for (int j = 0; j < nd; j++) {
-        const int i = params[j] - first;
-        const double v = i >= 0 && i < nc ? scale[r] * d[r * nc + i] : 0.0;
-        row[j] = v;
-        nz |= v != 0.0;
-      }
-    } else {
-      for (int j = 0; j < nd; j++) row[j] = 0.0;
+    memset(dst + (size_t)r * (size_t)stride * (size_t)nd, 0, sizeof(double) * (size_t)nd);
+    live[r * stride] = 0;
+  }
+  if (!d) return;
+  for (int j = 0; j < nd; j++) {
+    const int i = params[j] - first;
+    if (i < 0 || i >= nc) continue;
+    for (int r = 0; r < nr; r++) {
+      const double v = scale[r] * d[r * nc + i];
+      dst[(size_t)r * (size_t)stride * (size_t)nd + (size_t)j] = v;
+      live[r * stride] |= v != 0.0;
     }
-    live[r * stride] = nz;
   }
 }
 
-static int block_selected(const int *params, int nd, int first, int count) {
+/* Some parameter first .. first + count − 1 is selected; pmin, pmax: the
+ * smallest and largest selected. */
+static int block_selected(const int *params, int nd, int first, int count, int pmin,
+                          int pmax) {
+  if (first > pmax || first + count <= pmin) return 0;
   for (int j = 0; j < nd; j++)
     if (params[j] >= first && params[j] < first + count) return 1;
   return 0;
@@ -612,10 +615,15 @@ void wb_kinematics_pose_columns(const wb_kinematics *k, wb_side side, double t,
   const int nb = block_count(k);
   block_list(k, blocks, first);
   const double omega = WB_TWO_PI * k->frequency, s = omega * t;
-  const int freq = block_selected(params, nd, 0, 1); /* the frequency is parameter 0 */
+  int pmin = nd > 0 ? params[0] : 0, pmax = -1;
+  for (int j = 0; j < nd; j++) {
+    pmin = params[j] < pmin ? params[j] : pmin;
+    pmax = params[j] > pmax ? params[j] : pmax;
+  }
+  const int freq = pmin == 0; /* the frequency is parameter 0 */
   for (int b = 0; b < nb; b++) {
     const block *bl = &blocks[b];
-    const int sel = block_selected(params, nd, first[b], bl->count);
+    const int sel = block_selected(params, nd, first[b], bl->count, pmin, pmax);
     double *dw = sel ? work : NULL;
     if (bl->kind == BLOCK_WAVEFORM && bl->side == wing) {
       const int slot = 3 * bl->which;

@@ -49,7 +49,7 @@ enum { BODY_JOINTS = 3, ALL_JOINTS = 7 };
  * rows of angle, rate, acceleration (NULL when zero in every direction),
  * to be multiplied by sign. */
 typedef struct tjoint {
-  int axis;
+  int axis, j, l; /* the axis and its cyclic successors */
   double c, s, rate, acc, sign;
   const double *dphi, *drate, *dacc;
 } tjoint;
@@ -73,7 +73,7 @@ static void tv_init(tvec *x, double *mem, int nd, double v0, double v1, double v
 /* x ← Q_kᵀ x with d(Qᵀx) = Qᵀ dx + (Qᵀx) × e_a dφ. R_a(φ) maps e_j → c e_j
  * + s e_l, e_l → −s e_j + c e_l for the cyclic successors j, l of a. */
 static void tv_joint(tvec *x, const tjoint *q, int nd) {
-  const int a = q->axis, j = (a + 1) % 3, l = (a + 2) % 3;
+  const int j = q->j, l = q->l;
   const double c = q->c, s = q->s, xj = x->v[j], xl = x->v[l];
   const double yj = c * xj + s * xl, yl = c * xl - s * xj;
   x->v[j] = yj;
@@ -99,7 +99,7 @@ static void tv_joint(tvec *x, const tjoint *q, int nd) {
 /* The Ψ part of tv_rates: Ψ ← QᵀΨ + (QᵀΩ) × φ̇ e_a + φ̈ e_a, with W already
  * turned (QᵀΩ) and not yet incremented. */
 static void tv_psi(tvec *P, const tvec *W, const tjoint *q, int nd) {
-  const int a = q->axis, j = (a + 1) % 3, l = (a + 2) % 3;
+  const int a = q->axis, j = q->j, l = q->l;
   tv_joint(P, q, nd);
   const double r = q->rate, wj = W->v[j], wl = W->v[l];
   double *restrict pj = P->d + (size_t)j * nd, *restrict pl = P->d + (size_t)l * nd;
@@ -184,6 +184,8 @@ static void state_tangents(const double pose[WB_POSE_N], const double *dpose,
     const double sign = L->sign * ((L->slot == WB_POSE_ROLL || L->slot == WB_POSE_YAW) ? ms : 1.0);
     const double phi = L->offset + sign * pose[L->slot];
     q[k] = (tjoint){L->axis,
+                    (L->axis + 1) % 3,
+                    (L->axis + 2) % 3,
                     cos(phi),
                     sin(phi),
                     sign * pose[L->slot + 1],
@@ -206,7 +208,7 @@ static void state_tangents(const double pose[WB_POSE_N], const double *dpose,
     memset(delta, 0, sizeof(double) * n3);
     int dlive = 0;
     for (int k = 0; k < ALL_JOINTS; k++) {
-      const int a = q[k].axis, j = (a + 1) % 3, l = (a + 2) % 3;
+      const int a = q[k].axis, j = q[k].j, l = q[k].l;
       double *restrict dj = delta + (size_t)j * nd, *restrict dl = delta + (size_t)l * nd;
       if (dlive && !(q[k].c == 1.0 && q[k].s == 0.0))
         for (int i = 0; i < nd; i++) {
@@ -697,6 +699,13 @@ static void adj_term(const wb_qsm *q, const qsm_plan *pl, const qsm_term_plan *t
 static void adj_finish(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state *s,
                        const gstep *G, const adj *A, int nout, double *const *out) {
   const wb_model *md = q->model;
+  /* ∂out/∂v(p̂) through the Reynolds factors */
+  double hre[QSM_PT_COUNT][ADJ_OUT][3] = {{{0}}};
+  for (int gr = 0; gr < md->group_count; gr++)
+    if (G->re_live[gr])
+      for (int n = 0; n < nout; n++)
+        for (int c = 0; c < 3; c++)
+          hre[pl->group_point[gr]][n][c] += A->re[gr][n] * G->dre[gr][c];
   for (int n = 0; n < nout; n++) {
     double *g = out[n];
     memcpy(g, A->g[n], sizeof(grad));
@@ -705,13 +714,10 @@ static void adj_finish(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state 
       if (!need) continue;
       const double *p = wb_qsm_point_of(&q->points, (qsm_point)pt);
       const int sp = pt >= QSM_PT_TC_SP;
-      double hv[3] = {0.0, 0.0, 0.0};
+      double hv[3] = {hre[pt][n][0], hre[pt][n][1], hre[pt][n][2]};
       if (need & QSM_NEED_FLOW)
         for (int c = 0; c < 3; c++)
-          hv[c] = A->speed[pt][n] * G->ds[pt][c] + A->alpha[pt][n] * G->da[pt][c];
-      for (int gr = 0; gr < md->group_count; gr++)
-        if (G->re_live[gr] && pl->group_point[gr] == pt)
-          for (int c = 0; c < 3; c++) hv[c] += A->re[gr][n] * G->dre[gr][c];
+          hv[c] += A->speed[pt][n] * G->ds[pt][c] + A->alpha[pt][n] * G->da[pt][c];
       g_point(g, 1.0, hv, p[0], p[1], QSM_G_W, QSM_G_VB);
       if (need & QSM_NEED_EQ) {
         double he[3];
