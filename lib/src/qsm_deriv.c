@@ -167,10 +167,15 @@ static void tv_cross_add(tvec *out, const tvec *A, const tvec *B, int nd) {
   out->live |= A->live || B->live;
 }
 
+/* Live flags of state_tangents: which of its row triples are not zero in
+ * every direction. */
+enum { TS_W = 1, TS_VB = 2, TS_PSI = 4, TS_AB = 8, TS_DELTA = 16, TS_HW = 32 };
+
 /* wb_qsm_state_tangents with the ω and v_b rows at w_rows and v_rows; the
  * other rows (ψ, a_b, δ, h_w) into out, or not computed at all for out =
- * NULL (the state at t_eq, of which the QSM reads ω and v_b only). */
-static void state_tangents(const double pose[WB_POSE_N], const double *dpose,
+ * NULL (the state at t_eq, of which the QSM reads ω and v_b only). Returns
+ * the live flags (TS_*). */
+static unsigned state_tangents(const double pose[WB_POSE_N], const double *dpose,
                            const int live[WB_POSE_N], int nd, wb_side side,
                            const double hinge[3], double *scratch, double *w_rows,
                            double *v_rows, double *out, double hw[3]) {
@@ -202,11 +207,11 @@ static void state_tangents(const double pose[WB_POSE_N], const double *dpose,
   if (out) tv_init(&P, out + QSM_TS_PSI * (size_t)nd, nd, 0, 0, 0);
   for (int k = 0; k < ALL_JOINTS; k++) tv_rates(&W, out ? &P : NULL, &q[k], nd);
 
+  int dlive = 0;
   if (out) {
     /* δ with dR_g,w = R_g,w [δ]×: δ ← Q_kᵀ δ + dφ_k e_a */
     double *delta = out + QSM_TS_DELTA * (size_t)nd;
     memset(delta, 0, sizeof(double) * n3);
-    int dlive = 0;
     for (int k = 0; k < ALL_JOINTS; k++) {
       const int a = q[k].axis, j = q[k].j, l = q[k].l;
       double *restrict dj = delta + (size_t)j * nd, *restrict dl = delta + (size_t)l * nd;
@@ -285,14 +290,18 @@ static void state_tangents(const double pose[WB_POSE_N], const double *dpose,
       tv_cross_add(&A, &Wb, &X, nd);
     }
   }
+  return (W.live ? TS_W : 0u) | (V.live ? TS_VB : 0u) |
+         (out ? (P.live ? TS_PSI : 0u) | (A.live ? TS_AB : 0u) | (dlive ? TS_DELTA : 0u) |
+                    (H.live ? TS_HW : 0u)
+              : 0u);
 }
 
 void wb_qsm_state_tangents(const double pose[WB_POSE_N], const double *dpose,
                            const int live[WB_POSE_N], int nd, wb_side side,
                            const double hinge[3], double *scratch, double *out,
                            double hw[3]) {
-  state_tangents(pose, dpose, live, nd, side, hinge, scratch, out + QSM_TS_W * (size_t)nd,
-                 out + QSM_TS_VB * (size_t)nd, out, hw);
+  (void)state_tangents(pose, dpose, live, nd, side, hinge, scratch,
+                       out + QSM_TS_W * (size_t)nd, out + QSM_TS_VB * (size_t)nd, out, hw);
 }
 
 /* ---- selected pose directions ---------------------------------------------- */
@@ -302,10 +311,9 @@ void wb_qsm_deriv_pose(qsm_dsel *d, wb_side side, double t, double pose[WB_POSE_
                              d->jf >= 0 ? d->pt : NULL, d->work);
 }
 
-void wb_qsm_deriv_state(const wb_qsm *q, qsm_dsel *d, wb_side side, double t,
-                        const double pose[WB_POSE_N], double *rows, double hw[3],
-                        int eq) {
-  (void)q;
+void wb_qsm_deriv_state(wb_qsm *q, qsm_dsel *d, wb_side side, int i, double t,
+                        const double pose[WB_POSE_N], int eq) {
+  qsm_wing_buf *b = &q->wing_buf[side];
   const int nd = d->nd;
   const int *par = d->params;
   double *D = d->dpose;
@@ -325,12 +333,24 @@ void wb_qsm_deriv_state(const wb_qsm *q, qsm_dsel *d, wb_side side, double t,
       }
     }
   }
-  double *chain = d->scratch;
-  if (!eq)
-    wb_qsm_state_tangents(pose, D, live, nd, side, d->hinge, chain, rows, hw);
-  else
-    state_tangents(pose, D, live, nd, side, d->hinge, chain, rows + (size_t)QSM_TS_WE * nd,
-                   rows + (size_t)QSM_TS_VBE * nd, NULL, NULL);
+  double *rows = b->dstate + (size_t)QSM_TS_N * (size_t)nd * (size_t)i;
+  if (!eq) {
+    const unsigned f = state_tangents(pose, D, live, nd, side, d->hinge, d->scratch,
+                                      rows + QSM_TS_W * (size_t)nd,
+                                      rows + QSM_TS_VB * (size_t)nd, rows, &b->hw[3 * i]);
+    b->tlive[i] = (f & TS_W ? QSM_TS_LIVE(QSM_TS_W) : 0u) |
+                  (f & TS_VB ? QSM_TS_LIVE(QSM_TS_VB) : 0u) |
+                  (f & TS_PSI ? QSM_TS_LIVE(QSM_TS_PSI) : 0u) |
+                  (f & TS_AB ? QSM_TS_LIVE(QSM_TS_AB) : 0u) |
+                  (f & TS_DELTA ? QSM_TS_LIVE(QSM_TS_DELTA) : 0u) |
+                  (f & TS_HW ? QSM_TS_LIVE(QSM_TS_HW) : 0u);
+  } else {
+    const unsigned f = state_tangents(pose, D, live, nd, side, d->hinge, d->scratch,
+                                      rows + (size_t)QSM_TS_WE * nd,
+                                      rows + (size_t)QSM_TS_VBE * nd, NULL, NULL);
+    b->tlive[i] |= (f & TS_W ? QSM_TS_LIVE(QSM_TS_WE) : 0u) |
+                   (f & TS_VB ? QSM_TS_LIVE(QSM_TS_VBE) : 0u);
+  }
 }
 
 /* ---- local gradients of one step (18 state scalars, qsm_impl.h QSM_G_*) ---- */
@@ -1012,56 +1032,80 @@ void wb_qsm_step_gradient(const wb_qsm *q, const wb_wing_state *s,
 
 /* ---- contraction with the state tangents, per step ---------------------------- */
 
-/* y = Σ_b g_b x_b over the rows x_b (nd values each) where g_b ≠ 0. */
+/* y = Σ_b g_b x_b over the rows x_b (nd values each; NULL: zero) where
+ * g_b ≠ 0. */
 static void contract(double *restrict y, const double *g, const double *const *rows, int nd) {
   memset(y, 0, sizeof(double) * (size_t)nd);
   for (int b = 0; b < QSM_G_N; b++) {
     const double gb = g[b];
-    if (gb == 0.0) continue;
+    if (gb == 0.0 || !rows[b]) continue;
     const double *restrict x = rows[b];
     for (int j = 0; j < nd; j++) y[j] += gb * x[j];
   }
 }
 
-/* The 18 tangent rows of the local-gradient scalars (QSM_G_*) of a step. */
-static void gradient_rows(const double *ts, const double *tse_w, const double *tse_vb,
-                          size_t n, const double *rows[QSM_G_N]) {
-  for (int c = 0; c < 3; c++) {
-    rows[QSM_G_W + c] = ts + (QSM_TS_W + c) * n;
-    rows[QSM_G_PSI + c] = ts + (QSM_TS_PSI + c) * n;
-    rows[QSM_G_VB + c] = ts + (QSM_TS_VB + c) * n;
-    rows[QSM_G_AB + c] = ts + (QSM_TS_AB + c) * n;
-    rows[QSM_G_WE + c] = tse_w + c * n;
-    rows[QSM_G_VBE + c] = tse_vb + c * n;
+/* contract for F_z, M_x and M_y at once (each row read once). */
+static void contract3(double *restrict yF, double *restrict yX, double *restrict yY,
+                      const double *gF, const double *gX, const double *gY,
+                      const double *const *rows, int nd) {
+  memset(yF, 0, sizeof(double) * (size_t)nd);
+  memset(yX, 0, sizeof(double) * (size_t)nd);
+  memset(yY, 0, sizeof(double) * (size_t)nd);
+  for (int b = 0; b < QSM_G_N; b++) {
+    const double f = gF[b], x = gX[b], y = gY[b];
+    if ((f == 0.0 && x == 0.0 && y == 0.0) || !rows[b]) continue;
+    const double *restrict r = rows[b];
+    for (int j = 0; j < nd; j++) {
+      yF[j] += f * r[j];
+      yX[j] += x * r[j];
+      yY[j] += y * r[j];
+    }
   }
 }
 
-void wb_qsm_deriv_outputs(wb_qsm *q, qsm_dsel *d, wb_side side, int i,
+/* The 18 tangent rows of step i's local-gradient scalars (QSM_G_*), NULL
+ * where zero in every direction; the t_eq rows are step ieq's ω and v_b
+ * when the table is shifted. */
+static void step_rows(const qsm_wing_buf *b, int i, int ieq, size_t n,
+                      const double *rows[QSM_G_N]) {
+  const size_t st = (size_t)QSM_TS_N * n;
+  const double *ts = b->dstate + st * (size_t)i;
+  const double *te = b->shift ? b->dstate + st * (size_t)ieq : ts;
+  const unsigned lt = b->tlive[i], le = b->shift ? b->tlive[ieq] : lt;
+  const int ew = b->shift ? QSM_TS_W : QSM_TS_WE, ev = b->shift ? QSM_TS_VB : QSM_TS_VBE;
+  static const int slot[4] = {QSM_TS_W, QSM_TS_PSI, QSM_TS_VB, QSM_TS_AB};
+  for (int k = 0; k < 4; k++)
+    for (int c = 0; c < 3; c++)
+      rows[3 * k + c] = lt & QSM_TS_LIVE(slot[k]) ? ts + (size_t)(slot[k] + c) * n : NULL;
+  for (int c = 0; c < 3; c++) {
+    rows[QSM_G_WE + c] = le & QSM_TS_LIVE(ew) ? te + (size_t)(ew + c) * n : NULL;
+    rows[QSM_G_VBE + c] = le & QSM_TS_LIVE(ev) ? te + (size_t)(ev + c) * n : NULL;
+  }
+}
+
+void wb_qsm_deriv_outputs(wb_qsm *q, qsm_dsel *d, wb_side side, int i, int ieq,
                           const wb_wing_state *s, const wb_wing_state *se,
-                          const qsm_plan *pl, const qsm_stepvals *sv,
-                          const double *ts, const double *tse_w,
-                          const double *tse_vb, const double hw[3]) {
+                          const qsm_plan *pl, const qsm_stepvals *sv) {
   qsm_wing_buf *b = &q->wing_buf[side];
   const int nd = d->nd;
   const size_t n = (size_t)nd;
+  const double *ts = b->dstate + (size_t)QSM_TS_N * n * (size_t)i, *hw = &b->hw[3 * i];
   double gM[2 * QSM_G_N], gF[QSM_G_N];
   /* the summed gradients only: the per-term rows dterm are formed when
    * asked for (term_rows) */
   step_gradient_planned(q, pl, s, se, sv, 0, d->gterm, gF, gM);
   const double *rows[QSM_G_N];
-  gradient_rows(ts, tse_w, tse_vb, n, rows);
+  step_rows(b, i, ieq, n, rows);
   double *restrict dFz = b->dFz + (size_t)i * n;
-  contract(dFz, gF, rows, nd);
   double *restrict dM = b->dM + 3 * (size_t)i * n;
   double *restrict dMx = dM, *restrict dMy = dM + n;
-  contract(dMx, gM, rows, nd);
-  contract(dMy, gM + QSM_G_N, rows, nd);
+  contract3(dFz, dMx, dMy, gF, gM, gM + QSM_G_N, rows, nd);
   memset(dM + 2 * n, 0, sizeof(double) * n);
 
   const double Fz = b->Fz[i], Mx = b->M[3 * i], My = b->M[3 * i + 1], P = b->P[i];
   const double *w = s->omega, *vb = s->v_b, *R = s->R;
-  const double *restrict dvbz = rows[QSM_G_VB + 2], *restrict dwx = rows[QSM_G_W],
-                         *restrict dwy = rows[QSM_G_W + 1];
+  const double *restrict dvbz = ts + (QSM_TS_VB + 2) * n, *restrict dwx = ts + QSM_TS_W * n,
+                         *restrict dwy = ts + (QSM_TS_W + 1) * n;
   double *restrict dP = b->dP + (size_t)i * n;
   /* P = −(F_z v_bz + M_x ω_x + M_y ω_y) */
   for (int j = 0; j < nd; j++)
@@ -1138,13 +1182,18 @@ static wb_status reserve(wb_qsm *q, int nd, int np_full, wb_context *ctx) {
                                           (size_t)QSM_MAX_TERMS * QSM_G_N));
     int *ip = malloc(sizeof(int) * (size_t)nd);
     double *buf[2];
-    for (int k = 0; k < 2; k++)
+    unsigned *tl[2];
+    for (int k = 0; k < 2; k++) {
       buf[k] = malloc(sizeof(double) * (n * (9 + nt + QSM_TS_N) + 3 * (size_t)q->max_steps));
-    if (!dw || !ip || !buf[0] || !buf[1]) {
+      tl[k] = malloc(sizeof(unsigned) * (size_t)q->max_steps);
+    }
+    if (!dw || !ip || !buf[0] || !buf[1] || !tl[0] || !tl[1]) {
       free(dw);
       free(ip);
-      free(buf[0]);
-      free(buf[1]);
+      for (int k = 0; k < 2; k++) {
+        free(buf[k]);
+        free(tl[k]);
+      }
       return wb_fail(ctx, WB_ERR_NOMEM, "wb_qsm: out of memory for %d derivative directions",
                      nd);
     }
@@ -1155,7 +1204,9 @@ static wb_status reserve(wb_qsm *q, int nd, int np_full, wb_context *ctx) {
     for (int k = 0; k < 2; k++) {
       qsm_wing_buf *b = &q->wing_buf[k];
       free(b->dFz);
+      free(b->tlive);
       b->dFz = buf[k];
+      b->tlive = tl[k];
       b->dF = b->dFz + n;
       b->dM = b->dF + 3 * n;
       b->dP = b->dM + 3 * n;
@@ -1253,7 +1304,7 @@ static void term_rows(wb_qsm *q, wb_side side) {
   wb_model *md = q->model;
   qsm_wing_buf *b = &q->wing_buf[side];
   const int nd = q->nd, nt = md->term_count, steps = b->steps;
-  const size_t n = (size_t)nd, ts_stride = (size_t)QSM_TS_N * n;
+  const size_t n = (size_t)nd;
   double beta[QSM_MAX_BETA], gamma[QSM_MAX_GAMMA];
   int enabled[QSM_MAX_TERMS];
   const wb_qsm_mode mode = q->mode;
@@ -1277,11 +1328,8 @@ static void term_rows(wb_qsm *q, wb_side side) {
     qsm_stepvals sv;
     wb_qsm_step_values(q, &pl, s, se, &sv);
     step_gradient_planned(q, &pl, s, se, &sv, 1, gterm, gF, gM);
-    const double *ts = b->dstate + ts_stride * (size_t)i;
-    const double *te = b->shift ? b->dstate + ts_stride * (size_t)ieq : ts;
     const double *rows[QSM_G_N];
-    gradient_rows(ts, te + (b->shift ? QSM_TS_W : QSM_TS_WE) * n,
-                  te + (b->shift ? QSM_TS_VB : QSM_TS_VBE) * n, n, rows);
+    step_rows(b, i, ieq, n, rows);
     for (int t = 0; t < nt; t++)
       contract(b->dterm + ((size_t)i * (size_t)nt + (size_t)t) * n,
                gterm + (size_t)t * QSM_G_N, rows, nd);

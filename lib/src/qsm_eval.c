@@ -768,6 +768,7 @@ static void free_buffers(wb_qsm *q) {
     free(b->t);
     free(b->state);
     free(b->dFz);
+    free(b->tlive);
     memset(b, 0, sizeof *b);
   }
   free(q->dwork);
@@ -971,8 +972,6 @@ wb_status wb_qsm_eval_core(wb_qsm *q, const qsm_source *src, const double hinge[
   double sumF[3] = {0, 0, 0}, sumM[3] = {0, 0, 0}, sumP = 0, sumPpos = 0, sumPin = 0;
   qsm_plan plan;
   wb_qsm_plan_init(q, &plan);
-  /* derivative rows of step i (qsm_impl.h QSM_TS_*) */
-  const size_t ts_stride = d ? (size_t)QSM_TS_N * (size_t)d->nd : 0;
   for (int side = 0; side < 2; side++) {
     qsm_wing_buf *b = &q->wing_buf[side];
     b->steps = 0;
@@ -986,9 +985,7 @@ wb_status wb_qsm_eval_core(wb_qsm *q, const qsm_source *src, const double hinge[
         return wb_fail(ctx, WB_ERR_NONFINITE,
                        "wb_qsm_eval: non-finite %s wing pose at t = %g s",
                        side ? "left" : "right", t);
-      if (d)
-        wb_qsm_deriv_state(q, d, (wb_side)side, t, pose, b->dstate + ts_stride * (size_t)i,
-                           &b->hw[3 * i], 0);
+      if (d) wb_qsm_deriv_state(q, d, (wb_side)side, i, t, pose, 0);
       body_rotation(pose, (wb_side)side, Rb);
       wb_matvec3(Rb, h, &b->r_hinge[3 * i]);
       if (!shift) {
@@ -998,9 +995,7 @@ wb_status wb_qsm_eval_core(wb_qsm *q, const qsm_source *src, const double hinge[
           return wb_fail(ctx, WB_ERR_NONFINITE,
                          "wb_qsm_eval: non-finite %s wing pose at t = %g s",
                          side ? "left" : "right", t - 0.125 * T);
-        if (d)
-          wb_qsm_deriv_state(q, d, (wb_side)side, t - 0.125 * T, pose,
-                             b->dstate + ts_stride * (size_t)i, NULL, 1);
+        if (d) wb_qsm_deriv_state(q, d, (wb_side)side, i, t - 0.125 * T, pose, 1);
       }
     }
     for (int i = 0; i < steps; i++) {
@@ -1041,14 +1036,7 @@ wb_status wb_qsm_eval_core(wb_qsm *q, const qsm_source *src, const double hinge[
       }
       b->P_inertial[i] = Pin;
       sumPin += Pin > 0.0 ? Pin : 0.0;
-      if (d) {
-        const double *ts = b->dstate + ts_stride * (size_t)i;
-        const double *te = shift ? b->dstate + ts_stride * (size_t)ieq : ts;
-        const size_t nd = (size_t)d->nd;
-        wb_qsm_deriv_outputs(q, d, (wb_side)side, i, s, se, &plan, &sv, ts,
-                             te + (shift ? QSM_TS_W : QSM_TS_WE) * nd,
-                             te + (shift ? QSM_TS_VB : QSM_TS_VBE) * nd, &b->hw[3 * i]);
-      }
+      if (d) wb_qsm_deriv_outputs(q, d, (wb_side)side, i, ieq, s, se, &plan, &sv);
     }
     b->steps = steps;
   }

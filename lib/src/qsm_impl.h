@@ -334,6 +334,7 @@ typedef struct qsm_wing_buf {
   wb_qsm_wing_derivatives dout;
   double *dFz, *dF, *dM, *dP, *dterm, *dPin;
   double *dstate;    /* steps × QSM_TS_N × nd */
+  unsigned *tlive;   /* live mask of each step's rows (QSM_TS_LIVE) */
   double *hw;        /* pivot in wing components, 3 per step */
   int shift;         /* the t_eq states are the table shifted by steps/8 */
   int dterm_ready;   /* dterm formed since the last derivative evaluation */
@@ -354,6 +355,9 @@ enum {
   QSM_TS_VBE = 21,
   QSM_TS_N = 24
 };
+/* Bit of the rows r .. r + 2 (r a QSM_TS_* above) in a step's live mask:
+ * clear when those rows are zero in every direction. */
+#define QSM_TS_LIVE(r) (1u << ((r) / 3))
 
 /* The 18 state scalars of one step's local gradients (qsm_deriv.c): ω, ψ,
  * v_b, a_b at t, then ω and v_b at t_eq. */
@@ -523,19 +527,17 @@ wb_status wb_qsm_eval_core(wb_qsm *q, const qsm_source *src, const double hinge[
                            wb_context *ctx);
 /* Hooks of the core (qsm_deriv.c). wb_qsm_deriv_pose: the pose at t with
  * the selected columns of its derivatives (into d); wb_qsm_deriv_state: the
- * state tangents of that pose, rows: destination (QSM_TS_* layout, stride
- * nd); eq = 1 writes only the t_eq rows (ω, v_b into QSM_TS_WE, _VBE). */
+ * state tangents of step i's pose at t into the wing's dstate rows
+ * (QSM_TS_* layout, stride nd), hw and tlive; eq = 1: the pose at t_eq, of
+ * which only ω and v_b are written (QSM_TS_WE, _VBE). */
 void wb_qsm_deriv_pose(qsm_dsel *d, wb_side side, double t, double pose[WB_POSE_N]);
-void wb_qsm_deriv_state(const wb_qsm *q, qsm_dsel *d, wb_side side, double t,
-                        const double pose[WB_POSE_N], double *rows, double hw[3],
-                        int eq);
-/* Derivatives of step i's outputs from its state tangents ts (and the t_eq
- * tangents: ω at tse_w, v_b at tse_vb) and its shared values sv (plan pl);
- * accumulates the summary sums. */
-void wb_qsm_deriv_outputs(wb_qsm *q, qsm_dsel *d, wb_side side, int i,
+void wb_qsm_deriv_state(wb_qsm *q, qsm_dsel *d, wb_side side, int i, double t,
+                        const double pose[WB_POSE_N], int eq);
+/* Derivatives of step i's outputs (its state at t_eq: step ieq's when the
+ * table is shifted) from the stored state tangents and the step's shared
+ * values sv (plan pl); accumulates the summary sums. */
+void wb_qsm_deriv_outputs(wb_qsm *q, qsm_dsel *d, wb_side side, int i, int ieq,
                           const wb_wing_state *s, const wb_wing_state *se,
-                          const qsm_plan *pl, const qsm_stepvals *sv,
-                          const double *ts, const double *tse_w,
-                          const double *tse_vb, const double hw[3]);
+                          const qsm_plan *pl, const qsm_stepvals *sv);
 
 #endif
