@@ -579,10 +579,12 @@ static double signal_jerk(const wb_signal *sig, double t) {
 static void block_rows(const double *d, int nc, int nr, const double *scale,
                        const int *params, int nd, int first, double *dst, int stride,
                        int *live) {
-  for (int r = 0; r < nr; r++) {
-    memset(dst + (size_t)r * (size_t)stride * (size_t)nd, 0, sizeof(double) * (size_t)nd);
-    live[r * stride] = 0;
-  }
+  if (stride == 1)
+    memset(dst, 0, sizeof(double) * (size_t)nr * (size_t)nd);
+  else
+    for (int r = 0; r < nr; r++)
+      memset(dst + (size_t)r * (size_t)stride * (size_t)nd, 0, sizeof(double) * (size_t)nd);
+  for (int r = 0; r < nr; r++) live[r * stride] = 0;
   if (!d) return;
   for (int j = 0; j < nd; j++) {
     const int i = params[j] - first;

@@ -72,7 +72,7 @@ static void tv_init(tvec *x, double *mem, int nd, double v0, double v1, double v
 
 /* x ← Q_kᵀ x with d(Qᵀx) = Qᵀ dx + (Qᵀx) × e_a dφ. R_a(φ) maps e_j → c e_j
  * + s e_l, e_l → −s e_j + c e_l for the cyclic successors j, l of a. */
-static void tv_joint(tvec *x, const tjoint *q, int nd) {
+static inline void tv_joint(tvec *x, const tjoint *q, int nd) {
   const int j = q->j, l = q->l;
   const double c = q->c, s = q->s, xj = x->v[j], xl = x->v[l];
   const double yj = c * xj + s * xl, yl = c * xl - s * xj;
@@ -719,22 +719,29 @@ static void adj_term(const wb_qsm *q, const qsm_plan *pl, const qsm_term_plan *t
 static void adj_finish(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state *s,
                        const gstep *G, const adj *A, int nout, double *const *out) {
   const wb_model *md = q->model;
+  for (int n = 0; n < nout; n++) memcpy(out[n], A->g[n], sizeof(grad));
   /* ∂out/∂v(p̂) through the Reynolds factors */
-  double hre[QSM_PT_COUNT][ADJ_OUT][3] = {{{0}}};
-  for (int gr = 0; gr < md->group_count; gr++)
-    if (G->re_live[gr])
-      for (int n = 0; n < nout; n++)
-        for (int c = 0; c < 3; c++)
-          hre[pl->group_point[gr]][n][c] += A->re[gr][n] * G->dre[gr][c];
-  for (int n = 0; n < nout; n++) {
-    double *g = out[n];
-    memcpy(g, A->g[n], sizeof(grad));
-    for (int pt = 0; pt < QSM_PT_COUNT; pt++) {
-      const unsigned need = pl->point[pt];
-      if (!need) continue;
-      const double *p = wb_qsm_point_of(&q->points, (qsm_point)pt);
-      const int sp = pt >= QSM_PT_TC_SP;
-      double hv[3] = {hre[pt][n][0], hre[pt][n][1], hre[pt][n][2]};
+  double hre[QSM_PT_COUNT][ADJ_OUT][3];
+  int any_re = 0;
+  for (int gr = 0; gr < md->group_count; gr++) any_re |= G->re_live[gr];
+  if (any_re) {
+    memset(hre, 0, sizeof hre);
+    for (int gr = 0; gr < md->group_count; gr++)
+      if (G->re_live[gr])
+        for (int n = 0; n < nout; n++)
+          for (int c = 0; c < 3; c++)
+            hre[pl->group_point[gr]][n][c] += A->re[gr][n] * G->dre[gr][c];
+  }
+  for (int pt = 0; pt < QSM_PT_COUNT; pt++) {
+    const unsigned need = pl->point[pt];
+    if (!need) continue;
+    const double *p = wb_qsm_point_of(&q->points, (qsm_point)pt);
+    const int sp = pt >= QSM_PT_TC_SP;
+    for (int n = 0; n < nout; n++) {
+      double *g = out[n];
+      double hv[3] = {0.0, 0.0, 0.0};
+      if (any_re)
+        for (int c = 0; c < 3; c++) hv[c] = hre[pt][n][c];
       if (need & QSM_NEED_FLOW)
         for (int c = 0; c < 3; c++)
           hv[c] += A->speed[pt][n] * G->ds[pt][c] + A->alpha[pt][n] * G->da[pt][c];
@@ -747,14 +754,15 @@ static void adj_finish(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state 
       }
       if (need & QSM_NEED_ACC) g_accel(g, A->acc[pt][n], s, p[0], p[1], sp);
     }
-    /* T_n = C (I0, Iy, −Ix)_n */
-    static const int imap[ADJ_OUT] = {0, 2, 1};
-    static const double isg[ADJ_OUT] = {1.0, 1.0, -1.0};
-    for (int sp = 0; sp < 2; sp++)
-      for (int part = 0; part < 4; part++)
-        if (pl->quad[sp] & (1u << part))
-          quad_chain(g, isg[n] * A->quad[sp][part], G->dI[sp][part][imap[n]], sp);
   }
+  /* T_n = C (I0, Iy, −Ix)_n */
+  static const int imap[ADJ_OUT] = {0, 2, 1};
+  static const double isg[ADJ_OUT] = {1.0, 1.0, -1.0};
+  for (int sp = 0; sp < 2; sp++)
+    for (int part = 0; part < 4; part++)
+      if (pl->quad[sp] & (1u << part))
+        for (int n = 0; n < nout; n++)
+          quad_chain(out[n], isg[n] * A->quad[sp][part], G->dI[sp][part][imap[n]], sp);
 }
 
 /* ---- blade-element mode: per-term gradients ------------------------------- */
