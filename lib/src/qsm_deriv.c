@@ -453,21 +453,21 @@ typedef struct adj {
   double g[ADJ_OUT][QSM_G_N];         /* state scalars read directly */
 } adj;
 
-/* A step's partial derivatives of the one-point quantities and integrals,
- * computed once for the planned points and parts (wb_qsm_plan_init). */
+/* A step's partial derivatives of the one-point quantities and Reynolds
+ * factors, computed once for the planned points (wb_qsm_plan_init). */
 typedef struct gstep {
   double ds[QSM_PT_COUNT][3], da[QSM_PT_COUNT][3];   /* ∂speed/∂v, ∂α/∂v at t */
   double dse[QSM_PT_COUNT][3], dae[QSM_PT_COUNT][3]; /* at t_eq */
-  double dI[2][4][3][6]; /* ∂I_n/∂(a0, b0, c0, a1, b1, c1), quad_partials */
   double dre[QSM_MAX_GROUPS][3]; /* ∂f_Re,g/∂v at the group's point */
   int re_live[QSM_MAX_GROUPS];   /* 0: f_Re,g does not vary (γ1 = 0, Re ≤ 0) */
 } gstep;
 
-/* ∂I_n/∂(a, b, c) of the in-plane (0) and normal (1) velocity components
- * a + b x + c y of the quadratic-form integrals I0, Ix, Iy (qsm_eval.c
- * quad_integrals) of one velocity part. */
-static void quad_partials(const qsm_moments *m, const wb_wing_state *s, int sp, qsm_part part,
-                          double P[3][6]) {
+/* g += ∇(Σ_e ψ_e k_e) for the coefficients k_e of the quadratic form q =
+ * k0 + k1 x + k2 y + k3 x² + k4 xy + k5 y² of the in-plane dynamic pressure
+ * (qsm_eval.c quad_form): through the components a + b x + c y of the
+ * in-plane (0) and normal (1) velocity, a0 = v_bx or v_by, b0 = 0 or ω_z,
+ * c0 = −ω_z or 0, a1 = v_bz, b1 = −ω_y, c1 = ω_x. */
+static void quad_form_adjoint(const wb_wing_state *s, int sp, const double psi[6], double *g) {
   const double *w = s->omega, *vb = s->v_b;
   double a0, b0, c0;
   if (sp)
@@ -475,40 +475,24 @@ static void quad_partials(const qsm_moments *m, const wb_wing_state *s, int sp, 
   else
     a0 = vb[0], b0 = 0.0, c0 = -w[2];
   const double a1 = vb[2], b1 = -w[1], c1 = w[0];
-  const double mk[6] = {part == QSM_PART_ALL || part == QSM_PART_BD,
-                        part == QSM_PART_ALL || part == QSM_PART_CP,
-                        part == QSM_PART_ALL || part == QSM_PART_CP,
-                        part == QSM_PART_ALL || part == QSM_PART_FL,
-                        part == QSM_PART_ALL || part == QSM_PART_FL,
-                        part == QSM_PART_ALL || part == QSM_PART_FL};
-  const double wt[3][6] = {{m->M00, m->M10, m->M01, m->M20, m->M11, m->M02},
-                           {m->M10, m->M20, m->M11, m->M30, m->M21, m->M12},
-                           {m->M01, m->M11, m->M02, m->M21, m->M12, m->M03}};
-  for (int n = 0; n < 3; n++) {
-    double W[6];
-    for (int e = 0; e < 6; e++) W[e] = mk[e] * wt[n][e];
-    P[n][0] = 2 * (a0 * W[0] + b0 * W[1] + c0 * W[2]);
-    P[n][1] = 2 * (a0 * W[1] + b0 * W[3] + c0 * W[4]);
-    P[n][2] = 2 * (a0 * W[2] + b0 * W[4] + c0 * W[5]);
-    P[n][3] = 2 * (a1 * W[0] + b1 * W[1] + c1 * W[2]);
-    P[n][4] = 2 * (a1 * W[1] + b1 * W[3] + c1 * W[4]);
-    P[n][5] = 2 * (a1 * W[2] + b1 * W[4] + c1 * W[5]);
-  }
-}
-
-/* g += c ∇I from its partials P (quad_partials): a0 = v_bx or v_by, b0 =
- * 0 or ω_z, c0 = −ω_z or 0, a1 = v_bz, b1 = −ω_y, c1 = ω_x. */
-static void quad_chain(double *g, double c, const double P[6], int sp) {
+  /* k0 = a0² + a1², k1 = 2(a0 b0 + a1 b1), k2 = 2(a0 c0 + a1 c1),
+   * k3 = b0² + b1², k4 = 2(b0 c0 + b1 c1), k5 = c0² + c1² */
+  const double pa = 2.0 * (psi[0] * a0 + psi[1] * b0 + psi[2] * c0);
+  const double pb = 2.0 * (psi[1] * a0 + psi[3] * b0 + psi[4] * c0);
+  const double pc = 2.0 * (psi[2] * a0 + psi[4] * b0 + psi[5] * c0);
+  const double qa = 2.0 * (psi[0] * a1 + psi[1] * b1 + psi[2] * c1);
+  const double qb = 2.0 * (psi[1] * a1 + psi[3] * b1 + psi[4] * c1);
+  const double qc = 2.0 * (psi[2] * a1 + psi[4] * b1 + psi[5] * c1);
   if (sp) {
-    g[QSM_G_VB + 1] += c * P[0];
-    g[QSM_G_W + 2] += c * P[1];
+    g[QSM_G_VB + 1] += pa;
+    g[QSM_G_W + 2] += pb;
   } else {
-    g[QSM_G_VB] += c * P[0];
-    g[QSM_G_W + 2] -= c * P[2];
+    g[QSM_G_VB] += pa;
+    g[QSM_G_W + 2] -= pc;
   }
-  g[QSM_G_VB + 2] += c * P[3];
-  g[QSM_G_W + 1] -= c * P[4];
-  g[QSM_G_W] += c * P[5];
+  g[QSM_G_VB + 2] += qa;
+  g[QSM_G_W + 1] -= qb;
+  g[QSM_G_W] += qc;
 }
 
 /* ∂f_Re,g/∂v(p̂_g) for every group with a varying factor. */
@@ -535,8 +519,8 @@ static void gstep_reynolds(const wb_qsm *q, const qsm_stepvals *sv, gstep *G) {
   }
 }
 
-static void gstep_init(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state *s,
-                       const qsm_stepvals *sv, gstep *G) {
+static void gstep_init(const wb_qsm *q, const qsm_plan *pl, const qsm_stepvals *sv,
+                       gstep *G) {
   for (int pt = 0; pt < QSM_PT_COUNT; pt++) {
     const unsigned need = pl->point[pt];
     const qsm_pointval *P = &sv->pt[pt];
@@ -544,9 +528,6 @@ static void gstep_init(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state 
     if (need & QSM_NEED_FLOW) flow_partials(P->v, sp, &P->f, G->ds[pt], G->da[pt]);
     if (need & QSM_NEED_EQ) flow_partials(P->ve, sp, &P->fe, G->dse[pt], G->dae[pt]);
   }
-  for (int sp = 0; sp < 2; sp++)
-    for (int part = 0; part < 4; part++)
-      if (pl->quad[sp] & (1u << part)) quad_partials(&q->mom, s, sp, (qsm_part)part, G->dI[sp][part]);
   gstep_reynolds(q, sv, G);
 }
 
@@ -560,13 +541,14 @@ static inline void adj_add(double *slot, const double W[ADJ_OUT], double dC, int
  * value). */
 static void adj_term(const wb_qsm *q, const qsm_plan *pl, const qsm_term_plan *tp,
                      const wb_wing_state *s, const wb_wing_state *se, const qsm_stepvals *sv,
-                     adj *A, int nout) {
+                     const gstep *G, adj *A, int nout) {
   const qsm_term_desc *d = tp->d;
   const qsm_moments *m = &q->mom;
   const double *beta = q->model->beta + tp->j0;
   const double rho = q->rho, *w = s->omega, *vb = s->v_b;
   const int sp = d->spanwise, pt = tp->pt;
   const double f = sv->fg[tp->fg];
+  const int re = tp->group >= 0 && G->re_live[tp->group]; /* ∂f_Re ≠ 0 */
   double sh[ADJ_OUT] = {1.0, pl->yc, -pl->xc}; /* T_n = C sh_n */
   double C = 0.0, W[ADJ_OUT];
   switch (d->mech) {
@@ -652,7 +634,7 @@ static void adj_term(const wb_qsm *q, const qsm_plan *pl, const qsm_term_plan *t
         g[QSM_G_W + 2] += ef * rho * w[c];
       }
     }
-    if (tp->group >= 0)
+    if (re)
       for (int n = 0; n < nout; n++) A->re[tp->group][n] += b * (cb * sb[n] + cf * sf[n]);
     return;
   }
@@ -703,13 +685,13 @@ static void adj_term(const wb_qsm *q, const qsm_plan *pl, const qsm_term_plan *t
       g[QSM_G_W + 2] += ek * w[1];
       g[QSM_G_PSI + 1] += f * br * c2 * sr[n];
     }
-    if (tp->group >= 0)
+    if (re)
       for (int n = 0; n < nout; n++)
         A->re[tp->group][n] += bt * c * (az * sa[n] + kz * sk[n]) + br * c2 * py * sr[n];
     return;
   }
   }
-  if (tp->group >= 0)
+  if (re)
     for (int n = 0; n < nout; n++) A->re[tp->group][n] += C * sh[n];
 }
 
@@ -755,14 +737,23 @@ static void adj_finish(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state 
       if (need & QSM_NEED_ACC) g_accel(g, A->acc[pt][n], s, p[0], p[1], sp);
     }
   }
-  /* T_n = C (I0, Iy, −Ix)_n */
+  /* T_n = C (I0, Iy, −Ix)_n, I_n = Σ_e k_e W[n][e] over the part's k_e:
+   * bd k0, cp k1, k2, fl k3..k5 */
   static const int imap[ADJ_OUT] = {0, 2, 1};
   static const double isg[ADJ_OUT] = {1.0, 1.0, -1.0};
-  for (int sp = 0; sp < 2; sp++)
-    for (int part = 0; part < 4; part++)
-      if (pl->quad[sp] & (1u << part))
-        for (int n = 0; n < nout; n++)
-          quad_chain(out[n], isg[n] * A->quad[sp][part], G->dI[sp][part][imap[n]], sp);
+  double W[3][6];
+  qsm_quad_weights(&q->mom, W);
+  for (int sp = 0; sp < 2; sp++) {
+    if (!pl->quad[sp]) continue;
+    const double *c = A->quad[sp], all = c[QSM_PART_ALL];
+    const double kap[6] = {all + c[QSM_PART_BD], all + c[QSM_PART_CP], all + c[QSM_PART_CP],
+                           all + c[QSM_PART_FL], all + c[QSM_PART_FL], all + c[QSM_PART_FL]};
+    for (int n = 0; n < nout; n++) {
+      double psi[6];
+      for (int e = 0; e < 6; e++) psi[e] = isg[n] * kap[e] * W[imap[n]][e];
+      quad_form_adjoint(s, sp, psi, out[n]);
+    }
+  }
 }
 
 /* ---- blade-element mode: per-term gradients ------------------------------- */
@@ -975,15 +966,15 @@ static void step_gradient_planned(const wb_qsm *q, const qsm_plan *pl, const wb_
   if (per_term) memset(gterm, 0, sizeof(grad) * (size_t)md->term_count);
   gstep G;
   if (q->mode == WB_QSM_REPRESENTATIVE) {
-    gstep_init(q, pl, s, sv, &G);
+    gstep_init(q, pl, sv, &G);
     adj A;
     memset(&A, 0, sizeof A);
-    for (int k = 0; k < pl->nterm; k++) adj_term(q, pl, &pl->term[k], s, s_eq, sv, &A, ADJ_OUT);
+    for (int k = 0; k < pl->nterm; k++) adj_term(q, pl, &pl->term[k], s, s_eq, sv, &G, &A, ADJ_OUT);
     double *const out[ADJ_OUT] = {gF, gM, gM + QSM_G_N};
     adj_finish(q, pl, s, &G, &A, ADJ_OUT, out);
     for (int k = 0; per_term && k < pl->nterm; k++) {
       memset(&A, 0, sizeof A);
-      adj_term(q, pl, &pl->term[k], s, s_eq, sv, &A, 1);
+      adj_term(q, pl, &pl->term[k], s, s_eq, sv, &G, &A, 1);
       double *const row = gterm + (size_t)pl->term[k].t * QSM_G_N;
       adj_finish(q, pl, s, &G, &A, 1, &row);
     }

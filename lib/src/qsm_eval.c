@@ -289,11 +289,9 @@ static void quad_form(const wb_wing_state *s, int spanwise, double k[6]) {
  * only its own coefficients: the others are exact zeros of the full sum. */
 static void quad_integrals(const qsm_moments *m, const wb_wing_state *s, int sp,
                            unsigned parts, double I[4][3]) {
-  double k[6];
+  double k[6], W[3][6];
   quad_form(s, sp, k);
-  const double W[3][6] = {{m->M00, m->M10, m->M01, m->M20, m->M11, m->M02},
-                          {m->M10, m->M20, m->M11, m->M30, m->M21, m->M12},
-                          {m->M01, m->M11, m->M02, m->M21, m->M12, m->M03}};
+  qsm_quad_weights(m, W);
   for (int n = 0; n < 3; n++) {
     const double *w = W[n];
     if (parts & (1u << QSM_PART_ALL))

@@ -187,6 +187,17 @@ typedef struct qsm_moments {
   double S_yabsy, S_yyabsy, S_xyabsy; /* ∬ y|y|, y²|y|, x y|y| */
 } qsm_moments;
 
+/* Weights of the quadratic-form integrals (qsm_eval.c quad_integrals):
+ * I_n = Σ_e k_e W[n][e] for I0 = ∬ q dA, Ix = ∬ x q dA, Iy = ∬ y q dA of
+ * q = k0 + k1 x + k2 y + k3 x² + k4 xy + k5 y². */
+static inline void qsm_quad_weights(const qsm_moments *m, double W[3][6]) {
+  const double w[3][6] = {{m->M00, m->M10, m->M01, m->M20, m->M11, m->M02},
+                          {m->M10, m->M20, m->M11, m->M30, m->M21, m->M12},
+                          {m->M01, m->M11, m->M02, m->M21, m->M12, m->M03}};
+  for (int n = 0; n < 3; n++)
+    for (int e = 0; e < 6; e++) W[n][e] = w[n][e];
+}
+
 /* Blade-element quadrature point with its local geometry. */
 typedef struct qsm_bpoint {
   double x, y, w;  /* position (m), weight (m²) */
