@@ -4,10 +4,14 @@
  *   pose jet and ∂pose/∂p (wb_kinematics_pose)
  *     → wing-state tangents along all directions at once (the rotation chain
  *       of frames.c on value + nd tangents, wb_qsm_state_tangents)
- *     → per step, the local gradients of every term's F_z part and of the
- *       hinge moment with respect to the 18 state scalars the QSM reads
- *       (wb_qsm_step_gradient: scalar arithmetic, independent of nd)
- *     → contraction: d(output) = Σ_b gradient_b · d(state scalar b).
+ *     → per step, the local gradients of F_z and of the hinge moment with
+ *       respect to the 18 state scalars the QSM reads (scalar arithmetic,
+ *       independent of nd; in the representative mode by adjoints of the
+ *       one-point quantities the terms share, adj_term / adj_finish)
+ *     → contraction: d(output) = Σ_b gradient_b · d(state scalar b), over
+ *       the tangent rows that are not zero in every direction.
+ * The per-term rows dterm are the same per term, formed only when asked for
+ * (term_rows).
  *
  * Why not wb_wing_state_tangent along each direction: its dual-number path
  * costs about 0.6 µs per direction and step, ten directions six times the
@@ -17,8 +21,8 @@
  * the body joints of a hovering insect move nothing). Why the local
  * gradient instead of forward mode through the terms: F_z, M_x, M_y are
  * sums over up to 26 terms, each a function of a handful of the 18 state
- * scalars; the gradients cost the same for any nd, and only each term's F_z
- * part and the two moment sums need a contraction with the tangents.
+ * scalars; the gradients cost the same for any nd, and only the three sums
+ * need a contraction with the tangents.
  * tests/test_qsm.c checks the chain against wb_wing_state_tangent, the
  * gradients against finite differences of wb_qsm_step, and everything
  * against central differences of wb_qsm_eval. */
