@@ -724,6 +724,10 @@ static void adj_finish(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state 
     const double *p = wb_qsm_point_of(&q->points, (qsm_point)pt);
     const int sp = pt >= QSM_PT_TC_SP;
     for (int n = 0; n < nout; n++) {
+      /* nothing to chain (one term's adjoints, terms with β = 0) */
+      if (!any_re && A->speed[pt][n] == 0.0 && A->alpha[pt][n] == 0.0 &&
+          A->speed_e[pt][n] == 0.0 && A->alpha_e[pt][n] == 0.0 && A->acc[pt][n] == 0.0)
+        continue;
       double *g = out[n];
       double hv[3] = {0.0, 0.0, 0.0};
       if (any_re)
@@ -748,8 +752,10 @@ static void adj_finish(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state 
   double W[3][6];
   qsm_quad_weights(&q->mom, W);
   for (int sp = 0; sp < 2; sp++) {
-    if (!pl->quad[sp]) continue;
     const double *c = A->quad[sp], all = c[QSM_PART_ALL];
+    if (!pl->quad[sp] ||
+        (all == 0.0 && c[QSM_PART_BD] == 0.0 && c[QSM_PART_CP] == 0.0 && c[QSM_PART_FL] == 0.0))
+      continue;
     const double kap[6] = {all + c[QSM_PART_BD], all + c[QSM_PART_CP], all + c[QSM_PART_CP],
                            all + c[QSM_PART_FL], all + c[QSM_PART_FL], all + c[QSM_PART_FL]};
     for (int n = 0; n < nout; n++) {
