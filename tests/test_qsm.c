@@ -2196,11 +2196,11 @@ static void test_term_rows_on_demand(void **state) {
   wb_context *r = wb_context_create(71);
   wb_context *ctx = wb_context_create(0);
   wb_wing *w = test_wing();
+  wb_kinematics *k = random_kinematics_all(r, 1, 0);
   for (int mk = 0; mk < 2; mk++) {
     wb_model *m = mk ? random_extra_model(r, WB_MODEL_CONVENTIONAL)
                      : random_full_model(r, WB_MODEL_DATA_DRIVEN, 1);
     wb_qsm *q = make_qsm(m, w, 16);
-    wb_kinematics *k = random_kinematics_all(r, 1, 0);
     const int np = wb_kinematics_param_count(k), nt = wb_model_term_count(m);
     const int nb = wb_model_beta_count(m);
     const double hinge[3] = {0.001, 0.003, 0};
@@ -2255,10 +2255,10 @@ static void test_term_rows_on_demand(void **state) {
       }
       free(first);
     }
-    wb_kinematics_destroy(k);
     wb_qsm_destroy(q);
     wb_model_destroy(m);
   }
+  wb_kinematics_destroy(k);
   wb_wing_destroy(w);
   wb_context_destroy(ctx);
   wb_context_destroy(r);
