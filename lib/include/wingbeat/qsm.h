@@ -462,8 +462,9 @@ wb_status wb_qsm_reserve_params(wb_qsm *q, int max_params,
  * the per-term rows dterm are formed at the first call for that wing after
  * the evaluation (each step's term gradients again, from the stored wing
  * states and tangents, with the evaluation's coefficients, term switches
- * and mode even if the model was changed since; about the evaluation's
- * gradient cost once more), which is why the call takes a modifiable q. */
+ * and mode even if the model was changed since; for the data-driven model
+ * about the cost of the derivative evaluation again), which is why the
+ * call takes a modifiable q. */
 typedef struct wb_qsm_wing_derivatives {
   int nparams;
   const double *dFz, *dF_global, *dM_hinge, *dpower, *dterm, *dinertial_power;
