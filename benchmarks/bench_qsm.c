@@ -10,6 +10,11 @@
  * representative points unless the figure says blade_element.
  * 100 steps is not a multiple of 8, so there the Wagner states at t − T/8
  * are evaluated separately (qsm.h); at 1,000 they are a table shift.
+ * The hover is mirror-symmetric, so the evaluator computes the right wing
+ * and mirrors it (qsm.h); the two_wings_ figures time the same flight
+ * given as asymmetric kinematics with equal wings, where both wings are
+ * computed (derivatives with respect to the same 10 parameters, which
+ * then move the right wing only).
  * Usage: bench_qsm [repeats] */
 #include <math.h>
 #include <stdlib.h>
@@ -32,11 +37,12 @@ static const char *const PARAMS[10] = {
     "right.feathering.phase",
 };
 
-typedef enum { RUN_VALUE, RUN_DERIV, RUN_FD } run_kind;
+typedef enum { RUN_VALUE, RUN_DERIV, RUN_DERIV_ASYM, RUN_FD } run_kind;
 
 typedef struct setup {
   wb_qsm *q;
-  wb_kinematics *k, *kc;
+  wb_kinematics *k, *kc, *ka; /* ka: k as asymmetric kinematics, equal wings */
+  int idx_a[10];              /* the parameters of ka: right wing's, frequency */
   const double *hinge;
   int idx[10];
   double *p;
@@ -53,6 +59,12 @@ static int run_once(setup *S, run_kind kind, int steps, wb_context *ctx) {
     return 1;
   case RUN_DERIV:
     if (wb_qsm_eval_derivatives(S->q, S->k, S->hinge, 0.0, steps, S->idx, 10, &s, ds, ctx) !=
+        WB_OK)
+      return 0;
+    S->sink += s.lift + ds[3];
+    return 1;
+  case RUN_DERIV_ASYM:
+    if (wb_qsm_eval_derivatives(S->q, S->k, S->hinge, 0.0, steps, S->idx_a, 10, &s, ds, ctx) !=
         WB_OK)
       return 0;
     S->sink += s.lift + ds[3];
@@ -121,9 +133,15 @@ int main(int argc, char **argv) {
   S.hinge = ins->hinge;
   S.p = malloc(sizeof(double) * (size_t)wb_kinematics_param_count(k));
   wb_kinematics_get_params(k, S.p);
+  S.ka = wb_kinematics_copy(k);
+  if (!S.ka || wb_kinematics_set_symmetric(S.ka, 0, ctx) != WB_OK) {
+    fprintf(stderr, "bench_qsm: %s\n", wb_context_message(ctx));
+    return 1;
+  }
   for (int j = 0; j < 10; j++) {
     S.idx[j] = wb_kinematics_param_index(k, PARAMS[j]);
-    if (S.idx[j] < 0) {
+    S.idx_a[j] = wb_kinematics_param_index(S.ka, PARAMS[j]);
+    if (S.idx[j] < 0 || S.idx_a[j] < 0) {
       fprintf(stderr, "bench_qsm: no parameter %s\n", PARAMS[j]);
       return 1;
     }
@@ -170,6 +188,26 @@ int main(int argc, char **argv) {
         bench_report(fig, 1.0 / td, "1/s", repeats, sd);
         snprintf(fig, sizeof fig, "qsm.%s%s.steps%d.deriv10_over_value", short_name[mk], mname, steps);
         bench_report(fig, td / tv, "ratio", repeats, sd + sv);
+        if (mode == WB_QSM_REPRESENTATIVE) {
+          /* the same flight as asymmetric kinematics with equal wings: both
+           * wings evaluated, where the symmetric hover evaluates the right
+           * wing and mirrors it (qsm.h) */
+          wb_kinematics *k_sym = S.k;
+          S.k = S.ka;
+          double sa;
+          double ta = time_beat(&S, RUN_VALUE, steps, repeats, &sa, ctx);
+          double sad;
+          double tad = time_beat(&S, RUN_DERIV_ASYM, steps, repeats, &sad, ctx);
+          S.k = k_sym;
+          if (ta < 0 || tad < 0) {
+            fprintf(stderr, "bench_qsm: %s\n", wb_context_message(ctx));
+            return 1;
+          }
+          snprintf(fig, sizeof fig, "qsm.%s.steps%d.two_wings_value_us_per_wing_step", short_name[mk], steps);
+          bench_report(fig, 0.5e6 * ta / steps, "us", repeats, sa);
+          snprintf(fig, sizeof fig, "qsm.%s.steps%d.two_wings_deriv10_over_value", short_name[mk], steps);
+          bench_report(fig, tad / ta, "ratio", repeats, sad + sa);
+        }
         if (tf > 0) {
           snprintf(fig, sizeof fig, "qsm.%s%s.steps%d.central_diff10_us_per_step", short_name[mk], mname, steps);
           bench_report(fig, 1e6 * tf / steps, "us", repeats, sf);
@@ -185,6 +223,7 @@ int main(int argc, char **argv) {
   if (S.sink == 12345.678) printf("#\n");
   free(S.p);
   wb_kinematics_destroy(S.kc);
+  wb_kinematics_destroy(S.ka);
   wb_kinematics_destroy(k);
   wb_insect_destroy(ins);
   wb_context_destroy(ctx);

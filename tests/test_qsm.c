@@ -1381,6 +1381,142 @@ static wb_kinematics *random_kinematics_all(wb_context *r, int asymmetric, int b
   return k;
 }
 
+/* Mirror-symmetric flight (symmetric wing kinematics, body motion in the
+ * x-z plane) evaluates the right wing and copies it (qsm_eval.c): every
+ * output, per step and per wingbeat, and every derivative along directions
+ * that keep the symmetry, against the same flight given as asymmetric
+ * kinematics with equal wings (both wings evaluated). The derivative with
+ * respect to a shared waveform parameter is the sum of those with respect
+ * to its right and left copies. Also against central differences. */
+static int mirror_breaking_param(const wb_kinematics *k, int j) {
+  char name[128];
+  assert_non_null(wb_kinematics_param_name(k, j, name, sizeof name));
+  return strncmp(name, "body.lateral.", 13) == 0 || strncmp(name, "body.roll.", 10) == 0 ||
+         strncmp(name, "body.yaw.", 9) == 0;
+}
+
+/* Column of direction c's left copy among the asymmetric directions
+ * (the right copies first, then the left ones in order), −1 if none. */
+static int left_column(const int *selL, int ns, int c) {
+  if (selL[c] < 0) return -1;
+  int lc = ns;
+  for (int c2 = 0; c2 < c; c2++) lc += selL[c2] >= 0;
+  return lc;
+}
+
+static void test_mirror_copy(void **state) {
+  (void)state;
+  wb_context *r = wb_context_create(29);
+  wb_context *ctx = wb_context_create(0);
+  wb_wing *w = test_wing();
+  enum { STEPS = 12, NF = WB_QSM_FIGURE_COUNT };
+  for (int kind = 0; kind < 2; kind++) {
+    wb_model *m = random_full_model(r, (wb_model_kind)kind, 1);
+    wb_qsm *q = make_qsm(m, w, STEPS);
+    for (int trial = 0; trial < 4; trial++) {
+      const double f = wb_uniform(r, 20, 40);
+      wb_kinematics *k = random_kinematics(r, f, 0);
+      set_body_signal(k, WB_BODY_FORWARD, random_signal(r, 2.0, 1.5, f));
+      set_body_signal(k, WB_BODY_VERTICAL, random_signal(r, 0.0, 0.5, f));
+      set_body_signal(k, WB_BODY_PITCH, random_signal(r, 0.2, 0.2, f));
+      wb_kinematics *ka = wb_kinematics_copy(k);
+      assert_non_null(ka);
+      assert_int_equal(wb_kinematics_set_symmetric(ka, 0, NULL), WB_OK);
+      const double hinge[3] = {wb_uniform(r, -0.003, 0.003), wb_uniform(r, 0.001, 0.005),
+                               wb_uniform(r, -0.002, 0.002)};
+      const double t0 = wb_uniform(r, 0, 0.05);
+      /* directions: every parameter that keeps the symmetry; in ka its
+       * right copy (same name) and, for a waveform, its left copy */
+      int sel[64], selR[64], selL[64], ns = 0;
+      char name[128];
+      for (int j = 0; j < wb_kinematics_param_count(k) && ns < 64; j++) {
+        if (mirror_breaking_param(k, j)) continue;
+        assert_non_null(wb_kinematics_param_name(k, j, name, sizeof name));
+        sel[ns] = j;
+        selR[ns] = wb_kinematics_param_index(ka, name);
+        assert_true(selR[ns] >= 0);
+        selL[ns] = -1;
+        if (strncmp(name, "right.", 6) == 0) {
+          char left[136];
+          snprintf(left, sizeof left, "left.%s", name + 6);
+          selL[ns] = wb_kinematics_param_index(ka, left);
+          assert_true(selL[ns] >= 0);
+        }
+        ns++;
+      }
+      int both[128], nb2 = 0;
+      for (int c = 0; c < ns; c++) both[nb2++] = selR[c];
+      for (int c = 0; c < ns; c++)
+        if (selL[c] >= 0) both[nb2++] = selL[c];
+      wb_qsm_summary s1, s2;
+      double ds1[NF * 64], ds2[NF * 128];
+      /* values: the copy against both wings evaluated */
+      static double v1[2][STEPS * 4];
+      assert_int_equal(wb_qsm_eval(q, k, hinge, t0, STEPS, &s1, ctx), WB_OK);
+      for (int side = 0; side < 2; side++) {
+        const wb_qsm_wing_output *o = wb_qsm_output(q, (wb_side)side);
+        memcpy(v1[side], o->Fz, sizeof(double) * STEPS);
+        memcpy(v1[side] + STEPS, o->F_global, sizeof(double) * 3 * STEPS);
+      }
+      assert_int_equal(wb_qsm_eval(q, ka, hinge, t0, STEPS, &s2, ctx), WB_OK);
+      double scale = 0;
+      for (int i = 0; i < STEPS; i++) scale = fmax(scale, fabs(v1[0][i]));
+      for (int side = 0; side < 2; side++) {
+        const wb_qsm_wing_output *o = wb_qsm_output(q, (wb_side)side);
+        for (int i = 0; i < STEPS; i++) assert_close(v1[side][i], o->Fz[i], 1e-13 * scale, 0);
+        for (int i = 0; i < 3 * STEPS; i++)
+          assert_close(v1[side][STEPS + i], o->F_global[i], 1e-13 * scale, 0);
+      }
+      for (int fi = 0; fi < NF; fi++)
+        assert_close(wb_qsm_summary_figure(&s1, (wb_qsm_figure)fi),
+                     wb_qsm_summary_figure(&s2, (wb_qsm_figure)fi), 1e-13 * scale * 0.05, 1e-12);
+      /* derivatives */
+      assert_int_equal(wb_qsm_eval_derivatives(q, k, hinge, t0, STEPS, sel, ns, &s1, ds1, ctx),
+                       WB_OK);
+      static double d1[2][STEPS * 4 * 64];
+      for (int side = 0; side < 2; side++) {
+        const wb_qsm_wing_derivatives *D = wb_qsm_output_derivatives(q, (wb_side)side);
+        assert_non_null(D);
+        memcpy(d1[side], D->dFz, sizeof(double) * STEPS * (size_t)ns);
+        memcpy(d1[side] + STEPS * ns, D->dF_global, sizeof(double) * 3 * STEPS * (size_t)ns);
+      }
+      assert_int_equal(
+          wb_qsm_eval_derivatives(q, ka, hinge, t0, STEPS, both, nb2, &s2, ds2, ctx), WB_OK);
+      double dscale = 0;
+      for (int e = 0; e < 4 * STEPS * ns; e++) dscale = fmax(dscale, fabs(d1[0][e]));
+      for (int side = 0; side < 2; side++) {
+        const wb_qsm_wing_derivatives *D = wb_qsm_output_derivatives(q, (wb_side)side);
+        for (int i = 0; i < 4 * STEPS; i++) /* F_z, then the 3 global components */
+          for (int c = 0; c < ns; c++) {
+            const double *a = i < STEPS ? D->dFz + (size_t)i * nb2
+                                        : D->dF_global + (size_t)(i - STEPS) * nb2;
+            const int lc = left_column(selL, ns, c);
+            const double want = a[c] + (lc >= 0 ? a[lc] : 0.0);
+            assert_close(d1[side][(size_t)i * ns + c], want, 1e-12 * dscale, 0);
+          }
+      }
+      for (int fi = 0; fi < NF; fi++)
+        for (int c = 0; c < ns; c++) {
+          const int lc = left_column(selL, ns, c);
+          const double want = ds2[fi * nb2 + c] + (lc >= 0 ? ds2[fi * nb2 + lc] : 0.0);
+          assert_close(ds1[fi * ns + c], want, 1e-12 * dscale, 1e-10);
+        }
+      /* and against central differences, per-term rows included */
+      wb_qsm_check_report rep;
+      assert_int_equal(
+          wb_qsm_check_derivatives(q, k, hinge, t0, STEPS, sel, ns, 1e-7, &rep, ctx), WB_OK);
+      assert_true(rep.worst <= 1e-6);
+      wb_kinematics_destroy(ka);
+      wb_kinematics_destroy(k);
+    }
+    wb_qsm_destroy(q);
+    wb_model_destroy(m);
+  }
+  wb_wing_destroy(w);
+  wb_context_destroy(ctx);
+  wb_context_destroy(r);
+}
+
 /* The straight-line feature kernels (every term of a shipped list on)
  * against the per-term dispatch (one term off): each other term's part of
  * F_z and each other feature φ agree to the last bit, the term switched off
@@ -2277,6 +2413,7 @@ int main(void) {
       cmocka_unit_test(test_data_driven_reduces_to_conventional),
       cmocka_unit_test(test_flip_normal_velocity),
       cmocka_unit_test(test_mirror_symmetry),
+      cmocka_unit_test(test_mirror_copy),
       cmocka_unit_test(test_yaw_invariance),
       cmocka_unit_test(test_wagner_shift_matches_explicit),
       cmocka_unit_test(test_coefficient_jacobian),

@@ -311,6 +311,30 @@ static int find_block(const wb_kinematics *k, int i, block *bl, int *j) {
   return 0;
 }
 
+/* The channels that turn the right wing's mirror image into something
+ * else: lateral speed, roll, yaw. */
+static int mirror_breaking(int channel) {
+  return channel == WB_BODY_LATERAL || channel == WB_BODY_ROLL || channel == WB_BODY_YAW;
+}
+
+int wb_kinematics_mirror_symmetric(const wb_kinematics *k, const int *params, int nd) {
+  if (!k || !k->symmetric) return 0;
+  for (int c = 0; c < WB_BODY_CHANNEL_COUNT; c++) {
+    const wb_signal *s = k->body[c];
+    if (mirror_breaking(c) && s &&
+        !(wb_signal_kind_of(s) == WB_SIGNAL_CONSTANT && wb_signal_params(s)[0] == 0.0))
+      return 0;
+  }
+  for (int j = 0; j < nd; j++) {
+    block bl;
+    int in = 0;
+    const int i = params ? params[j] : j;
+    if (!find_block(k, i, &bl, &in)) return 0;
+    if (bl.kind == BLOCK_SIGNAL && mirror_breaking(bl.which)) return 0;
+  }
+  return 1;
+}
+
 char *wb_kinematics_param_name(const wb_kinematics *k, int i, char *buf,
                                size_t n) {
   block bl;

@@ -1179,6 +1179,34 @@ void wb_qsm_deriv_outputs(wb_qsm *q, qsm_dsel *d, wb_side side, int i, int ieq,
     for (int j = 0; j < nd; j++) aPi[j] += dPin[j];
 }
 
+void wb_qsm_deriv_mirror_left(wb_qsm *q, qsm_dsel *d, int steps) {
+  const qsm_wing_buf *r = &q->wing_buf[WB_RIGHT];
+  qsm_wing_buf *l = &q->wing_buf[WB_LEFT];
+  const size_t n = (size_t)d->nd, ns = (size_t)steps;
+  memcpy(l->dFz, r->dFz, sizeof(double) * ns * n);
+  /* dF: per step the rows x, y, z of nd values; y negated */
+  for (size_t i = 0; i < ns; i++)
+    for (size_t c = 0; c < 3; c++) {
+      const double *src = r->dF + (3 * i + c) * n;
+      double *dst = l->dF + (3 * i + c) * n;
+      for (size_t j = 0; j < n; j++) dst[j] = c == 1 ? -src[j] : src[j];
+    }
+  memcpy(l->dM, r->dM, sizeof(double) * 3 * ns * n);
+  memcpy(l->dP, r->dP, sizeof(double) * ns * n);
+  memcpy(l->dPin, r->dPin, sizeof(double) * ns * n);
+  memcpy(l->dstate, r->dstate, sizeof(double) * (size_t)QSM_TS_N * ns * n);
+  memcpy(l->tlive, r->tlive, sizeof(unsigned) * ns);
+  memcpy(l->hw, r->hw, sizeof(double) * 3 * ns);
+  /* summary sums (qsm.h wb_qsm_figure order): the left wing adds the
+   * mirror image, F (x, −y, z) and M (−x, y, −z) */
+  static const double both[WB_QSM_FIGURE_COUNT] = {
+      [WB_QSM_FIG_LIFT] = 2,  [WB_QSM_FIG_THRUST] = 2,         [WB_QSM_FIG_SIDE] = 0,
+      [WB_QSM_FIG_MOMENT_X] = 0, [WB_QSM_FIG_MOMENT_Y] = 2,    [WB_QSM_FIG_MOMENT_Z] = 0,
+      [WB_QSM_FIG_POWER] = 2, [WB_QSM_FIG_POWER_POSITIVE] = 2, [WB_QSM_FIG_INERTIAL_POWER] = 2};
+  for (int f = 0; f < WB_QSM_FIGURE_COUNT; f++)
+    for (size_t j = 0; j < n; j++) d->acc[(size_t)f * n + j] *= both[f];
+}
+
 /* ---- workspace, driver, access ---------------------------------------------- */
 
 static wb_status reserve(wb_qsm *q, int nd, int np_full, wb_context *ctx) {

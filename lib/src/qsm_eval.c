@@ -944,6 +944,33 @@ static wb_status source_pose(const qsm_source *src, wb_side side, int i, double 
                 : wb_record_pose(src->r, side, row, pose, ctx);
 }
 
+/* The left wing's per-step outputs as the right wing's mirror image
+ * (wb_kinematics_mirror_symmetric): every wing-frame quantity the same, the
+ * global force's y component negated. */
+static void mirror_left(wb_qsm *q, int steps) {
+  const qsm_wing_buf *r = &q->wing_buf[WB_RIGHT];
+  qsm_wing_buf *l = &q->wing_buf[WB_LEFT];
+  const wb_model *md = q->model;
+  const size_t n = (size_t)steps, nt = (size_t)md->term_count, nb = (size_t)md->beta_count,
+               ng = (size_t)md->group_count;
+  memcpy(l->t, r->t, sizeof(double) * n);
+  memcpy(l->Fz, r->Fz, sizeof(double) * n);
+  for (size_t i = 0; i < 3 * n; i++) l->F[i] = i % 3 == 1 ? -r->F[i] : r->F[i];
+  memcpy(l->M, r->M, sizeof(double) * 3 * n);
+  memcpy(l->P, r->P, sizeof(double) * n);
+  memcpy(l->term, r->term, sizeof(double) * nt * n);
+  memcpy(l->phi, r->phi, sizeof(double) * nb * n);
+  memcpy(l->phi_mx, r->phi_mx, sizeof(double) * nb * n);
+  memcpy(l->phi_my, r->phi_my, sizeof(double) * nb * n);
+  memcpy(l->re, r->re, sizeof(double) * ng * n);
+  memcpy(l->r_hinge, r->r_hinge, sizeof(double) * 3 * n);
+  memcpy(l->P_inertial, r->P_inertial, sizeof(double) * n);
+  memcpy(l->state, r->state, sizeof(wb_wing_state) * n);
+  if (!r->shift) memcpy(l->state_eq, r->state_eq, sizeof(wb_wing_state) * n);
+  l->shift = r->shift;
+  l->steps = r->steps;
+}
+
 wb_status wb_qsm_eval_core(wb_qsm *q, const qsm_source *src, const double hinge[3],
                            int steps, wb_qsm_summary *summary, qsm_dsel *d,
                            wb_context *ctx) {
@@ -970,7 +997,12 @@ wb_status wb_qsm_eval_core(wb_qsm *q, const qsm_source *src, const double hinge[
   double sumF[3] = {0, 0, 0}, sumM[3] = {0, 0, 0}, sumP = 0, sumPpos = 0, sumPin = 0;
   qsm_plan plan;
   wb_qsm_plan_init(q, &plan);
-  for (int side = 0; side < 2; side++) {
+  /* a left wing that mirrors the right one (and stays so along the
+   * derivative directions) is the right wing's copy */
+  const int mirror =
+      src->k && wb_kinematics_mirror_symmetric(src->k, d ? d->params : NULL, d ? d->nd : 0);
+  q->wing_buf[WB_LEFT].steps = 0; /* no outputs until this evaluation has them */
+  for (int side = 0; side < (mirror ? 1 : 2); side++) {
     qsm_wing_buf *b = &q->wing_buf[side];
     b->steps = 0;
     b->shift = shift;
@@ -1037,6 +1069,21 @@ wb_status wb_qsm_eval_core(wb_qsm *q, const qsm_source *src, const double hinge[
       if (d) wb_qsm_deriv_outputs(q, d, (wb_side)side, i, ieq, s, se, &plan, &sv);
     }
     b->steps = steps;
+  }
+  if (mirror) {
+    /* the left wing's sums are the right's mirrored: F (x, −y, z), the
+     * moment a pseudovector (−x, y, −z) */
+    mirror_left(q, steps);
+    if (d) wb_qsm_deriv_mirror_left(q, d, steps);
+    sumF[0] *= 2.0;
+    sumF[1] = 0.0;
+    sumF[2] *= 2.0;
+    sumM[0] = 0.0;
+    sumM[1] *= 2.0;
+    sumM[2] = 0.0;
+    sumP *= 2.0;
+    sumPpos *= 2.0;
+    sumPin *= 2.0;
   }
   if (summary) {
     double inv = 1.0 / steps;

@@ -491,6 +491,14 @@ void wb_kinematics_pose_columns(const wb_kinematics *k, wb_side side, double t,
                                 double *dpose, int live[WB_POSE_N], double pt[WB_POSE_N],
                                 double *work);
 
+/* 1 when the left wing is the right wing's mirror image about the body's
+ * x-z plane, and stays so along the parameter directions params[0..nd)
+ * (NULL: the first nd parameters; nd = 0: none) (kinematics.c): symmetric
+ * wing kinematics, lateral speed, roll and yaw absent or constant 0, and no
+ * direction among those three channels' parameters. Then the left wing's
+ * state in the mirrored world (frames.h) is the right wing's. */
+int wb_kinematics_mirror_symmetric(const wb_kinematics *k, const int *params, int nd);
+
 /* wb_wing_state_compute (frames.c) with only ω_b,w, ω_b, ω_w and v_b set,
  * the same to the last bit; ψ_w, a_b and R are left as they were. The
  * Wagner terms read only ω_w and v_b of the state at t_eq. */
@@ -547,6 +555,10 @@ void wb_qsm_deriv_state(wb_qsm *q, qsm_dsel *d, wb_side side, int i, double t,
 /* Derivatives of step i's outputs (its state at t_eq: step ieq's when the
  * table is shifted) from the stored state tangents and the step's shared
  * values sv (plan pl); accumulates the summary sums. */
+/* The left wing's derivative outputs and state tangents as the right
+ * wing's mirror image, and the summary sums of both wings from the right
+ * wing's (wb_qsm_eval_core, wb_kinematics_mirror_symmetric). */
+void wb_qsm_deriv_mirror_left(wb_qsm *q, qsm_dsel *d, int steps);
 void wb_qsm_deriv_outputs(wb_qsm *q, qsm_dsel *d, wb_side side, int i, int ieq,
                           const wb_wing_state *s, const wb_wing_state *se,
                           const qsm_plan *pl, const qsm_stepvals *sv);

@@ -322,7 +322,14 @@ typedef struct wb_qsm_summary {
 /* Evaluates one wingbeat of k at `steps` uniform times t_i = t0 + i/(steps f)
  * for both wings (steps a multiple of 8 for exact Wagner lookups; other
  * counts evaluate the t_eq states separately). hinge: right pivot relative
- * to the centre of mass (body frame), NULL = at the centre of mass. */
+ * to the centre of mass (body frame), NULL = at the centre of mass.
+ * Mirror-symmetric flight -- symmetric wing kinematics, lateral speed,
+ * roll and yaw absent or constant 0 -- computes the right wing only and
+ * gives the left wing its mirror image (the left wing's state in the
+ * mirrored world is the right wing's): half the cost, the same outputs to
+ * rounding (tests/test_qsm.c test_mirror_copy). wb_qsm_eval_derivatives
+ * does the same when no direction is a parameter of those three body
+ * channels. */
 wb_status wb_qsm_eval(wb_qsm *q, const wb_kinematics *k, const double hinge[3],
                       double t0, int steps, wb_qsm_summary *summary,
                       wb_context *ctx) WB_MUST_CHECK;
