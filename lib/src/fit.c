@@ -1000,9 +1000,10 @@ wb_status wb_fit_run(wb_fit *w, const double *x0, int max_iter, double xtol, dou
 }
 
 /* Start 0 is the default; then a steeper exponent, a still steeper one
- * and a flatter one (bench_fit at 300 and 1,200 wingbeats: from the
- * literature start 0.5 and 0.25 reached basins above the one around the
- * planted coefficients, 1.0 and 1.5 reached that one). */
+ * and a flatter one (bench_fit from the literature start: at 300
+ * wingbeats 0.5 and 0.25 reached basins above the one around the planted
+ * coefficients, 1.0 and 1.5 reached that one; at 1,200, 0.5 and 1.0
+ * likewise). */
 const double WB_FIT_GAMMA2_STARTS[WB_FIT_MAX_STARTS] = {0.5, 1.0, 2.0, 0.25};
 
 wb_fit *wb_fit_run_multistart(const wb_fit_problem *p, const wb_fit_params *params,
