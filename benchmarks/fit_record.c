@@ -4,7 +4,8 @@
  *
  * Timed, per repeat: the model's features on the record's kinematics
  * (wb_qsm_eval_record), the problem, the solver's workspace and the fit from
- * the initial coefficients (variable projection, as `wingbeat fit`). Not
+ * the initial coefficients (variable projection, as `wingbeat fit`), and
+ * its error (wb_fit_problem_error, microseconds beside the fit). Not
  * timed: reading the files and the evaluator's set-up (the wing's
  * representative points, once per wing), which `wingbeat fit` also does and
  * which the peer's own timing leaves out too (its QSM objects and kinematics
@@ -19,7 +20,6 @@
  * fit_record.iterations, fit_record.rmse_N, fit_record.fz_nrmse (RMSE over half
  * the reference amplitude), fit_record.samples. Exit 1 on failure, 2 on bad
  * usage. */
-#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -71,10 +71,10 @@ static int fail(const char *what, wb_context *ctx) {
 }
 
 /* One fit from x0: features, problem, solver, run. Returns 0 and fills the
- * iterations and the training MSE, or 1. */
+ * iterations, the training MSE and the paper's normalized RMSE of F_z, or 1. */
 static int fit_once(wb_qsm *q, const wb_model *m, const wb_record *r, const double *y,
                     const double *x0, const options *o, int *iterations, double *mse,
-                    wb_context *ctx) {
+                    double *nrmse, wb_context *ctx) {
   wb_fit_params par;
   wb_fit_params_default(&par);
   par.method = WB_FIT_VARPRO;
@@ -89,6 +89,8 @@ static int fit_once(wb_qsm *q, const wb_model *m, const wb_record *r, const doub
   if (!rc && !(w = wb_fit_alloc(p, &par, ctx))) rc = fail("solver", ctx);
   if (!rc && wb_fit_run(w, x0, o->max_iter, 0, 0, 0, NULL, NULL, NULL, ctx) != WB_OK)
     rc = fail("fit", ctx);
+  if (!rc && wb_fit_problem_error(p, wb_fit_x(w), -1, NULL, nrmse, ctx) != WB_OK)
+    rc = fail("error", ctx);
   if (!rc) {
     *iterations = wb_fit_iterations(w);
     *mse = wb_fit_mse(w);
@@ -142,26 +144,22 @@ int main(int argc, char **argv) {
     memcpy(x0 + nb, wb_model_gamma(m), sizeof *x0 * (size_t)(nx - nb));
   }
   int iterations = 0;
-  double mse = 0.0;
+  double mse = 0.0, nrmse = 0.0;
   for (int k = 0; k < o.repeats && !rc; k++) {
     const double t0 = bench_now();
-    rc = fit_once(q, m, r, y, x0, &o, &iterations, &mse, ctx);
+    rc = fit_once(q, m, r, y, x0, &o, &iterations, &mse, &nrmse, ctx);
     t[k] = bench_now() - t0;
   }
   if (!rc) {
     const size_t n = wb_record_rows(r);
-    double lo = DBL_MAX, hi = -DBL_MAX, med, spread;
-    for (size_t i = 0; i < n; i++) {
-      lo = y[i] < lo ? y[i] : lo;
-      hi = y[i] > hi ? y[i] : hi;
-    }
+    double med, spread;
     bench_stats(t, o.repeats, &med, &spread);
     bench_report("fit_record.wingbeat_s", med, "s", o.repeats, spread);
     bench_report("fit_record.setup_s", setup, "s", 1, 0.0);
     bench_report("fit_record.iterations", iterations, "iterations", 1, 0.0);
     bench_report("fit_record.samples", (double)n, "samples", 1, 0.0);
     bench_report("fit_record.rmse_N", sqrt(mse), "N", 1, 0.0);
-    bench_report("fit_record.fz_nrmse", sqrt(mse) / (0.5 * (hi - lo)), "1", 1, 0.0);
+    bench_report("fit_record.fz_nrmse", nrmse, "1", 1, 0.0);
   }
   free(x0);
   free(t);
