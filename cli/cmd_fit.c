@@ -75,8 +75,9 @@ static const char FIT_DETAILS[] =
 
 typedef struct options {
   const char *model, *init, *validate, *lambda, *method, *out, *plot, *seed, *insect,
-      *max_iter, *train_wb, *valid_wb, *json, *mode_name, *starts;
+      *max_iter, *train_wb, *valid_wb, *json, *mode_name, *starts_text;
   wb_qsm_mode mode; /* from mode_name */
+  int starts;       /* from starts_text */
 } options;
 
 typedef struct fit_run {
@@ -569,14 +570,6 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
     seed = strtoull(opt->seed, &end, 10);
     if (*end) return wb_fail(ctx, WB_ERR_USAGE, "--seed: '%s' is not an integer", opt->seed);
   }
-  int starts = 1;
-  if (opt->starts) {
-    long v = strtol(opt->starts, &end, 10);
-    if (*end || v < 1 || v > WB_FIT_MAX_STARTS)
-      return wb_fail(ctx, WB_ERR_USAGE, "--starts: '%s' not in 1..%d", opt->starts,
-                     WB_FIT_MAX_STARTS);
-    starts = (int)v;
-  }
   if (opt->max_iter) {
     long v = strtol(opt->max_iter, &end, 10);
     if (*end || v < 1 || v > 1000000)
@@ -631,33 +624,28 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
   par.lambda = lambda;
   int info = 0;
   wb_fit *w = NULL;
-  if (starts > 1) { /* the lowest of several starts of the Reynolds exponents */
+  if (opt->starts > 1) { /* the lowest of several starts of the Reynolds exponents */
     double costs[WB_FIT_MAX_STARTS];
     int best = 0;
-    w = wb_fit_run_multistart(r->train, &par, x0, starts, max_iter, 0, 0, 0, &info, &best,
+    w = wb_fit_run_multistart(r->train, &par, x0, opt->starts, max_iter, 0, 0, 0, &info, &best,
                               costs, ctx);
-    for (int k = 0; k < starts; k++) {
+    for (int k = 0; k < opt->starts; k++) {
       printf("  start %d (gamma2 %g): ", k, WB_FIT_GAMMA2_STARTS[k]);
       if (isnan(costs[k])) printf("failed\n");
       else printf("cost %.10g%s\n", costs[k], w && k == best ? "  (kept)" : "");
     }
-    if (!w) {
-      free(x0);
-      return wb_context_status(ctx) != WB_OK ? wb_context_status(ctx) : WB_ERR_NOMEM;
-    }
-  } else {
-    w = wb_fit_alloc(r->train, &par, ctx);
-    if (!w) {
-      free(x0);
-      return wb_context_status(ctx) != WB_OK ? wb_context_status(ctx) : WB_ERR_NOMEM;
-    }
+  } else if ((w = wb_fit_alloc(r->train, &par, ctx))) {
     progress prog = {10};
     st = wb_fit_run(w, x0, max_iter, 0, 0, 0, progress_cb, &prog, &info, ctx);
     if (st != WB_OK) {
       wb_fit_free(w);
-      free(x0);
-      return st;
+      w = NULL;
     }
+  }
+  if (!w) {
+    free(x0);
+    if (st != WB_OK) return st;
+    return wb_context_status(ctx) != WB_OK ? wb_context_status(ctx) : WB_ERR_NOMEM;
   }
   const double *x = wb_fit_x(w);
   printf("converged after %d iterations (%s): cost %.10g, training RMSE %.6g N\n",
@@ -757,7 +745,7 @@ int wb_cmd_fit(int argc, char **argv) {
       {"method", "lm|varpro", "plain LM or variable projection (default varpro)", &opt.method, NULL},
       {"mode", "MODE", "QSM evaluation: representative (points p^, default) or blade-element", &opt.mode_name, NULL},
       {"max-iter", "N", "iterations before failing (default 500)", &opt.max_iter, NULL},
-      {"starts", "K", "fit from K starts of the Reynolds exponents, keep the lowest cost (1-4, default 1)", &opt.starts, NULL},
+      {"starts", "K", "fit from K starts of the Reynolds exponents, keep the lowest cost (1-4, default 1)", &opt.starts_text, NULL},
       {"seed", "S", "seed of the validation split (default 1)", &opt.seed, NULL},
       {"out", "C.ini", "coefficient file to write (required)", &opt.out, NULL},
       {"json", "FILE.json", "the report (errors, coefficients with standard errors, sanity) as JSON", &opt.json, NULL},
@@ -779,6 +767,12 @@ int wb_cmd_fit(int argc, char **argv) {
     return WB_EXIT_USAGE;
   }
   opt.mode = mode ? WB_QSM_BLADE_ELEMENT : WB_QSM_REPRESENTATIVE;
+  opt.starts = 1;
+  if (opt.starts_text &&
+      wb_cli_int(&cmd, "starts", opt.starts_text, 1, WB_FIT_MAX_STARTS, &opt.starts)) {
+    free(rest);
+    return WB_EXIT_USAGE;
+  }
   if (!opt.out || !*opt.out) {
     free(rest);
     return wb_cli_usage_error(&cmd, "--out C.ini is required");
