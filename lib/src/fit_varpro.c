@@ -98,13 +98,8 @@ static int scaled_gram(wb_fit *w) {
  * Cholesky factor in w->H. */
 static int solve_gram(wb_fit *w) {
   const int nbf = w->nbf, mA = w->mA;
-  double anorm = 0.0; /* 1-norm of the symmetric H from its upper triangle */
-  for (int c = 0; c < nbf; c++) {
-    double sum = 0.0;
-    for (int r = 0; r < nbf; r++)
-      sum += fabs(r <= c ? w->H[(size_t)c * nbf + r] : w->H[(size_t)r * nbf + c]);
-    anorm = fmax(anorm, sum);
-  }
+  /* 1-norm of the symmetric H from its upper triangle */
+  const double anorm = LAPACKE_dlansy_work(LAPACK_COL_MAJOR, '1', 'U', nbf, w->H, nbf, w->trw);
   double rcond = 0.0;
   lapack_int info = LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'U', nbf, w->H, nbf);
   if (info == 0)
