@@ -47,6 +47,7 @@
 #include "wingbeat/fit.h"
 #include "wingbeat/wingbeat.h"
 #ifdef WB_HAVE_GSL
+#include <gsl/gsl_blas.h>
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_multifit_nlinear.h>
 #endif
@@ -244,6 +245,14 @@ static int gsl_df(const gsl_vector *x, void *params, gsl_matrix *J) {
   return GSL_SUCCESS;
 }
 
+/* ‖r‖² at GSL's current point. */
+static double gsl_cost(gsl_multifit_nlinear_workspace *ws) {
+  double c = 0.0;
+  const gsl_vector *r = gsl_multifit_nlinear_residual(ws);
+  gsl_blas_ddot(r, r, &c);
+  return c;
+}
+
 /* GSL's LM from the start our LM begins at (wb_fit_init projects x0 onto
  * the γ bounds and moves γ = (0, 0) off the stationary point), tolerances
  * xtol 1e-10 (gtol and ftol off: GSL's gradient test is absolute for a
@@ -297,10 +306,7 @@ static fit_result run_gsl_to(const wb_fit_problem *p, wb_fit_params par, const d
     }
     if (st != GSL_SUCCESS) break;
     if (target_cost > 0.0) {
-      const gsl_vector *fr = gsl_multifit_nlinear_residual(ws);
-      double c = 0.0;
-      for (size_t i = 0; i < fr->size; i++) c += gsl_vector_get(fr, i) * gsl_vector_get(fr, i);
-      if (c <= target_cost * (1.0 + 1e-6)) {
+      if (gsl_cost(ws) <= target_cost * (1.0 + 1e-6)) {
         reached = 1;
         break;
       }
@@ -317,10 +323,7 @@ static fit_result run_gsl_to(const wb_fit_problem *p, wb_fit_params par, const d
   res.iterations = (int)gsl_multifit_nlinear_niter(ws);
   res.fevals = (int)fdf.nevalf;
   res.jevals = (int)fdf.nevaldf;
-  const gsl_vector *fr = gsl_multifit_nlinear_residual(ws);
-  double c = 0.0;
-  for (size_t i = 0; i < fr->size; i++) c += gsl_vector_get(fr, i) * gsl_vector_get(fr, i);
-  res.cost = c;
+  res.cost = gsl_cost(ws);
   gsl_multifit_nlinear_free(ws);
   gsl_vector_free(xs);
   free(u.idx);
