@@ -1359,9 +1359,8 @@ static void term_rows(wb_qsm *q, wb_side side) {
                                  (size_t)q->max_params;
   double gF[QSM_G_N], gM[2 * QSM_G_N];
   for (int i = 0; i < steps; i++) {
-    const int ieq = (i + steps - steps / 8) % steps;
-    const wb_wing_state *s = &b->state[i];
-    const wb_wing_state *se = b->shift ? &b->state[ieq] : &b->state_eq[i];
+    const int ieq = qsm_eq_step(i, steps);
+    const wb_wing_state *s = &b->state[i], *se = qsm_state_eq(b, i, ieq);
     qsm_stepvals sv;
     wb_qsm_step_values(q, &pl, s, se, &sv);
     step_gradient_planned(q, &pl, s, se, &sv, 1, gterm, gF, gM);

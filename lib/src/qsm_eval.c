@@ -1029,9 +1029,8 @@ wb_status wb_qsm_eval_core(wb_qsm *q, const qsm_source *src, const double hinge[
       }
     }
     for (int i = 0; i < steps; i++) {
-      const int ieq = (i + steps - steps / 8) % steps;
-      const wb_wing_state *s = &b->state[i];
-      const wb_wing_state *se = shift ? &b->state[ieq] : &b->state_eq[i];
+      const int ieq = qsm_eq_step(i, steps);
+      const wb_wing_state *s = &b->state[i], *se = qsm_state_eq(b, i, ieq);
       double Fz, M[3], P;
       qsm_stepvals sv;
       wb_qsm_step_planned(q, &plan, s, se, &sv, &b->phi[(size_t)i * nb],

@@ -351,6 +351,13 @@ typedef struct qsm_wing_buf {
   int dterm_ready;   /* dterm formed since the last derivative evaluation */
 } qsm_wing_buf;
 
+/* Step i's state at t_eq = t − T/8 (App. D): with the table shifted, the
+ * state of step ieq = qsm_eq_step(i, steps); otherwise state_eq[i]. */
+static inline int qsm_eq_step(int i, int steps) { return (i + steps - steps / 8) % steps; }
+static inline const wb_wing_state *qsm_state_eq(const qsm_wing_buf *b, int i, int ieq) {
+  return b->shift ? &b->state[ieq] : &b->state_eq[i];
+}
+
 /* Rows of a step's state tangent (each nd values, one per direction):
  * ω, ψ, v_b, a_b (the 12 state scalars the QSM reads), δ (R_g,w's tangent,
  * dR = R [δ]×), the pivot h_w = R_b,wᵀ h, then ω and v_b of the state at
