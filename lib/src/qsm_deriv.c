@@ -1209,14 +1209,22 @@ void wb_qsm_deriv_mirror_left(wb_qsm *q, qsm_dsel *d, int steps) {
 
 /* ---- workspace, driver, access ---------------------------------------------- */
 
+/* q->dwork: the selected pose directions (WB_POSE_N rows), the chain
+ * scratch and the summary sums, rows of nd ≤ max_params values, then one
+ * step's gradients gterm (QSM_MAX_TERMS × QSM_G_N) after max_params-long
+ * rows. */
+enum { DWORK_ROWS = WB_POSE_N + QSM_CHAIN_SCRATCH + WB_QSM_FIGURE_COUNT };
+
+static double *gterm_scratch(const wb_qsm *q) {
+  return q->dwork + (size_t)DWORK_ROWS * (size_t)q->max_params;
+}
+
 static wb_status reserve(wb_qsm *q, int nd, int np_full, wb_context *ctx) {
   if (nd > q->max_params) {
     const size_t n = (size_t)q->max_steps * (size_t)nd;
     const size_t nt = (size_t)q->model->term_count;
-    double *dw = malloc(sizeof(double) * ((size_t)(WB_POSE_N + QSM_CHAIN_SCRATCH +
-                                                   WB_QSM_FIGURE_COUNT) *
-                                              (size_t)nd +
-                                          (size_t)QSM_MAX_TERMS * QSM_G_N));
+    double *dw = malloc(sizeof(double) *
+                        ((size_t)DWORK_ROWS * (size_t)nd + (size_t)QSM_MAX_TERMS * QSM_G_N));
     int *ip = malloc(sizeof(int) * (size_t)nd);
     double *buf[2];
     unsigned *tl[2];
@@ -1309,7 +1317,7 @@ wb_status wb_qsm_eval_derivatives(wb_qsm *q, const wb_kinematics *k,
   d.dpose = q->dwork;
   d.scratch = d.dpose + WB_POSE_N * n;
   d.acc = d.scratch + QSM_CHAIN_SCRATCH * n;
-  d.gterm = d.acc + WB_QSM_FIGURE_COUNT * n;
+  d.gterm = gterm_scratch(q);
   memset(d.acc, 0, sizeof(double) * WB_QSM_FIGURE_COUNT * n);
   const qsm_source src = {k, t0, NULL, 0};
   st = wb_qsm_eval_core(q, &src, hinge, steps, summary, &d, ctx);
@@ -1354,9 +1362,7 @@ static void term_rows(wb_qsm *q, wb_side side) {
   q->mode = q->d_mode;
   qsm_plan pl;
   wb_qsm_plan_init(q, &pl);
-  /* the scratch of wb_qsm_eval_derivatives (reserve) */
-  double *gterm = q->dwork + (size_t)(WB_POSE_N + QSM_CHAIN_SCRATCH + WB_QSM_FIGURE_COUNT) *
-                                 (size_t)q->max_params;
+  double *gterm = gterm_scratch(q);
   double gF[QSM_G_N], gM[2 * QSM_G_N];
   for (int i = 0; i < steps; i++) {
     const int ieq = qsm_eq_step(i, steps);
