@@ -171,14 +171,11 @@ static void tv_cross_add(tvec *out, const tvec *A, const tvec *B, int nd) {
   out->live |= A->live || B->live;
 }
 
-/* Live flags of state_tangents: which of its row triples are not zero in
- * every direction. */
-enum { TS_W = 1, TS_VB = 2, TS_PSI = 4, TS_AB = 8, TS_DELTA = 16, TS_HW = 32 };
-
 /* wb_qsm_state_tangents with the ω and v_b rows at w_rows and v_rows; the
  * other rows (ψ, a_b, δ, h_w) into out, or not computed at all for out =
  * NULL (the state at t_eq, of which the QSM reads ω and v_b only). Returns
- * the live flags (TS_*). */
+ * the live mask of the rows (QSM_TS_LIVE, ω and v_b as QSM_TS_W, _VB
+ * wherever they were written). */
 static unsigned state_tangents(const double pose[WB_POSE_N], const double *dpose,
                            const int live[WB_POSE_N], int nd, wb_side side,
                            const double hinge[3], double *scratch, double *w_rows,
@@ -294,9 +291,10 @@ static unsigned state_tangents(const double pose[WB_POSE_N], const double *dpose
       tv_cross_add(&A, &Wb, &X, nd);
     }
   }
-  return (W.live ? TS_W : 0u) | (V.live ? TS_VB : 0u) |
-         (out ? (P.live ? TS_PSI : 0u) | (A.live ? TS_AB : 0u) | (dlive ? TS_DELTA : 0u) |
-                    (H.live ? TS_HW : 0u)
+  return (W.live ? QSM_TS_LIVE(QSM_TS_W) : 0u) | (V.live ? QSM_TS_LIVE(QSM_TS_VB) : 0u) |
+         (out ? (P.live ? QSM_TS_LIVE(QSM_TS_PSI) : 0u) | (A.live ? QSM_TS_LIVE(QSM_TS_AB) : 0u) |
+                    (dlive ? QSM_TS_LIVE(QSM_TS_DELTA) : 0u) |
+                    (H.live ? QSM_TS_LIVE(QSM_TS_HW) : 0u)
               : 0u);
 }
 
@@ -339,21 +337,15 @@ void wb_qsm_deriv_state(wb_qsm *q, qsm_dsel *d, wb_side side, int i, double t,
   }
   double *rows = b->dstate + (size_t)QSM_TS_N * (size_t)nd * (size_t)i;
   if (!eq) {
-    const unsigned f = state_tangents(pose, D, live, nd, side, d->hinge, d->scratch,
-                                      rows + QSM_TS_W * (size_t)nd,
-                                      rows + QSM_TS_VB * (size_t)nd, rows, &b->hw[3 * i]);
-    b->tlive[i] = (f & TS_W ? QSM_TS_LIVE(QSM_TS_W) : 0u) |
-                  (f & TS_VB ? QSM_TS_LIVE(QSM_TS_VB) : 0u) |
-                  (f & TS_PSI ? QSM_TS_LIVE(QSM_TS_PSI) : 0u) |
-                  (f & TS_AB ? QSM_TS_LIVE(QSM_TS_AB) : 0u) |
-                  (f & TS_DELTA ? QSM_TS_LIVE(QSM_TS_DELTA) : 0u) |
-                  (f & TS_HW ? QSM_TS_LIVE(QSM_TS_HW) : 0u);
+    b->tlive[i] = state_tangents(pose, D, live, nd, side, d->hinge, d->scratch,
+                                 rows + QSM_TS_W * (size_t)nd, rows + QSM_TS_VB * (size_t)nd,
+                                 rows, &b->hw[3 * i]);
   } else {
     const unsigned f = state_tangents(pose, D, live, nd, side, d->hinge, d->scratch,
                                       rows + (size_t)QSM_TS_WE * nd,
                                       rows + (size_t)QSM_TS_VBE * nd, NULL, NULL);
-    b->tlive[i] |= (f & TS_W ? QSM_TS_LIVE(QSM_TS_WE) : 0u) |
-                   (f & TS_VB ? QSM_TS_LIVE(QSM_TS_VBE) : 0u);
+    b->tlive[i] |= (f & QSM_TS_LIVE(QSM_TS_W) ? QSM_TS_LIVE(QSM_TS_WE) : 0u) |
+                   (f & QSM_TS_LIVE(QSM_TS_VB) ? QSM_TS_LIVE(QSM_TS_VBE) : 0u);
   }
 }
 
