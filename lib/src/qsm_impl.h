@@ -562,12 +562,12 @@ void wb_qsm_deriv_state(wb_qsm *q, qsm_dsel *d, wb_side side, int i, double t,
 /* Derivatives of step i's outputs (its state at t_eq: step ieq's when the
  * table is shifted) from the stored state tangents and the step's shared
  * values sv (plan pl); accumulates the summary sums. */
+void wb_qsm_deriv_outputs(wb_qsm *q, qsm_dsel *d, wb_side side, int i, int ieq,
+                          const wb_wing_state *s, const wb_wing_state *se,
+                          const qsm_plan *pl, const qsm_stepvals *sv);
 /* The left wing's derivative outputs and state tangents as the right
  * wing's mirror image, and the summary sums of both wings from the right
  * wing's (wb_qsm_eval_core, wb_kinematics_mirror_symmetric). */
 void wb_qsm_deriv_mirror_left(wb_qsm *q, qsm_dsel *d, int steps);
-void wb_qsm_deriv_outputs(wb_qsm *q, qsm_dsel *d, wb_side side, int i, int ieq,
-                          const wb_wing_state *s, const wb_wing_state *se,
-                          const qsm_plan *pl, const qsm_stepvals *sv);
 
 #endif
