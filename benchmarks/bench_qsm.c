@@ -37,7 +37,7 @@ static const char *const PARAMS[10] = {
     "right.feathering.phase",
 };
 
-typedef enum { RUN_VALUE, RUN_DERIV, RUN_DERIV_ASYM, RUN_FD } run_kind;
+typedef enum { RUN_VALUE, RUN_DERIV, RUN_FD } run_kind;
 
 typedef struct setup {
   wb_qsm *q;
@@ -45,6 +45,7 @@ typedef struct setup {
   int idx_a[10];              /* the parameters of ka: right wing's, frequency */
   const double *hinge;
   int idx[10];
+  const int *sel; /* the 10 parameters of k: idx, or idx_a while k is ka */
   double *p;
   double sink;
 } setup;
@@ -58,13 +59,7 @@ static int run_once(setup *S, run_kind kind, int steps, wb_context *ctx) {
     S->sink += s.lift;
     return 1;
   case RUN_DERIV:
-    if (wb_qsm_eval_derivatives(S->q, S->k, S->hinge, 0.0, steps, S->idx, 10, &s, ds, ctx) !=
-        WB_OK)
-      return 0;
-    S->sink += s.lift + ds[3];
-    return 1;
-  case RUN_DERIV_ASYM:
-    if (wb_qsm_eval_derivatives(S->q, S->k, S->hinge, 0.0, steps, S->idx_a, 10, &s, ds, ctx) !=
+    if (wb_qsm_eval_derivatives(S->q, S->k, S->hinge, 0.0, steps, S->sel, 10, &s, ds, ctx) !=
         WB_OK)
       return 0;
     S->sink += s.lift + ds[3];
@@ -129,6 +124,7 @@ int main(int argc, char **argv) {
   static const char *const short_name[2] = {"conventional", "data_driven"};
   setup S = {0};
   S.k = k;
+  S.sel = S.idx;
   S.kc = wb_kinematics_copy(k);
   S.hinge = ins->hinge;
   S.p = malloc(sizeof(double) * (size_t)wb_kinematics_param_count(k));
@@ -194,11 +190,13 @@ int main(int argc, char **argv) {
            * wing and mirrors it (qsm.h) */
           wb_kinematics *k_sym = S.k;
           S.k = S.ka;
+          S.sel = S.idx_a;
           double sa;
           double ta = time_beat(&S, RUN_VALUE, steps, repeats, &sa, ctx);
           double sad;
-          double tad = time_beat(&S, RUN_DERIV_ASYM, steps, repeats, &sad, ctx);
+          double tad = time_beat(&S, RUN_DERIV, steps, repeats, &sad, ctx);
           S.k = k_sym;
+          S.sel = S.idx;
           if (ta < 0 || tad < 0) {
             fprintf(stderr, "bench_qsm: %s\n", wb_context_message(ctx));
             return 1;
