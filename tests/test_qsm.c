@@ -1851,9 +1851,11 @@ static void report_worst(const wb_qsm_check_report *rep, double worst[2], char *
  * are chosen away from a = 0 at the Wagner points; relative step 1e-7. */
 /* The checker (relative step rel_step) on `trials` random kinematics in
  * mode `mode` (Wagner terms off in the blade-element mode, see below):
- * worst errors, kinematic [0] and coefficient [1], printed with `label`. */
+ * worst errors, kinematic [0] and coefficient [1], printed with `label`;
+ * both must be at most 1e-6. */
 static void check_random_kinematics(wb_qsm *q, wb_context *r, int mode, int trials,
-                                    double rel_step, const char *label, double worst[2]) {
+                                    double rel_step, const char *label) {
+  double worst[2];
   wb_context *ctx = wb_context_create(0);
   assert_int_equal(wb_qsm_set_mode(q, (wb_qsm_mode)mode, NULL), WB_OK);
   /* Blade elements: some quadrature point always lies near the wing's
@@ -1899,6 +1901,8 @@ static void check_random_kinematics(wb_qsm *q, wb_context *r, int mode, int tria
                 label, mode ? "blade element" : "representative", states, columns, worst[0],
                 where[0], worst[1], where[1]);
   wb_context_destroy(ctx);
+  assert_true(worst[0] <= 1e-6);
+  assert_true(worst[1] <= 1e-6);
 }
 
 static void test_kinematic_derivatives(void **state) {
@@ -1908,13 +1912,9 @@ static void test_kinematic_derivatives(void **state) {
   for (int kind = 0; kind < 2; kind++) {
     wb_model *m = random_full_model(r, (wb_model_kind)kind, 1);
     wb_qsm *q = make_qsm(m, w, 16);
-    for (int mode = 0; mode < 2; mode++) {
-      double worst[2];
+    for (int mode = 0; mode < 2; mode++)
       check_random_kinematics(q, r, mode, mode ? 4 : 25, 1e-7,
-                              wb_model_kind_name((wb_model_kind)kind), worst);
-      assert_true(worst[0] <= 1e-6);
-      assert_true(worst[1] <= 1e-6);
-    }
+                              wb_model_kind_name((wb_model_kind)kind));
     wb_qsm_destroy(q);
     wb_model_destroy(m);
   }
@@ -2304,17 +2304,12 @@ static void test_extra_terms_derivatives(void **state) {
      * only (the kind's own blade-element derivatives are
      * test_kinematic_derivatives'; their quadrature points near v = 0 made
      * difference quotients reach 1.4e-6 with the extra terms' draws). */
-    double cw[2];
-    check_random_kinematics(q, r, WB_QSM_REPRESENTATIVE, 10, 3e-8, label, cw);
-    assert_true(cw[0] <= 1e-6);
-    assert_true(cw[1] <= 1e-6);
+    check_random_kinematics(q, r, WB_QSM_REPRESENTATIVE, 10, 3e-8, label);
     wb_model *qm = wb_qsm_model(q);
     for (int t = 1; t < wb_model_term_count(qm); t++)
       if (!wb_model_term_function(qm, t))
         assert_int_equal(wb_model_set_term_enabled(qm, t, 0, NULL), WB_OK);
-    check_random_kinematics(q, r, WB_QSM_BLADE_ELEMENT, 4, 1e-7, label, cw);
-    assert_true(cw[0] <= 1e-6);
-    assert_true(cw[1] <= 1e-6);
+    check_random_kinematics(q, r, WB_QSM_BLADE_ELEMENT, 4, 1e-7, label);
     wb_qsm_destroy(q);
     wb_model_destroy(m);
   }
