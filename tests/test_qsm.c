@@ -1517,6 +1517,51 @@ static void test_mirror_copy(void **state) {
   wb_context_destroy(r);
 }
 
+/* Mirror-symmetric flight whose lateral speed, roll and yaw are given as
+ * constant 0 signals (its values are the right wing's mirror copy): a
+ * derivative along one of those signals' parameters moves the wings apart,
+ * so the left wing is evaluated for it (wb_kinematics_mirror_symmetric);
+ * those directions and the frequency against central differences. */
+static void test_mirror_breaking_directions(void **state) {
+  (void)state;
+  wb_context *r = wb_context_create(31);
+  wb_context *ctx = wb_context_create(0);
+  wb_wing *w = test_wing();
+  enum { STEPS = 12 };
+  for (int kind = 0; kind < 2; kind++) {
+    wb_model *m = random_full_model(r, (wb_model_kind)kind, 1);
+    wb_qsm *q = make_qsm(m, w, STEPS);
+    const double f = wb_uniform(r, 20, 40);
+    wb_kinematics *k = random_kinematics(r, f, 0);
+    set_body_signal(k, WB_BODY_FORWARD, random_signal(r, 2.0, 1.5, f));
+    set_body_constant(k, WB_BODY_LATERAL, 0.0);
+    set_body_constant(k, WB_BODY_ROLL, 0.0);
+    set_body_constant(k, WB_BODY_YAW, 0.0);
+    int sel[4] = {wb_kinematics_param_index(k, "frequency")}, ns = 1;
+    for (int j = 0; j < wb_kinematics_param_count(k); j++)
+      if (mirror_breaking_param(k, j)) {
+        assert_true(ns < 4);
+        sel[ns++] = j;
+      }
+    assert_int_equal(ns, 4);
+    assert_true(sel[0] >= 0);
+    const double hinge[3] = {wb_uniform(r, -0.003, 0.003), wb_uniform(r, 0.001, 0.005),
+                             wb_uniform(r, -0.002, 0.002)};
+    const double t0 = wb_uniform(r, 0, 0.05);
+    wb_qsm_check_report rep;
+    assert_int_equal(wb_qsm_check_derivatives(q, k, hinge, t0, STEPS, sel, ns, 1e-7, &rep, ctx),
+                     WB_OK);
+    if (getenv("WB_TEST_VERBOSE")) wb_qsm_check_print(&rep, stdout);
+    assert_true(rep.worst <= 1e-6);
+    wb_kinematics_destroy(k);
+    wb_qsm_destroy(q);
+    wb_model_destroy(m);
+  }
+  wb_wing_destroy(w);
+  wb_context_destroy(ctx);
+  wb_context_destroy(r);
+}
+
 /* The straight-line feature kernels (every term of a shipped list on)
  * against the per-term dispatch (one term off): each other term's part of
  * F_z and each other feature φ agree to the last bit, the term switched off
@@ -2409,6 +2454,7 @@ int main(void) {
       cmocka_unit_test(test_flip_normal_velocity),
       cmocka_unit_test(test_mirror_symmetry),
       cmocka_unit_test(test_mirror_copy),
+      cmocka_unit_test(test_mirror_breaking_directions),
       cmocka_unit_test(test_yaw_invariance),
       cmocka_unit_test(test_wagner_shift_matches_explicit),
       cmocka_unit_test(test_coefficient_jacobian),
