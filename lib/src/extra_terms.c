@@ -8,13 +8,11 @@
 static const char SECTION[] = "extra_terms";
 
 static wb_status parse_point(wb_ini *ini, double point[3], wb_context *ctx) {
-  const wb_ini_entry *e = wb_ini_find(ini, SECTION, "point");
-  if (!e) return wb_fail(ctx, WB_ERR_MISSING_KEY, "%s: [%s]: missing key 'point'", ini->name,
-                         SECTION);
   double *v = NULL;
   int n = 0;
-  wb_status st = wb_ini_double_list(ini, SECTION, "point", 1, 0, &v, &n, ctx);
+  wb_status st = wb_ini_double_list(ini, SECTION, "point", 1, 0, &v, &n, ctx); /* required */
   if (st != WB_OK) return st;
+  const wb_ini_entry *e = wb_ini_find(ini, SECTION, "point");
   int ok = n == 3;
   for (int i = 0; ok && i < 3; i++) ok = isfinite(v[i]);
   if (ok) memcpy(point, v, 3 * sizeof *v);
