@@ -1,7 +1,6 @@
 /* The [extra_terms] section of a model file (extra_terms.h). */
 #include "extra_terms.h"
 
-#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -13,8 +12,7 @@ static wb_status parse_point(wb_ini *ini, double point[3], wb_context *ctx) {
   wb_status st = wb_ini_double_list(ini, SECTION, "point", 1, 0, &v, &n, ctx); /* required */
   if (st != WB_OK) return st;
   const wb_ini_entry *e = wb_ini_find(ini, SECTION, "point");
-  int ok = n == 3;
-  for (int i = 0; ok && i < 3; i++) ok = isfinite(v[i]);
+  const int ok = n == 3; /* the list's values are finite (wb_ini_double_list) */
   if (ok) memcpy(point, v, 3 * sizeof *v);
   free(v);
   return ok ? WB_OK
