@@ -439,15 +439,9 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
       cJSON_AddNumberToObject(e, "stability", (double)kept[j] / seeds);
       cJSON_AddItemToArray(surv, e);
     }
-    char *text = cJSON_Print(json);
     snprintf(path, sizeof path, "%s/run.json", dir);
-    wb_output *out = text ? wb_output_open(path, ctx) : NULL;
-    if (!out) st = text ? wb_context_status(ctx) : wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
-    else {
-      fprintf(wb_output_stream(out), "%s\n", text);
-      st = wb_output_commit(out, ctx);
-    }
-    free(text);
+    st = wb_cli_write_json(path, json, ctx);
+    json = NULL; /* deleted by wb_cli_write_json */
   }
   if (st == WB_OK && o.exportf) {
     char line[512];
