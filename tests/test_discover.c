@@ -219,6 +219,15 @@ static void small_free(small *s) {
 /* Pre-scaled dense Θ (rows × n, column-major) of the rows of group g, found
  * by matching the group's row count ordering is not needed: the Gram over
  * all groups equals the dense product over all rows. */
+/* Θ's column j (conventional columns first, then the candidates) at row i,
+ * raw value. */
+static double theta(const small *s, int j, long i) {
+  const int nc = wb_discover_data_conv_count(s->data);
+  return j < nc ? wb_discover_data_conv(s->data, i)[j]
+                : wb_candidates_value(s->cand, j - nc, wb_discover_data_elements(s->data, i),
+                                      NULL, NULL);
+}
+
 static void test_gram(void **state) {
   (void)state;
   small s;
@@ -237,13 +246,8 @@ static void test_gram(void **state) {
   wb_discover_prescale(w, &mean, &scale);
   const long N = wb_discover_data_rows(s.data);
   double *X = malloc(sizeof *X * (size_t)N * n), *D = calloc((size_t)n * n, sizeof *D);
-  for (long i = 0; i < N; i++) {
-    const double *e = wb_discover_data_elements(s.data, i), *cv = wb_discover_data_conv(s.data, i);
-    for (int j = 0; j < n; j++) {
-      double v = j < nc ? cv[j] : wb_candidates_value(s.cand, j - nc, e, NULL, NULL);
-      X[(size_t)j * N + i] = (v - mean[j]) / scale[j];
-    }
-  }
+  for (long i = 0; i < N; i++)
+    for (int j = 0; j < n; j++) X[(size_t)j * N + i] = (theta(&s, j, i) - mean[j]) / scale[j];
   for (int j = 0; j < n; j++)
     for (int i = 0; i <= j; i++) {
       double a = 0.0;
@@ -339,11 +343,7 @@ static void test_ridge_direct(void **state) {
   long r = 0;
   for (long i = 0; i < N; i++) {
     if (!train[group_of_block[wb_discover_data_block(s.data, i)]]) continue;
-    const double *e = wb_discover_data_elements(s.data, i), *cv = wb_discover_data_conv(s.data, i);
-    for (int k = 0; k < m; k++) {
-      int j = cols[k];
-      Z[(size_t)k * mt + r] = j < nc ? cv[j] : wb_candidates_value(s.cand, j - nc, e, NULL, NULL);
-    }
+    for (int k = 0; k < m; k++) Z[(size_t)k * mt + r] = theta(&s, cols[k], i);
     yc[r++] = wb_discover_data_y(s.data, i);
   }
   double ym = 0.0;
@@ -389,8 +389,7 @@ static void test_ridge_direct(void **state) {
     double a = 0.0, q = 0.0;
     for (long i = 0; i < N; i++) {
       if (!train[group_of_block[wb_discover_data_block(s.data, i)]]) continue;
-      const double *e = wb_discover_data_elements(s.data, i), *cv = wb_discover_data_conv(s.data, i);
-      double v = cols[k] < nc ? cv[cols[k]] : wb_candidates_value(s.cand, cols[k] - nc, e, NULL, NULL);
+      const double v = theta(&s, cols[k], i);
       a += v;
       q += v * v;
     }
@@ -410,12 +409,8 @@ static void test_ridge_direct(void **state) {
     long nv = 0;
     for (long i = 0; i < N; i++) {
       if (train[group_of_block[wb_discover_data_block(s.data, i)]]) continue;
-      const double *e = wb_discover_data_elements(s.data, i), *cv = wb_discover_data_conv(s.data, i);
       double f = ym;
-      for (int k = 0; k < m; k++) {
-        double v = cols[k] < nc ? cv[cols[k]] : wb_candidates_value(s.cand, cols[k] - nc, e, NULL, NULL);
-        f += bl[k] * (v - mu[k]) / sd[k];
-      }
+      for (int k = 0; k < m; k++) f += bl[k] * (theta(&s, cols[k], i) - mu[k]) / sd[k];
       double res = f - wb_discover_data_y(s.data, i);
       sse += res * res;
       nv++;
