@@ -143,6 +143,46 @@ static wb_candidates *spread_subset(wb_candidates *all, int ncand, wb_context *c
   return c;
 }
 
+/* The synthetic problem of one size (make_data on an evenly spread subset
+ * of the library), with what it is built from. */
+typedef struct problem {
+  wb_context *ctx;
+  wb_model *m;
+  wb_candidates *all, *c; /* c: the subset (or all) */
+  wb_discover_data *d;
+} problem;
+
+static void problem_open(problem *p) {
+  p->ctx = wb_context_create(1);
+  p->m = wb_model_create(WB_MODEL_CONVENTIONAL, p->ctx);
+  p->all = wb_candidates_create(WB_CAND_DEFAULT, p->ctx);
+  p->c = NULL;
+  p->d = NULL;
+}
+
+/* Frees the previous size's subset and rows. */
+static void problem_drop_size(problem *p) {
+  wb_discover_data_destroy(p->d);
+  if (p->c != p->all) wb_candidates_destroy(p->c);
+  p->c = NULL;
+  p->d = NULL;
+}
+
+/* rows × ncand (0: the whole library); 0 on failure (message in p->ctx). */
+static int problem_size(problem *p, long rows, int ncand) {
+  problem_drop_size(p);
+  p->c = spread_subset(p->all, ncand, p->ctx);
+  p->d = p->c ? make_data(p->m, p->c, rows, p->ctx) : NULL;
+  return p->d != NULL;
+}
+
+static void problem_close(problem *p) {
+  problem_drop_size(p);
+  wb_candidates_destroy(p->all);
+  wb_model_destroy(p->m);
+  wb_context_destroy(p->ctx);
+}
+
 /* Scaling of the Gram pass (wb_discover_create: candidate evaluation and
  * the block Gram accumulation): series gram_rows_s[rows=R] at a fixed
  * candidate count and gram_candidates_s[candidates=C] at a fixed row count
@@ -150,26 +190,23 @@ static wb_candidates *spread_subset(wb_candidates *all, int ncand, wb_context *c
  * candidates once dsyrk dominates); medians of GRAM_REPEATS. */
 enum { GRAM_REPEATS = 5 };
 static int gram_scaling(int quick) {
-  wb_context *ctx = wb_context_create(1);
-  wb_model *m = wb_model_create(WB_MODEL_CONVENTIONAL, ctx);
-  wb_candidates *all = wb_candidates_create(WB_CAND_DEFAULT, ctx);
+  problem p;
+  problem_open(&p);
   const long base_rows = quick ? 1000 : 8000;
   const int base_cand = quick ? 200 : 800;
   for (int series = 0; series < 2; series++)
     for (int k = 0; k < 4; k++) { /* benchmarks/run fits 4 points or more */
       const long rows = series == 0 ? base_rows << k : base_rows;
       const int ncand = series == 1 ? (base_cand / 8) << k : base_cand;
-      wb_candidates *c = spread_subset(all, ncand, ctx);
-      wb_discover_data *d = c ? make_data(m, c, rows, ctx) : NULL;
-      if (!d) return fail(ctx);
+      if (!problem_size(&p, rows, ncand)) return fail(p.ctx);
       wb_discover_options o;
       wb_discover_options_default(&o);
       double t[GRAM_REPEATS], med, spread;
       for (int r = 0; r < GRAM_REPEATS; r++) {
         double t0 = bench_now();
-        wb_discover *w = wb_discover_create(c, d, &o, ctx);
+        wb_discover *w = wb_discover_create(p.c, p.d, &o, p.ctx);
         t[r] = bench_now() - t0;
-        if (!w) return fail(ctx);
+        if (!w) return fail(p.ctx);
         wb_discover_destroy(w);
       }
       bench_stats(t, GRAM_REPEATS, &med, &spread);
@@ -177,27 +214,23 @@ static int gram_scaling(int quick) {
       if (series == 0)
         snprintf(fig, sizeof fig, "gram_rows_s[rows=%ld]", rows);
       else
-        snprintf(fig, sizeof fig, "gram_candidates_s[candidates=%d]", wb_candidates_count(c));
+        snprintf(fig, sizeof fig, "gram_candidates_s[candidates=%d]", wb_candidates_count(p.c));
       bench_report(fig, med, "s", GRAM_REPEATS, spread);
-      wb_discover_data_destroy(d);
-      if (c != all) wb_candidates_destroy(c);
     }
-  wb_candidates_destroy(all);
-  wb_model_destroy(m);
-  wb_context_destroy(ctx);
+  problem_close(&p);
   return 0;
 }
 
 /* One size: Gram pass and elimination (seed 1), figures; with `export`,
  * the problem and our survivors are written and the loop time reported. */
 static int run_size(long rows, int ncand, int keep, const char *export) {
-  wb_context *ctx = wb_context_create(1);
-  wb_model *m = wb_model_create(WB_MODEL_CONVENTIONAL, ctx);
-  wb_candidates *all = wb_candidates_create(WB_CAND_DEFAULT, ctx);
-  wb_candidates *c = spread_subset(all, ncand, ctx);
+  problem p;
+  problem_open(&p);
+  if (!problem_size(&p, rows, ncand)) return fail(p.ctx);
+  wb_context *ctx = p.ctx;
+  const wb_candidates *c = p.c;
+  const wb_discover_data *d = p.d;
   ncand = wb_candidates_count(c);
-  wb_discover_data *d = make_data(m, c, rows, ctx);
-  if (!d) return fail(ctx);
   wb_discover_options o;
   wb_discover_options_default(&o);
   o.keep = keep;
@@ -241,11 +274,7 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   bench_report("peak_rss", bench_peak_rss_mb(), "MB", 1, 0.0);
   wb_discover_result_free(&r);
   wb_discover_destroy(w);
-  wb_discover_data_destroy(d);
-  if (c != all) wb_candidates_destroy(c);
-  wb_candidates_destroy(all);
-  wb_model_destroy(m);
-  wb_context_destroy(ctx);
+  problem_close(&p);
   return 0;
 }
 
