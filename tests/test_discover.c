@@ -540,6 +540,49 @@ static void test_reproducible(void **state) {
   small_free(&s);
 }
 
+/* Above eig_all_limit columns the halves after the first of a step solve by
+ * Cholesky at the first half's λ (discover.h "Scale"). With a one-value λ
+ * grid both paths solve the same ridge problems, so a run that takes the
+ * Cholesky path for every later half (eig_all_limit 0) must give the
+ * ranking, importances, errors and λ of the run that selects λ by the
+ * tridiagonal reduction in every half. */
+static void test_cholesky_halves(void **state) {
+  (void)state;
+  small s;
+  int plant[2] = {10, 50};
+  double coef[2] = {1.0, 0.5};
+  small_make(&s, 60, 20, 30, 2, plant, coef, 0.5, 3);
+  wb_discover_result r[2];
+  for (int k = 0; k < 2; k++) {
+    wb_discover_options o;
+    wb_discover_options_default(&o);
+    o.keep = 10;
+    o.n_lambda = 1;
+    o.lambda_min = o.lambda_max = 1e-3;
+    o.eig_all_limit = k ? 0 : 1000;
+    wb_discover *w = wb_discover_create(s.cand, s.data, &o, NULL);
+    assert_non_null(w);
+    assert_int_equal(wb_discover_run(w, 5, &r[k], NULL), WB_OK);
+    wb_discover_destroy(w);
+  }
+  assert_int_equal(r[1].count, r[0].count);
+  for (int i = 0; i < r[0].count; i++) {
+    assert_int_equal(r[1].survivor[i], r[0].survivor[i]);
+    assert_close(r[1].importance[i], r[0].importance[i], 1e-10, 1e-8);
+  }
+  assert_int_equal(r[1].steps, r[0].steps);
+  for (int i = 0; i < r[0].steps; i++) {
+    assert_int_equal(r[1].history[i].remaining, r[0].history[i].remaining);
+    assert_close(r[1].history[i].lambda, r[0].history[i].lambda, 0.0, 0.0);
+    assert_close(r[1].history[i].train_error, r[0].history[i].train_error, 1e-10, 1e-8);
+    assert_close(r[1].history[i].validation_error, r[0].history[i].validation_error, 1e-10,
+                 1e-8);
+  }
+  wb_discover_result_free(&r[0]);
+  wb_discover_result_free(&r[1]);
+  small_free(&s);
+}
+
 /* Rows from the parametric QSM path. */
 static void test_qsm_rows(void **state) {
   (void)state;
@@ -704,6 +747,7 @@ int main(void) {
       cmocka_unit_test(test_derivatives),  cmocka_unit_test(test_gram),
       cmocka_unit_test(test_ridge_direct), cmocka_unit_test(test_schedule),
       cmocka_unit_test(test_planted),      cmocka_unit_test(test_reproducible),
+      cmocka_unit_test(test_cholesky_halves),
       cmocka_unit_test(test_qsm_rows),     cmocka_unit_test(test_record_rows),
       cmocka_unit_test(test_export),
   };
