@@ -134,13 +134,8 @@ static int export_problem(const char *path, const wb_candidates *c, const wb_dis
 /* An evenly spread subset of ncand candidates of `all` (all of them for
  * ncand <= 0 or beyond the library). */
 static wb_candidates *spread_subset(wb_candidates *all, int ncand, wb_context *ctx) {
-  const int total = wb_candidates_count(all);
-  if (ncand <= 0 || ncand >= total) return all;
-  int *idx = malloc(sizeof *idx * (size_t)ncand);
-  for (int i = 0; i < ncand; i++) idx[i] = (int)((long)i * total / ncand);
-  wb_candidates *c = wb_candidates_subset(all, ncand, idx, ctx);
-  free(idx);
-  return c;
+  return ncand <= 0 || ncand >= wb_candidates_count(all) ? all
+                                                          : wb_candidates_spread(all, ncand, ctx);
 }
 
 /* The synthetic problem of one size (make_data on an evenly spread subset
@@ -321,7 +316,13 @@ static int run_families(int ncand, int keep, int seeds, int nrec, char **recs) {
   const int total = wb_candidates_count(all);
   unsigned char *in = calloc((size_t)total, 1);
   int *idx = malloc(sizeof *idx * (size_t)(total));
-  for (int i = 0; i < ncand && i < total; i++) in[(long)i * total / ncand] = 1;
+  if (ncand > 0) {
+    wb_candidates *spread = wb_candidates_spread(all, ncand < total ? ncand : total, ctx);
+    if (!spread) return fail(ctx);
+    for (int i = 0; i < wb_candidates_count(spread); i++)
+      in[wb_candidates_find_id(all, wb_candidates_id(spread, i))] = 1;
+    wb_candidates_destroy(spread);
+  }
   for (int t = 0; t < TABLE4_N; t++) {
     int j = wb_candidates_find(all, TABLE4[t].name);
     if (j < 0) {

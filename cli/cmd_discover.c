@@ -282,17 +282,9 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
     all = wb_candidates_create(WB_CAND_DEFAULT, ctx);
     if (!all) st = WB_ERR_NOMEM;
   }
-  if (st == WB_OK) {
-    int total = wb_candidates_count(all);
-    if (maxc > 0 && maxc < total) {
-      int *idx = malloc(sizeof *idx * (size_t)maxc);
-      if (!idx) st = wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
-      for (int i = 0; idx && i < maxc; i++) idx[i] = (int)((long)i * total / maxc);
-      if (idx) {
-        cand = wb_candidates_subset(all, maxc, idx, ctx);
-        free(idx);
-      }
-    }
+  if (st == WB_OK && maxc > 0 && maxc < wb_candidates_count(all)) {
+    cand = wb_candidates_spread(all, maxc, ctx);
+    if (!cand) st = wb_context_status(ctx);
   }
   const wb_candidates *C = cand ? cand : all;
   if (st == WB_OK) {

@@ -88,6 +88,30 @@ static void test_names_and_rules(void **state) {
   wb_candidates_destroy(c);
 }
 
+/* The evenly spread subset: candidate i of it is ⌊i count / n⌋ of the
+ * library; n outside 1..count is refused. */
+static void test_spread(void **state) {
+  (void)state;
+  wb_candidates *c = wb_candidates_create(WB_CAND_DEFAULT, NULL);
+  const int total = wb_candidates_count(c);
+  for (int n = 1; n <= total; n += total / 3) {
+    wb_candidates *s = wb_candidates_spread(c, n, NULL);
+    assert_non_null(s);
+    assert_int_equal(wb_candidates_count(s), n);
+    for (int i = 0; i < n; i++)
+      assert_int_equal(wb_candidates_id(s, i), wb_candidates_id(c, (int)((long)i * total / n)));
+    wb_candidates_destroy(s);
+  }
+  wb_context *ctx = wb_context_create(1);
+  assert_null(wb_candidates_spread(c, 0, ctx));
+  assert_int_equal(wb_context_status(ctx), WB_ERR_DOMAIN);
+  assert_null(wb_candidates_spread(c, total + 1, ctx));
+  assert_null(wb_candidates_spread(NULL, 1, ctx));
+  assert_int_equal(wb_context_status(ctx), WB_ERR_NULL);
+  wb_context_destroy(ctx);
+  wb_candidates_destroy(c);
+}
+
 static void random_state(wb_context *ctx, wb_wing_state *s) {
   memset(s, 0, sizeof *s);
   for (int i = 0; i < 3; i++) {
@@ -163,13 +187,8 @@ static void small_make(small *s, int ncand, int blocks, int rows_per_block, int 
   s->model = wb_model_create(WB_MODEL_CONVENTIONAL, ctx);
   s->nb = wb_model_beta_count(s->model);
   s->all = wb_candidates_create(WB_CAND_DEFAULT, ctx);
-  int total = wb_candidates_count(s->all);
-  int *idx = malloc(sizeof *idx * (size_t)ncand);
-  /* evenly spread subset */
-  for (int i = 0; i < ncand; i++) idx[i] = (int)((long)i * total / ncand);
-  s->cand = wb_candidates_subset(s->all, ncand, idx, ctx);
+  s->cand = wb_candidates_spread(s->all, ncand, ctx);
   assert_non_null(s->cand);
-  free(idx);
   const double p[3] = {0.004, 0.03, 0.0};
   s->data = wb_discover_data_create(s->model, p, ctx);
   const int n = blocks * rows_per_block;
@@ -747,7 +766,7 @@ int main(void) {
       cmocka_unit_test(test_derivatives),  cmocka_unit_test(test_gram),
       cmocka_unit_test(test_ridge_direct), cmocka_unit_test(test_schedule),
       cmocka_unit_test(test_planted),      cmocka_unit_test(test_reproducible),
-      cmocka_unit_test(test_cholesky_halves),
+      cmocka_unit_test(test_cholesky_halves), cmocka_unit_test(test_spread),
       cmocka_unit_test(test_qsm_rows),     cmocka_unit_test(test_record_rows),
       cmocka_unit_test(test_export),
   };

@@ -309,6 +309,26 @@ void wb_candidates_destroy(wb_candidates *c) {
   free(c);
 }
 
+wb_candidates *wb_candidates_spread(const wb_candidates *c, int n, wb_context *ctx) {
+  if (!c) {
+    wb_fail(ctx, WB_ERR_NULL, "candidate subset: NULL argument");
+    return NULL;
+  }
+  if (n < 1 || n > c->count) {
+    wb_fail(ctx, WB_ERR_DOMAIN, "candidate subset: %d not in 1..%d", n, c->count);
+    return NULL;
+  }
+  int *idx = malloc(sizeof *idx * (size_t)n);
+  if (!idx) {
+    wb_fail(ctx, WB_ERR_NOMEM, "out of memory for the candidate library");
+    return NULL;
+  }
+  for (int i = 0; i < n; i++) idx[i] = (int)((long)i * c->count / n);
+  wb_candidates *s = wb_candidates_subset(c, n, idx, ctx);
+  free(idx);
+  return s;
+}
+
 int wb_candidates_count(const wb_candidates *c) { return c ? c->count : 0; }
 unsigned wb_candidates_rules(const wb_candidates *c) { return c ? c->rules : 0; }
 

@@ -166,6 +166,9 @@ wb_candidates *wb_candidates_create(unsigned rules, wb_context *ctx);
  * same names and ids, for reduced runs (CI, --max-candidates). */
 wb_candidates *wb_candidates_subset(const wb_candidates *c, int n, const int *idx,
                                     wb_context *ctx);
+/* The n candidates of c (1 ≤ n ≤ count) spread evenly through it, at
+ * indices ⌊i count / n⌋ (i < n): the reduced library of --max-candidates. */
+wb_candidates *wb_candidates_spread(const wb_candidates *c, int n, wb_context *ctx);
 void wb_candidates_destroy(wb_candidates *c);
 int wb_candidates_count(const wb_candidates *c);
 unsigned wb_candidates_rules(const wb_candidates *c);
