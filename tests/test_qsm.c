@@ -186,8 +186,8 @@ static void test_term_tables(void **state) {
   assert_null(wb_model_term_name(d, 26));
   for (int j = 0; j < wb_model_beta_count(d); j++) assert_close(wb_model_beta(d)[j], 0, 0, 0);
   /* the terms by mechanism */
-  static const char *const c_class[8] = {"constant",   "translational", "Wagner",
-                                         "translational", "Wagner",     "rotational",
+  static const char *const c_class[8] = {"constant",   "translational", "wagner",
+                                         "translational", "wagner",     "rotational",
                                          "rotational", "added_mass"};
   for (int t = 0; t < 8; t++)
     assert_string_equal(wb_term_class_name(wb_model_term_class(c, t)), c_class[t]);

@@ -233,7 +233,7 @@ typedef enum wb_term_class {
   WB_TERM_CLASS_COUNT
 } wb_term_class;
 WB_EXPORT wb_term_class wb_model_term_class(const wb_model *m, int term);
-/* "constant", "translational", "Wagner", "rotational", "added_mass",
+/* "constant", "translational", "wagner", "rotational", "added_mass",
  * "extra"; NULL for a bad class. */
 WB_EXPORT const char *wb_term_class_name(wb_term_class c);
 

@@ -317,7 +317,7 @@ wb_term_class wb_model_term_class(const wb_model *m, int term) {
 
 const char *wb_term_class_name(wb_term_class c) {
   static const char *const names[WB_TERM_CLASS_COUNT] = {
-      "constant", "translational", "Wagner", "rotational", "added_mass", "extra"};
+      "constant", "translational", "wagner", "rotational", "added_mass", "extra"};
   return (int)c >= 0 && c < WB_TERM_CLASS_COUNT ? names[c] : NULL;
 }
 
