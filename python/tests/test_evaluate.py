@@ -214,6 +214,18 @@ class Threads(unittest.TestCase):
                                           serial[n].d_summary["lift"])
 
 
+def _figure_kind(figure):
+    return "force" if figure in ("lift", "thrust", "side") else figure.split("_")[0]
+
+
+def _figure_scale(summary, figure):
+    """The largest |value| among the summary's figures of the same kind
+    (forces, moments, powers): a near-zero thrust at hover is compared on
+    the scale of the lift."""
+    kind = _figure_kind(figure)
+    return max([abs(v) for g, v in summary.items() if _figure_kind(g) == kind] + [1e-300])
+
+
 class Batch(unittest.TestCase):
     def test_rows_equal_single_evaluations(self):
         moth = wb.Insect("fruitfly")
@@ -229,8 +241,21 @@ class Batch(unittest.TestCase):
             k["feathering.amplitude"] = 0.6
             s = wb.evaluate(moth, k, steps=48, model="data_driven").summary
             for f in wb.figure_names():
-                self.assertEqual(b[f][i], s[f])
+                # wb_qsm_eval_batch's SIMD stages: equal to 1e-14 of the scale
+                self.assertLessEqual(abs(b[f][i] - s[f]), 1e-14 * _figure_scale(s, f), f)
         self.assertTrue(np.all(np.diff(b["lift"]) > 0))
+
+    def test_batch_of_many_chunks_equals_single_calls(self):
+        moth = wb.Insect("hawkmoth")
+        kin = moth.kinematics()
+        amps = np.radians(np.linspace(45.0, 65.0, 150))  # 64 + 64 + 22 rows
+        b = wb.evaluate_batch(moth, kin, ["positional.amplitude"], amps, steps=40)
+        for i in (0, 63, 64, 127, 128, 149):
+            k = kin.copy()
+            k["positional.amplitude"] = amps[i]
+            s = wb.evaluate(moth, k, steps=40).summary
+            for f in ("lift", "power", "thrust"):
+                self.assertLessEqual(abs(b[f][i] - s[f]), 1e-14 * _figure_scale(s, f), (i, f))
 
     def test_bad_row_names_the_row(self):
         moth = wb.Insect("hawkmoth")
@@ -238,6 +263,11 @@ class Batch(unittest.TestCase):
             wb.evaluate_batch(moth, moth.kinematics(), ["positional.amplitude"],
                               [[1.0], [float("nan")]])
         self.assertIn("row 1", str(e.exception))
+        rows = np.ones((100, 1))
+        rows[70, 0] = float("nan")  # in the second chunk of rows
+        with self.assertRaises(wb.NonfiniteError) as e:
+            wb.evaluate_batch(moth, moth.kinematics(), ["positional.amplitude"], rows)
+        self.assertIn("row 70", str(e.exception))
         with self.assertRaises(wb.SizeError):
             wb.evaluate_batch(moth, moth.kinematics(), ["positional.amplitude"], np.zeros((2, 2)))
 
