@@ -30,6 +30,14 @@ if(WB_HAVE_MPI)
   target_compile_definitions(bench_discover_mpi PRIVATE
     WB_BENCH_CLI="$<TARGET_FILE:wingbeat_cli>" WB_BENCH_MPIEXEC="${MPIEXEC_EXECUTABLE}")
   add_dependencies(bench_discover_mpi wingbeat_cli)
+  # mpi_allreduce: Open MPI's in-place sum timed under mpirun, for the
+  # cluster projection (a helper bench_discover_mpi runs)
+  add_executable(mpi_allreduce mpi_allreduce.c)
+  target_link_libraries(mpi_allreduce PRIVATE MPI::MPI_C wb_build_flags)
+  target_include_directories(mpi_allreduce PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(bench_discover_mpi PRIVATE
+    WB_BENCH_ALLREDUCE="$<TARGET_FILE:mpi_allreduce>")
+  add_dependencies(bench_discover_mpi mpi_allreduce)
 endif()
 # fit_record: our side of a peer's coefficient-fit comparison, run by
 # peers/qsm_insects.py (a helper, not a benchmark of its own).

@@ -14,7 +14,11 @@
  *   discover_mpi.gram_efficiency_mpi2   gram serial / (2 × gram mpi2);
  *   discover_mpi.speedup_mpi2_command   command serial / command mpi2;
  *   machine.load_average    the 1-minute load average before the runs
- *                           (above 0.5 the other core was not free).
+ *                           (above 0.5 the other core was not free);
+ *   mpi.allreduce_time[ranks=2,MB=S], mpi.allreduce_bandwidth[...]   the
+ *                           in-place sum of S MB on 2 ranks (mpi_allreduce.c:
+ *                           1, 16, 126 and 252 MB, the last a 5,615-candidate
+ *                           Gram; quick: 1 and 16), for the cluster projection.
  * Data: RECORDS (12) of the App. C fruit-fly training records (`wingbeat
  * dataset generate`, about 5,000 rows each; 60,000 rows) with `dataset
  * reference` forces, 400 candidates down to 380 over 2 seeds (quick: 2
@@ -116,6 +120,10 @@ int main(void) {
   report_median(name, c2, rounds, "s");
   report_median("discover_mpi.gram_efficiency_mpi2", eff, rounds, "1");
   report_median("discover_mpi.speedup_mpi2_command", speedup, rounds, "x");
+  fflush(stdout);
+  snprintf(cmd, sizeof cmd, "%s --oversubscribe -np 2 %s %s", WB_BENCH_MPIEXEC,
+           WB_BENCH_ALLREDUCE, quick ? "1 16" : "1 16 126 252");
+  run(cmd);
   snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
   run(cmd);
   return 0;

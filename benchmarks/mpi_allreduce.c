@@ -1,0 +1,64 @@
+/* Open MPI's in-place sum (MPI_Allreduce, MPI_SUM, doubles) on this
+ * machine: the collective that combines the discovery's group Grams and
+ * the sweep's and fit's sums across ranks (README "Running on a cluster",
+ * its projection). A helper run by bench_discover_mpi under mpirun, not a
+ * benchmark of its own.
+ *
+ * Usage: mpirun -np P mpi_allreduce MEGABYTES...
+ * For each size, after one untimed call, the median and spread of REPEATS
+ * timed calls (each between two barriers, the slowest rank's time); rank 0
+ * prints
+ *   mpi.allreduce_time[ranks=P,MB=S]        s
+ *   mpi.allreduce_bandwidth[ranks=P,MB=S]   GB/s, S / time (the vector's
+ *                                           bytes over the call's time)
+ * as the other benchmark programs do (bench_util.h). */
+#include <mpi.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "bench_util.h"
+
+enum { REPEATS = 5 };
+
+int main(int argc, char **argv) {
+  MPI_Init(&argc, &argv);
+  int rank = 0, ranks = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  int rc = 0;
+  for (int a = 1; a < argc && rc == 0; a++) {
+    const double mb = strtod(argv[a], NULL);
+    const size_t n = mb > 0.0 && mb < 1e4 ? (size_t)(mb * 1e6 / sizeof(double)) : 0;
+    double *v = n ? malloc(n * sizeof *v) : NULL;
+    int ok = v != NULL, all_ok = 0;
+    MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    if (!all_ok) {
+      if (rank == 0) fprintf(stderr, "mpi_allreduce: %g MB: need 0 < MB < 10000 and the memory for it\n", mb);
+      free(v);
+      rc = 1;
+      break;
+    }
+    for (size_t i = 0; i < n; i++) v[i] = (double)(i % 1000) * 1e-3 + rank;
+    double t[REPEATS];
+    for (int r = -1; r < REPEATS; r++) {
+      MPI_Barrier(MPI_COMM_WORLD);
+      const double t0 = bench_now();
+      MPI_Allreduce(MPI_IN_PLACE, v, (int)n, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+      double dt = bench_now() - t0, slowest = dt;
+      MPI_Allreduce(&dt, &slowest, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+      if (r >= 0) t[r] = slowest;
+    }
+    free(v);
+    if (rank == 0) {
+      double median, spread;
+      char name[128];
+      bench_stats(t, REPEATS, &median, &spread);
+      snprintf(name, sizeof name, "mpi.allreduce_time[ranks=%d,MB=%g]", ranks, mb);
+      bench_report(name, median, "s", REPEATS, spread);
+      snprintf(name, sizeof name, "mpi.allreduce_bandwidth[ranks=%d,MB=%g]", ranks, mb);
+      bench_report(name, mb * 1e-3 / median, "GB/s", REPEATS, spread);
+    }
+  }
+  MPI_Finalize();
+  return rc;
+}
