@@ -1456,6 +1456,75 @@ static void test_block_rows(void **state) {
   wb_context_destroy(ctx);
 }
 
+/* Coarse to fine (wb_fit_params.coarse): the fixture's samples with a
+ * wingbeat label per sample (1,440 labels, so the coarse stage runs on
+ * every 8th: 180 samples). The polish, carrying v = u γ2, ends at a
+ * minimum of the whole problem: a fit without the coarse stage started
+ * there moves the cost by at most 1e-10; the finite-difference Jacobian
+ * reaches the same cost; coarse 0 and a problem with too few labels run
+ * no coarse stage, and the fit then equals the one without it. */
+static void test_coarse(void **state) {
+  (void)state;
+  for (int mi = 0; mi < 2; mi++) {
+    const fixture *fx = FX[mi];
+    wb_fit_problem *p = wb_fit_problem_create(fx->model, NULL);
+    assert_non_null(p);
+    for (int i = 0; i < fx->n; i++)
+      assert_int_equal(wb_fit_problem_add(p, 1, fx->phi + (size_t)i * fx->nb,
+                                          fx->re + (size_t)i * fx->ngr, fx->yn + i, NULL, 1.0,
+                                          0, i, NULL),
+                       WB_OK);
+    assert_true(wb_fit_problem_wingbeat_count(p) >= 8 * WB_FIT_COARSE_MIN_WINGBEATS);
+    double cost[2] = {0.0, 0.0};
+    for (int fd = 0; fd < 2; fd++) {
+      wb_fit_params par;
+      wb_fit_params_default(&par);
+      assert_int_equal(par.coarse, 8);
+      par.method = WB_FIT_VARPRO;
+      par.fd_jacobian = fd;
+      wb_fit *w = alloc_ok(p, &par);
+      run_ok(w, fx->x_lit, 500, NULL);
+      assert_true(wb_fit_coarse_iterations(w) > 0);
+      cost[fd] = wb_fit_cost(w);
+      par.coarse = 0;
+      wb_fit *o = alloc_ok(p, &par);
+      run_ok(o, wb_fit_x(w), 500, NULL);
+      printf("# coarse, %s, %s Jacobian: %d coarse + %d iterations, cost %.10e; "
+             "without the coarse stage from there %d iterations, cost change %.2e\n",
+             wb_model_kind_name(fx->kind), fd ? "difference" : "analytic",
+             wb_fit_coarse_iterations(w), wb_fit_iterations(w), cost[fd], wb_fit_iterations(o),
+             (wb_fit_cost(o) - cost[fd]) / cost[fd]);
+      assert_int_equal(wb_fit_coarse_iterations(o), 0);
+      assert_true(fabs(wb_fit_cost(o) - cost[fd]) <= 1e-10 * cost[fd]);
+      wb_fit_free(o);
+      wb_fit_free(w);
+    }
+    assert_close(cost[1], cost[0], 0.0, 1e-8);
+    wb_fit_problem_destroy(p);
+    /* the fixture's 36 labels: too few, the same fit as with coarse 0 */
+    wb_fit_params par;
+    wb_fit_params_default(&par);
+    par.method = WB_FIT_VARPRO;
+    wb_fit *a = alloc_ok(fx->noisy, &par);
+    par.coarse = 0;
+    wb_fit *b = alloc_ok(fx->noisy, &par);
+    run_ok(a, fx->x_lit, 500, NULL);
+    run_ok(b, fx->x_lit, 500, NULL);
+    assert_int_equal(wb_fit_coarse_iterations(a), 0);
+    assert_int_equal(wb_fit_iterations(a), wb_fit_iterations(b));
+    assert_true(wb_fit_cost(a) == wb_fit_cost(b));
+    wb_fit_free(a);
+    wb_fit_free(b);
+  }
+  wb_fit_params par;
+  wb_fit_params_default(&par);
+  par.coarse = -1;
+  wb_context *ctx = wb_context_create(0);
+  assert_null(wb_fit_alloc(FX[0]->noisy, &par, ctx));
+  assert_int_equal(wb_context_status(ctx), WB_ERR_DOMAIN);
+  wb_context_destroy(ctx);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_problem_matches_evaluator),
@@ -1478,6 +1547,7 @@ int main(void) {
       cmocka_unit_test(test_global_target),
       cmocka_unit_test(test_sanity_and_hash),
       cmocka_unit_test(test_block_rows),
+      cmocka_unit_test(test_coarse),
   };
   return cmocka_run_group_tests(tests, group_setup, group_teardown);
 }

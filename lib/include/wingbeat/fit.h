@@ -315,7 +315,28 @@ typedef struct wb_fit_params {
    * WB_FIT_LM, the finite-difference Jacobian or k < 0: WB_ERR_DOMAIN
    * from wb_fit_alloc. */
   int block_rows;
+  /* Coarse to fine in wb_fit_run (VarPro only): with k ≥ 2 (default 8)
+   * and at least k · WB_FIT_COARSE_MIN_WINGBEATS wingbeat labels, the fit
+   * first runs on every k-th wingbeat label that has samples (in label
+   * order, deterministic; same parameters, tolerances and iteration cap),
+   * then from that point on all samples, the γ1 of a group with both γ
+   * free carried there as v = γ1 Re_ref^γ2 γ2 (the slope of the exponent
+   * in ln Re): along the valley where γ1 γ2 stays nearly constant the
+   * polish then takes a few iterations where the fit in u = γ1 Re_ref^γ2
+   * crawls for hundreds (bench_fit, 120,000 samples of 1,200 wingbeats,
+   * from the literature start: 154 coarse + 22 polish iterations, 2.3 s
+   * CPU, to a cost 8e-7 below where the fit without the coarse stage ends
+   * from the planted coefficients after 214 iterations; without it from
+   * the literature start 101 iterations, 5.4 s, 8.8e-4 above that;
+   * medians of 5 paired runs). wb_fit_iterations
+   * counts the polish, wb_fit_coarse_iterations the coarse stage; the
+   * callback sees the polish only. A coarse stage that fails leaves the
+   * run as without it. 0 or 1: off (the fit as before). wb_fit_init and
+   * wb_fit_iterate alone never run it. k < 0: WB_ERR_DOMAIN. */
+  int coarse;
 } wb_fit_params;
+/* Fewest wingbeats of a coarse stage (wb_fit_params.coarse). */
+#define WB_FIT_COARSE_MIN_WINGBEATS 100
 
 WB_EXPORT void wb_fit_params_default(wb_fit_params *params);
 WB_EXPORT const char *wb_fit_method_name(wb_fit_method method); /* "lm", "varpro" */
@@ -395,6 +416,8 @@ WB_EXPORT const double *wb_fit_x(const wb_fit *w);
 WB_EXPORT double wb_fit_cost(const wb_fit *w);
 WB_EXPORT double wb_fit_mse(const wb_fit *w);
 WB_EXPORT int wb_fit_iterations(const wb_fit *w);
+/* Iterations of the last wb_fit_run's coarse stage (0: none ran). */
+WB_EXPORT int wb_fit_coarse_iterations(const wb_fit *w);
 WB_EXPORT int wb_fit_evaluations(const wb_fit *w, int *jacobians);
 WB_EXPORT double wb_fit_damping(const wb_fit *w);  /* current μ */
 WB_EXPORT double wb_fit_gradient_cosine(const wb_fit *w);

@@ -114,6 +114,7 @@ struct wb_fit {
   double *re_lo, *re_hi;  /* per group: smallest and largest Re > 0 */
   double *lnref;          /* per group: ln Re_ref, the mean of ln Re (engine scaling) */
   double *x;              /* nx, current point */
+  double *xc;             /* nx, the coarse stage's point (wb_fit_run) */
   double *xw;             /* nx, work point of the residual callbacks */
   double *f, *d1, *d2, *G;/* N × ngr: factor, ∂f/∂γ1, ∂f/∂γ2, Σ_{j∈g} β_j φ_j */
   double *F;              /* N */
@@ -121,6 +122,8 @@ struct wb_fit {
   double *typ;            /* nfree: typical magnitudes for differences */
   fit_lm *lm;
   int info;
+  int vco;                /* engine carries v = u γ2 (fit_engine_unpack) */
+  int coarse_iter;        /* iterations of the last run's coarse stage */
   /* the factors f, d1, d2 and forces F, G are those of xw, computed by
    * the last residual call at the engine point xf_last (nfree; for VarPro
    * the point cache_g): the Jacobian call at that point reuses them.
@@ -167,9 +170,15 @@ void fit_jacobian_rows(const wb_fit *w, const int *cols, int ncols, int i0, int 
 /* Engine coordinates: the γ1 of a group is carried as
  * u = γ1 Re_ref^γ2, the exponent at the group's typical Re. The columns
  * ∂r/∂γ1 and ∂r/∂γ2 are nearly parallel (ln Re varies little about its
- * mean), u decorrelates them and has a scale of one. xf[0..count) are the
+ * mean), u decorrelates them and has a scale of one. With w->vco (the
+ * polish after a coarse stage, fit_solver.c) a group with both γ free
+ * carries v = u γ2 instead, the slope of the exponent in ln Re at Re_ref:
+ * the valley u γ2 ≈ const, along which a fit in u crawls toward the
+ * power-law limit γ2 → 0, |u| → ∞, is a straight line in (v, γ2); γ2 is
+ * kept at |γ2| ≥ FIT_V_G2_MIN there (u = v / γ2). xf[0..count) are the
  * free coefficients free_idx[first ..] in engine form; into w->xw (from
  * w->x for the rest) in coefficient form. */
+#define FIT_V_G2_MIN 1e-6
 void fit_engine_unpack(wb_fit *w, const double *xf, int first, int count);
 /* Coefficient form w->x (or xw) → engine form for free_idx[first ..]. */
 void fit_engine_pack(const wb_fit *w, const double *x, int first, int count, double *xf);

@@ -148,6 +148,16 @@ void fit_jacobian_rows(const wb_fit *w, const int *cols, int ncols, int i0, int 
 
 /* ---- engine coordinates: u = γ1 Re_ref^γ2 (fit_impl.h) ---------------------------- */
 
+/* γ1 carried as v = u γ2 (w->vco): the group's γ2 is free beside it. */
+static int carries_v(const wb_fit *w, int idx) {
+  return w->vco && w->state[idx + 1] == FIT_FREE;
+}
+
+/* γ2 with |γ2| ≥ FIT_V_G2_MIN (sign kept, + for 0): u = v / γ2 must exist. */
+static double v_gamma2(double g2) {
+  return fabs(g2) >= FIT_V_G2_MIN ? g2 : g2 < 0.0 ? -FIT_V_G2_MIN : FIT_V_G2_MIN;
+}
+
 void fit_engine_unpack(wb_fit *w, const double *xf, int first, int count) {
   w->fresh = 0;
   memcpy(w->xw, w->x, sizeof(double) * (size_t)w->nx);
@@ -156,7 +166,12 @@ void fit_engine_unpack(wb_fit *w, const double *xf, int first, int count) {
     const int idx = w->free_idx[first + k];
     if (!fit_is_gamma1(w, idx)) continue;
     const int g = (idx - w->nb) / 2;
-    w->xw[idx] = xf[k] * exp(-w->xw[idx + 1] * w->lnref[g]);
+    double u = xf[k];
+    if (carries_v(w, idx)) {
+      w->xw[idx + 1] = v_gamma2(w->xw[idx + 1]);
+      u /= w->xw[idx + 1];
+    }
+    w->xw[idx] = u * exp(-w->xw[idx + 1] * w->lnref[g]);
   }
 }
 
@@ -164,21 +179,25 @@ void fit_engine_pack(const wb_fit *w, const double *x, int first, int count, dou
   for (int k = 0; k < count; k++) {
     const int idx = w->free_idx[first + k];
     xf[k] = x[idx];
-    if (fit_is_gamma1(w, idx)) xf[k] *= exp(x[idx + 1] * w->lnref[(idx - w->nb) / 2]);
+    if (!fit_is_gamma1(w, idx)) continue;
+    xf[k] *= exp(x[idx + 1] * w->lnref[(idx - w->nb) / 2]);
+    if (carries_v(w, idx)) xf[k] *= v_gamma2(x[idx + 1]);
   }
 }
 
 void fit_engine_jacobian(const wb_fit *w, double *J, size_t ld, int first, int count) {
-  /* γ1 = u e^{−γ2 L}: ∂r/∂u = e^{−γ2 L} ∂r/∂γ1, ∂r/∂γ2|_u = ∂r/∂γ2 − L γ1 ∂r/∂γ1 */
+  /* γ1 = u e^{−γ2 L}: ∂r/∂u = e^{−γ2 L} ∂r/∂γ1, ∂r/∂γ2|_u = ∂r/∂γ2 − L γ1 ∂r/∂γ1;
+   * with u = v / γ2: ∂r/∂v = ∂r/∂u / γ2, ∂r/∂γ2|_v = ∂r/∂γ2 − (L + 1/γ2) γ1 ∂r/∂γ1 */
   for (int c = 0; c < count; c++) {
     const int idx = w->free_idx[first + c];
     if (!fit_is_gamma1(w, idx)) continue;
     const int g = (idx - w->nb) / 2;
-    const double L = w->lnref[g], g1 = w->xw[idx];
+    const double L = w->lnref[g], g1 = w->xw[idx], g2 = w->xw[idx + 1];
+    const double iv = carries_v(w, idx) ? 1.0 / g2 : 0.0;
     double *c1 = J + (size_t)c * ld;
     if (c + 1 < count && w->free_idx[first + c + 1] == idx + 1)
-      cblas_daxpy((int)ld, -L * g1, c1, 1, c1 + ld, 1);
-    cblas_dscal((int)ld, exp(-w->xw[idx + 1] * L), c1, 1);
+      cblas_daxpy((int)ld, -(L + iv) * g1, c1, 1, c1 + ld, 1);
+    cblas_dscal((int)ld, exp(-g2 * L) * (iv != 0.0 ? iv : 1.0), c1, 1);
   }
 }
 
@@ -232,7 +251,8 @@ void fit_project_full(const wb_fit *w, double *x) {
 }
 
 /* The same bounds in engine coordinates: γ2 ∈ [gamma2_min, gamma2_max] and
- * |u| max_i (Re_i / Re_ref)^γ2 ≤ exponent_max, at γ2 clamped (fit_lm_bounds). */
+ * |u| max_i (Re_i / Re_ref)^γ2 ≤ exponent_max (|v| ≤ that times |γ2|), at
+ * γ2 clamped (fit_lm_bounds). */
 void fit_engine_bounds(const wb_fit *w, const double *xf, int first, int count, double *lo,
                        double *hi) {
   for (int k = 0; k < count; k++) {
@@ -252,7 +272,7 @@ void fit_engine_bounds(const wb_fit *w, const double *xf, int first, int count, 
       g2 = fmin(fmax(xf[k + 1], w->par.gamma2_min), w->par.gamma2_max);
     const double L = w->lnref[g];
     const double e = fmax(g2 * (log(w->re_hi[g]) - L), g2 * (log(w->re_lo[g]) - L));
-    hi[k] = w->par.exponent_max * exp(-e);
+    hi[k] = w->par.exponent_max * exp(-e) * (carries_v(w, idx) ? fabs(v_gamma2(g2)) : 1.0);
     lo[k] = -hi[k];
   }
 }

@@ -39,6 +39,7 @@ void wb_fit_params_default(wb_fit_params *params) {
   params->mu0 = 1e-3;
   params->max_trials = 40;
   params->blas_threads = 0; /* OpenBLAS's setting is the caller's (fit.h) */
+  params->coarse = 8;
 }
 
 const char *wb_fit_method_name(wb_fit_method method) {
@@ -79,6 +80,7 @@ void wb_fit_free(wb_fit *w) {
   free(w->re_hi);
   free(w->lnref);
   free(w->x);
+  free(w->xc);
   free(w->prior);
   free(w->xw);
   free(w->f);
@@ -108,7 +110,7 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
       !isfinite(params->gamma2_start) ||
       (params->method != WB_FIT_LM && params->method != WB_FIT_VARPRO) ||
       (params->solver != WB_FIT_SOLVER_QR && params->solver != WB_FIT_SOLVER_CHOLESKY) ||
-      params->blas_threads < -1 || params->block_rows < 0 ||
+      params->blas_threads < -1 || params->block_rows < 0 || params->coarse < 0 ||
       (params->block_rows > 0 && (params->method != WB_FIT_VARPRO || params->fd_jacobian))) {
     wb_fail(ctx, WB_ERR_DOMAIN, "wb_fit_alloc: bad parameters (lambda %g, gamma2 [%g, %g], "
                                 "exponent_max %g, blas_threads %d, block_rows %d: the "
@@ -146,6 +148,7 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
   w->re_hi = malloc(sizeof(double) * (size_t)(p->ngr + 1));
   w->lnref = malloc(sizeof(double) * (size_t)(p->ngr + 1));
   w->x = calloc((size_t)w->nx, sizeof(double));
+  w->xc = calloc((size_t)w->nx, sizeof(double));
   w->prior = calloc((size_t)w->nx, sizeof(double));
   w->xw = calloc((size_t)w->nx, sizeof(double));
   w->f = malloc(sizeof(double) * NG);
@@ -153,7 +156,7 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
   w->d2 = malloc(sizeof(double) * NG);
   w->G = malloc(sizeof(double) * NG);
   w->F = malloc(sizeof(double) * N);
-  if (!w->state || !w->free_idx || !w->s || !w->lnre || !w->re_lo || !w->re_hi || !w->lnref || !w->x ||
+  if (!w->state || !w->free_idx || !w->s || !w->lnre || !w->re_lo || !w->re_hi || !w->lnref || !w->x || !w->xc ||
       !w->prior || !w->xw || !w->f || !w->d1 || !w->d2 || !w->G || !w->F)
     goto nomem;
   if (params->prior) {
@@ -377,12 +380,18 @@ static int fit_blas_threads(const wb_fit *w) {
   return w->par.blas_threads < 0 ? 1 : w->par.blas_threads;
 }
 
-wb_status wb_fit_init(wb_fit *w, const double *x0, wb_context *ctx) {
-  if (!w) return wb_fail(ctx, WB_ERR_NULL, "wb_fit_init: NULL fit");
+static wb_status init_threads(wb_fit *w, const double *x0, wb_context *ctx) {
   const int prev = wb_blas_threads_enter(fit_blas_threads(w));
   wb_status st = fit_init(w, x0, ctx);
   wb_blas_threads_leave(prev);
   return st;
+}
+
+wb_status wb_fit_init(wb_fit *w, const double *x0, wb_context *ctx) {
+  if (!w) return wb_fail(ctx, WB_ERR_NULL, "wb_fit_init: NULL fit");
+  w->vco = 0;
+  w->coarse_iter = 0;
+  return init_threads(w, x0, ctx);
 }
 
 wb_status wb_fit_iterate(wb_fit *w, wb_context *ctx) {
@@ -456,6 +465,54 @@ int wb_fit_at_bound(const wb_fit *w, int k) {
   return 0;
 }
 
+/* The coarse stage of wb_fit_run (fit.h wb_fit_params.coarse): the same
+ * fit on every coarse-th wingbeat label with samples of positive weight,
+ * from x0, its point into w->xc. 1 when it ran (converged or stopped at
+ * max_iter); 0 when it does not apply or failed (the run goes on as
+ * without it; the context cleared of the failure). */
+static int coarse_stage(wb_fit *w, const double *x0, int max_iter, double xtol, double gtol,
+                        double ftol, wb_context *ctx) {
+  const wb_fit_problem *p = w->p;
+  const int K = w->par.coarse, nwb = p->nwb;
+  if (K < 2 || w->par.method != WB_FIT_VARPRO || w->ngf == 0 ||
+      nwb < K * WB_FIT_COARSE_MIN_WINGBEATS)
+    return 0;
+  unsigned char *flag = calloc((size_t)nwb + (size_t)w->nx, 1);
+  if (!flag) return 0;
+  unsigned char *fixed = flag + nwb;
+  for (int i = 0; i < p->n; i++)
+    if (p->w[i] > 0.0) flag[p->wb[i]] = 1;
+  int present = 0, kept = 0;
+  for (int k = 0; k < nwb; k++)
+    if (flag[k]) {
+      flag[k] = present++ % K == 0;
+      kept += flag[k];
+    }
+  int ok = 0;
+  if (kept >= WB_FIT_COARSE_MIN_WINGBEATS) {
+    for (int k = 0; k < w->nx; k++) fixed[k] = w->state[k] == FIT_FIXED;
+    wb_fit_params par = w->par;
+    par.coarse = 0;
+    par.fixed = fixed;
+    par.prior = w->prior;
+    wb_fit_problem *sp = wb_fit_problem_subset(p, flag, nwb, 1, ctx);
+    wb_fit *c = sp ? wb_fit_alloc(sp, &par, ctx) : NULL;
+    /* a coarse fit still crawling at max_iter is a start all the same */
+    const wb_status st =
+        c ? wb_fit_run(c, x0, max_iter, xtol, gtol, ftol, NULL, NULL, NULL, ctx) : WB_ERR_NOMEM;
+    ok = st == WB_OK || st == WB_ERR_NOT_CONVERGED;
+    wb_context_clear(ctx);
+    if (ok) {
+      memcpy(w->xc, c->x, sizeof(double) * (size_t)w->nx);
+      w->coarse_iter = wb_fit_iterations(c);
+    }
+    wb_fit_free(c);
+    wb_fit_problem_destroy(sp);
+  }
+  free(flag);
+  return ok;
+}
+
 wb_status wb_fit_run(wb_fit *w, const double *x0, int max_iter, double xtol, double gtol,
                      double ftol, wb_fit_callback callback, void *user, int *info,
                      wb_context *ctx) {
@@ -465,7 +522,14 @@ wb_status wb_fit_run(wb_fit *w, const double *x0, int max_iter, double xtol, dou
   if (ftol <= 0.0) ftol = 1e-14;
   int why = WB_FIT_CONTINUE;
   if (info) *info = why;
-  wb_status st = wb_fit_init(w, x0, ctx);
+  w->vco = 0;
+  w->coarse_iter = 0;
+  /* coarse to fine: the polish from the coarse point carries v = u γ2 */
+  if (coarse_stage(w, x0, max_iter, xtol, gtol, ftol, ctx)) {
+    x0 = w->xc;
+    w->vco = 1;
+  }
+  wb_status st = init_threads(w, x0, ctx);
   if (st != WB_OK) return st;
   const double x_scale0 = free_scale(w);
   if (callback && callback(w, user))
@@ -568,6 +632,7 @@ double wb_fit_mse(const wb_fit *w) {
 }
 
 int wb_fit_iterations(const wb_fit *w) { return w && w->lm ? fit_lm_iterations(w->lm) : 0; }
+int wb_fit_coarse_iterations(const wb_fit *w) { return w ? w->coarse_iter : 0; }
 
 int wb_fit_evaluations(const wb_fit *w, int *jacobians) {
   if (jacobians) *jacobians = w && w->lm ? fit_lm_jevals(w->lm) : 0;
