@@ -29,8 +29,14 @@
  * iteration over GSL_QR_ITERATIONS. Without GSL at configure time the peer
  * is reported as "skipped: FIGURE@gsl: REASON".
  *
+ * VarPro runs coarse to fine (wb_fit_params.coarse, the library's default
+ * stride 8; fit_varpro_coarse_iterations the coarse stage's iterations,
+ * the iterations and evaluations those of the polish on all samples, the
+ * times those of the whole run, so time per iteration is the whole time
+ * over the polish's iterations; --coarse 0: without the coarse stage).
+ *
  * Usage: bench_fit [repeats] [--wingbeats N] [--max-iterations K]
- *                  [--lm-max-iterations K] [--lambda X]
+ *                  [--lm-max-iterations K] [--lambda X] [--coarse K]
  * (VarPro capped at 5,000 iterations and run min(repeats, 3) times, the
  * median reported; plain LM and GSL from the literature start, which crawl
  * along the β-γ valley at this size, capped at 100 iterations and run once:
@@ -115,7 +121,7 @@ static wb_kinematics *random_kinematics(wb_context *r, double f) {
 
 /* One fit's outcome. */
 typedef struct {
-  int ok, iterations, fevals, jevals;
+  int ok, iterations, fevals, jevals, coarse_iterations;
   double seconds, cpu, cost;
   double x[128]; /* the final coefficients (nb + ng ≤ 128) */
 } fit_result;
@@ -164,6 +170,7 @@ static fit_result run_ours(const wb_fit_problem *p, wb_fit_params par, const dou
     fprintf(stderr, "bench_fit: %s: %s\n", wb_fit_method_name(par.method), wb_context_message(ctx));
   res.ok = st == WB_OK;
   res.iterations = wb_fit_iterations(w);
+  res.coarse_iterations = wb_fit_coarse_iterations(w);
   res.fevals = wb_fit_evaluations(w, &res.jevals);
   res.cost = wb_fit_cost(w);
   if (w) memcpy(res.x, wb_fit_x(w), sizeof(double) * (size_t)(wb_model_beta_count(wb_fit_problem_model(p)) + wb_model_gamma_count(wb_fit_problem_model(p))));
@@ -197,6 +204,10 @@ static void report(const char *prefix, const char *peer, fit_result r, int repea
   bench_report(name, r.ok, "bool", 1, 0.0);
   snprintf(name, sizeof name, "%s_iterations%s%s", prefix, at, who);
   bench_report(name, r.iterations, "iterations", 1, 0.0);
+  if (!peer) {
+    snprintf(name, sizeof name, "%s_coarse_iterations", prefix);
+    bench_report(name, r.coarse_iterations, "iterations", 1, 0.0);
+  }
   snprintf(name, sizeof name, "%s_residual_evaluations%s%s", prefix, at, who);
   bench_report(name, r.fevals, "evaluations", 1, 0.0);
   snprintf(name, sizeof name, "%s_jacobian_evaluations%s%s", prefix, at, who);
@@ -388,18 +399,20 @@ int main(int argc, char **argv) {
   const int warm_iter = quick ? 300 : 3000; /* GSL's budget from the planted start */
 #endif
   double lambda = 0.0;
-  int block_rows = 0, memory = 0;
+  int block_rows = 0, memory = 0, coarse = -1;
   for (int a = 1; a < argc; a++) {
     if (!strcmp(argv[a], "--wingbeats") && a + 1 < argc) beats = atoi(argv[++a]);
     else if (!strcmp(argv[a], "--block-rows") && a + 1 < argc) block_rows = atoi(argv[++a]);
     else if (!strcmp(argv[a], "--memory")) memory = 1;
+    else if (!strcmp(argv[a], "--coarse") && a + 1 < argc) coarse = atoi(argv[++a]);
     else if (!strcmp(argv[a], "--max-iterations") && a + 1 < argc) max_iter = atoi(argv[++a]);
     else if (!strcmp(argv[a], "--lm-max-iterations") && a + 1 < argc) lm_iter = atoi(argv[++a]);
     else if (!strcmp(argv[a], "--lambda") && a + 1 < argc) lambda = atof(argv[++a]);
     else if (argv[a][0] != '-') repeats = atoi(argv[a]);
     else {
       fprintf(stderr, "usage: bench_fit [repeats] [--wingbeats N] [--max-iterations K] "
-                      "[--lm-max-iterations K] [--lambda X] [--block-rows N] [--memory]\n");
+                      "[--lm-max-iterations K] [--lambda X] [--block-rows N] [--memory] "
+                      "[--coarse K]\n");
       return 2;
     }
   }
@@ -465,6 +478,7 @@ int main(int argc, char **argv) {
   par.lambda = lambda;
   par.blas_threads = -1; /* as wingbeat fit */
   par.block_rows = block_rows;
+  if (coarse >= 0) par.coarse = coarse;
   if (memory) {
     /* one VarPro fit only: the peak resident memory (the process's, read
      * by getrusage) after the setup and after the fit; bytes per sample
