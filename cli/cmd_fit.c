@@ -364,6 +364,7 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
   if (opt->method && wb_fit_method_from_name(opt->method, &par.method) != WB_OK)
     return wb_fail(ctx, WB_ERR_USAGE, "--method: '%s' is not lm or varpro", opt->method);
   par.block_rows = opt->block_rows;
+  if (opt->coarse >= 0) par.coarse = opt->coarse;
   if (par.block_rows > 0 && par.method != WB_FIT_VARPRO)
     return wb_fail(ctx, WB_ERR_USAGE, "--block-rows goes with --method varpro only");
   double fraction = 0.0, lambda = 0.0;
@@ -509,6 +510,9 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
   const double *x = wb_fit_x(w);
   printf("converged after %d iterations (%s): cost %.10g, training RMSE %.6g N\n",
          wb_fit_iterations(w), wb_fit_info_name(info), wb_fit_cost(w), sqrt(wb_fit_mse(w)));
+  if (wb_fit_coarse_iterations(w) > 0)
+    printf("  after a coarse stage of %d iterations on every %d-th wingbeat\n",
+           wb_fit_coarse_iterations(w), par.coarse);
   fit_errors *err = calloc((size_t)r->nrec + 1, sizeof *err); /* per record, then pooled */
   if (!err) st = wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
   for (int i = 0; st == WB_OK && i <= r->nrec; i++)
@@ -649,6 +653,7 @@ int wb_cmd_fit(int argc, char **argv) {
       {"max-iter", "N", "iterations before failing (default 500)", &opt.max_iter, NULL},
       {"starts", "K", "fit from K starts of the Reynolds exponents, keep the lowest cost (1-4, default 1)", &opt.starts_text, NULL},
       {"block-rows", "N", "form the solver's sums over blocks of N rows (bounded memory; 0, default: dense)", &opt.block_rows_text, NULL},
+      {"coarse", "K|off", "varpro: first fit every K-th wingbeat, then polish on all (default 8; off: one fit on all)", &opt.coarse_text, NULL},
       {"seed", "S", "seed of the validation split (default 1)", &opt.seed, NULL},
       {"out", "C.ini", "coefficient file to write (required unless --score)", &opt.out, NULL},
       {"score", "NAME|FILE", "no fit: the report's errors of these coefficients, per record and wingbeat", &opt.score, NULL},
@@ -679,6 +684,13 @@ int wb_cmd_fit(int argc, char **argv) {
   }
   if (opt.block_rows_text &&
       wb_cli_int(&cmd, "block-rows", opt.block_rows_text, 0, 100000000, &opt.block_rows)) {
+    free(rest);
+    return WB_EXIT_USAGE;
+  }
+  opt.coarse = -1;
+  if (opt.coarse_text && strcmp(opt.coarse_text, "off") == 0) opt.coarse = 0;
+  else if (opt.coarse_text &&
+           wb_cli_int(&cmd, "coarse", opt.coarse_text, 2, 1000000, &opt.coarse)) {
     free(rest);
     return WB_EXIT_USAGE;
   }

@@ -327,6 +327,16 @@ expect 0 "$bin" fit --model conventional --data "$tmp/fit-ref.csv" --starts 3 \
 contains "$tmp/out" "start 2 (gamma2 2)" "fit --starts lists every start"
 [ "$(grep -c '(kept)' "$tmp/out")" = 1 ] || fail "fit --starts keeps exactly one start"
 [ -s "$tmp/fit-ms.ini" ] || fail "fit --starts wrote no coefficient file"
+# fit --coarse K|off: these few wingbeats are below the coarse stage's
+# minimum, so off fits the same; K < 2 is a usage error
+expect 0 "$bin" fit --model conventional --data "$tmp/fit-ref.csv" --lambda 1e-6 --out "$tmp/fit-c8.ini"
+grep '^converged after' "$tmp/out" >"$tmp/fit-c8.txt"
+expect 0 "$bin" fit --model conventional --data "$tmp/fit-ref.csv" --lambda 1e-6 --coarse off \
+  --out "$tmp/fit-c0.ini"
+grep '^converged after' "$tmp/out" | cmp -s - "$tmp/fit-c8.txt" ||
+  fail "fit --coarse off on a few wingbeats differs from the default"
+expect 2 "$bin" fit --data "$tmp/fit-ref.csv" --coarse 1 --out "$tmp/x.ini"
+contains "$tmp/err" "--coarse" "fit --coarse 1 names the option"
 # fit --score: the fit's own report metrics for fixed coefficients, no fit.
 # Scoring the coefficients a fit just wrote reproduces its per-record error
 # exactly (the same code path), JSON numbers digit for digit.
