@@ -1458,7 +1458,8 @@ static void test_block_rows(void **state) {
 
 /* Coarse to fine (wb_fit_params.coarse): the fixture's samples with a
  * wingbeat label per sample (1,440 labels, so the coarse stage runs on
- * every 8th: 180 samples). The polish, carrying v = u γ2, ends at a
+ * every 8th: 180 samples; the data-driven fit there stops at the coarse
+ * stage's cap). The polish, carrying v = u γ2, ends at a
  * minimum of the whole problem: a fit without the coarse stage started
  * there moves the cost by at most 1e-10; the finite-difference Jacobian
  * reaches the same cost; coarse 0 and a problem with too few labels run
@@ -1485,6 +1486,7 @@ static void test_coarse(void **state) {
       wb_fit *w = alloc_ok(p, &par);
       run_ok(w, fx->x_lit, 500, NULL);
       assert_true(wb_fit_coarse_iterations(w) > 0);
+      assert_true(wb_fit_coarse_iterations(w) <= WB_FIT_COARSE_MAX_ITERATIONS);
       cost[fd] = wb_fit_cost(w);
       par.coarse = 0;
       wb_fit *o = alloc_ok(p, &par);

@@ -318,16 +318,17 @@ typedef struct wb_fit_params {
   /* Coarse to fine in wb_fit_run (VarPro only): with k ≥ 2 (default 8)
    * and at least k · WB_FIT_COARSE_MIN_WINGBEATS wingbeat labels, the fit
    * first runs on every k-th wingbeat label that has samples (in label
-   * order, deterministic; same parameters, tolerances and iteration cap),
-   * then from that point on all samples, the γ1 of a group with both γ
+   * order, deterministic; same parameters and tolerances, at most
+   * WB_FIT_COARSE_MAX_ITERATIONS iterations: it only has to reach the
+   * basin), then from that point on all samples, the γ1 of a group with both γ
    * free carried there as v = γ1 Re_ref^γ2 γ2 (the slope of the exponent
    * in ln Re): along the valley where γ1 γ2 stays nearly constant the
    * polish then takes a few iterations where the fit in u = γ1 Re_ref^γ2
    * crawls for hundreds (bench_fit, 120,000 samples of 1,200 wingbeats,
-   * from the literature start: 154 coarse + 22 polish iterations, 2.3 s
+   * from the literature start: 100 coarse + 22 polish iterations, 1.8 s
    * CPU, to a cost 8e-7 below where the fit without the coarse stage ends
    * from the planted coefficients after 214 iterations; without it from
-   * the literature start 101 iterations, 5.4 s, 8.8e-4 above that;
+   * the literature start 101 iterations, 5.2 s, 8.8e-4 above that;
    * medians of 5 paired runs). wb_fit_iterations
    * counts the polish, wb_fit_coarse_iterations the coarse stage; the
    * callback sees the polish only. A coarse stage that fails leaves the
@@ -335,8 +336,13 @@ typedef struct wb_fit_params {
    * wb_fit_iterate alone never run it. k < 0: WB_ERR_DOMAIN. */
   int coarse;
 } wb_fit_params;
-/* Fewest wingbeats of a coarse stage (wb_fit_params.coarse). */
+/* Fewest wingbeats of a coarse stage (wb_fit_params.coarse), and its
+ * iteration cap (or max_iter when smaller). bench_fit: the polish from the
+ * coarse stage stopped at 50, at 100 and converged (154 iterations from
+ * γ2 start 0.5, 1,899 from 0.25) ends at the same cost in the same number
+ * of iterations -- those points differ along the valley only. */
 #define WB_FIT_COARSE_MIN_WINGBEATS 100
+#define WB_FIT_COARSE_MAX_ITERATIONS 100
 
 WB_EXPORT void wb_fit_params_default(wb_fit_params *params);
 WB_EXPORT const char *wb_fit_method_name(wb_fit_method method); /* "lm", "varpro" */

@@ -468,7 +468,7 @@ int wb_fit_at_bound(const wb_fit *w, int k) {
 /* The coarse stage of wb_fit_run (fit.h wb_fit_params.coarse): the same
  * fit on every coarse-th wingbeat label with samples of positive weight,
  * from x0, its point into w->xc. 1 when it ran (converged or stopped at
- * max_iter); 0 when it does not apply or failed (the run goes on as
+ * its cap); 0 when it does not apply or failed (the run goes on as
  * without it; the context cleared of the failure). */
 static int coarse_stage(wb_fit *w, const double *x0, int max_iter, double xtol, double gtol,
                         double ftol, wb_context *ctx) {
@@ -497,9 +497,13 @@ static int coarse_stage(wb_fit *w, const double *x0, int max_iter, double xtol, 
     par.prior = w->prior;
     wb_fit_problem *sp = wb_fit_problem_subset(p, flag, nwb, 1, ctx);
     wb_fit *c = sp ? wb_fit_alloc(sp, &par, ctx) : NULL;
-    /* a coarse fit still crawling at max_iter is a start all the same */
+    /* the stage only picks the basin: past it, it crawls along the
+     * valley that the polish in v crosses in a few steps, so a coarse fit
+     * stopped at its cap is a start all the same */
+    const int cap = max_iter < WB_FIT_COARSE_MAX_ITERATIONS ? max_iter
+                                                             : WB_FIT_COARSE_MAX_ITERATIONS;
     const wb_status st =
-        c ? wb_fit_run(c, x0, max_iter, xtol, gtol, ftol, NULL, NULL, NULL, ctx) : WB_ERR_NOMEM;
+        c ? wb_fit_run(c, x0, cap, xtol, gtol, ftol, NULL, NULL, NULL, ctx) : WB_ERR_NOMEM;
     ok = st == WB_OK || st == WB_ERR_NOT_CONVERGED;
     wb_context_clear(ctx);
     if (ok) {
