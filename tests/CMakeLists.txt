@@ -32,6 +32,10 @@ foreach(src IN LISTS WB_TEST_SOURCES)
     target_link_libraries(${name} PRIVATE wingbeat_optimize Threads::Threads
                           PkgConfig::OPENBLAS ${CMAKE_DL_LIBS})
   endif()
+  if(name STREQUAL "test_fit") # the block path's ranks simulated by threads
+    find_package(Threads REQUIRED)
+    target_link_libraries(${name} PRIVATE Threads::Threads)
+  endif()
   if(name STREQUAL "test_discover") # the direct LAPACKE solve of the ridge check
     target_link_libraries(${name} PRIVATE PkgConfig::LAPACKE)
   endif()

@@ -3,9 +3,11 @@
  * the analytic Jacobian against central differences, whole fits with a
  * finite-difference Jacobian, λ on a split by whole wingbeats, fixed and
  * excluded coefficients, γ bounds, failure statuses. */
+#define _POSIX_C_SOURCE 200809L /* pthread_barrier_t */
 #include "test_util.h"
 #include "test_fixtures.h"
 
+#include <pthread.h>
 #include <time.h>
 
 #include "wingbeat/fit.h"
@@ -1456,6 +1458,189 @@ static void test_block_rows(void **state) {
   wb_context_destroy(ctx);
 }
 
+/* ---- the block path over processes, simulated by threads ---------------------------- */
+
+#define RANKS_MAX 3
+#define RANK_ITERS 25
+
+/* wb_fit_params.reduce over threads: each posts its vector, all sum them
+ * in rank order after a barrier, a second barrier before the next call. */
+typedef struct rank_sum {
+  pthread_barrier_t bar;
+  int ranks;
+  const double *slot[RANKS_MAX];
+  size_t n[RANKS_MAX];
+} rank_sum;
+
+typedef struct rank_run {
+  rank_sum *sum;
+  int rank, block;
+  const wb_fit_problem *p;
+  const double *x0;
+  double lambda;
+  const double *prior;
+  int nx, iters;
+  double xs[RANK_ITERS + 1][128], cs[RANK_ITERS + 1], sigma[128], mse;
+  wb_status st, us;
+  int mismatch;
+} rank_run;
+
+static int thread_reduce(double *v, size_t n, int max, void *user) {
+  rank_run *a = user;
+  rank_sum *s = a->sum;
+  s->slot[a->rank] = v;
+  s->n[a->rank] = n;
+  pthread_barrier_wait(&s->bar);
+  double *t = malloc(sizeof(double) * (n > 0 ? n : 1));
+  int bad = !t;
+  for (int r = 0; r < s->ranks; r++) bad |= s->n[r] != n;
+  for (size_t i = 0; !bad && i < n; i++) {
+    double acc = s->slot[0][i];
+    for (int r = 1; r < s->ranks; r++) acc = max ? fmax(acc, s->slot[r][i]) : acc + s->slot[r][i];
+    t[i] = acc;
+  }
+  pthread_barrier_wait(&s->bar);
+  if (!bad) memcpy(v, t, sizeof(double) * n);
+  free(t);
+  a->mismatch |= bad;
+  return bad;
+}
+
+/* One rank's fit: RANK_ITERS iterations at most (as test_block_rows), the
+ * standard errors and the MSE; or, with a serial rank_run (sum NULL), the
+ * same without a reduction. */
+static void *rank_fit(void *arg) {
+  rank_run *a = arg;
+  wb_fit_params par;
+  wb_fit_params_default(&par);
+  par.method = WB_FIT_VARPRO;
+  par.block_rows = a->block;
+  par.lambda = a->lambda;
+  par.prior = a->prior;
+  if (a->sum) {
+    par.reduce = thread_reduce;
+    par.reduce_user = a;
+    par.rank = a->rank;
+    par.ranks = a->sum->ranks;
+  }
+  wb_context *ctx = wb_context_create(0);
+  wb_fit *w = wb_fit_alloc(a->p, &par, ctx);
+  a->st = w ? wb_fit_init(w, a->x0, ctx) : WB_ERR_NOMEM;
+  a->iters = 0;
+  for (int info = 0; a->st == WB_OK;) {
+    memcpy(a->xs[a->iters], wb_fit_x(w), sizeof(double) * (size_t)a->nx);
+    a->cs[a->iters] = wb_fit_cost(w);
+    a->st = wb_fit_test(w, 1e-8, 1e-8, 1e-10, &info);
+    if (a->st != WB_OK || info != 0 || a->iters == RANK_ITERS) break;
+    a->st = wb_fit_iterate(w, ctx);
+    if (a->st == WB_OK) a->iters++;
+  }
+  if (a->st == WB_OK) {
+    a->us = wb_fit_uncertainty(w, a->sigma, NULL, ctx);
+    a->mse = wb_fit_mse(w);
+  }
+  wb_fit_free(w);
+  wb_context_destroy(ctx);
+  return NULL;
+}
+
+/* The block path with its samples split over 2 and 3 "processes" (threads
+ * whose reduce sums across them; wingbeat k to rank k mod ranks): every
+ * rank takes the serial block path's iterates, costs, standard errors and
+ * MSE to rounding (another summation order), and the ranks agree to the
+ * bit. With and without a ridge toward a prior (the penalty rows on rank 0
+ * only). */
+static void test_block_ranks(void **state) {
+  (void)state;
+  double worst_x = 0.0, worst_c = 0.0, worst_s = 0.0, worst_m = 0.0;
+  for (int mi = 0; mi < 2; mi++) {
+    const fixture *fx = FX[mi];
+    const int nwb = wb_fit_problem_wingbeat_count(fx->noisy);
+    double prior[128];
+    for (int k = 0; k < fx->nx; k++) prior[k] = fx->x_true[k] * (k % 2 ? 1.3 : 0.8);
+    for (int variant = 0; variant < 2; variant++) {
+      rank_run *serial = calloc(1, sizeof *serial);
+      assert_non_null(serial);
+      *serial = (rank_run){.p = fx->noisy, .x0 = fx->x_lit, .nx = fx->nx, .block = 97};
+      if (variant) {
+        serial->lambda = 1e-3 * mean_square(fx->y, fx->n);
+        serial->prior = prior;
+      }
+      rank_fit(serial);
+      assert_int_equal(serial->st, WB_OK);
+      for (int ranks = 2; ranks <= RANKS_MAX; ranks++) {
+        rank_sum sum = {.ranks = ranks};
+        rank_run *run = calloc((size_t)ranks, sizeof *run);
+        wb_fit_problem *part[RANKS_MAX];
+        pthread_t th[RANKS_MAX];
+        unsigned char *flag = malloc((size_t)nwb);
+        assert_true(run && flag);
+        assert_int_equal(pthread_barrier_init(&sum.bar, NULL, (unsigned)ranks), 0);
+        wb_context *ctx = wb_context_create(0);
+        for (int r = 0; r < ranks; r++) {
+          for (int k = 0; k < nwb; k++) flag[k] = (unsigned char)(k % ranks == r);
+          part[r] = wb_fit_problem_subset(fx->noisy, flag, nwb, 1, ctx);
+          assert_non_null(part[r]);
+          run[r] = *serial;
+          run[r].sum = &sum;
+          run[r].rank = r;
+          run[r].p = part[r];
+        }
+        for (int r = 0; r < ranks; r++)
+          assert_int_equal(pthread_create(&th[r], NULL, rank_fit, &run[r]), 0);
+        for (int r = 0; r < ranks; r++) pthread_join(th[r], NULL);
+        for (int r = 0; r < ranks; r++) {
+          const rank_run *a = &run[r];
+          assert_false(a->mismatch);
+          if (a->st != WB_OK) fail_msg("rank %d of %d: status %d", r, ranks, (int)a->st);
+          assert_int_equal(a->iters, serial->iters);
+          assert_int_equal(a->us, serial->us);
+          assert_memory_equal(a->xs, run[0].xs, sizeof a->xs[0] * (size_t)(a->iters + 1));
+          assert_memory_equal(a->sigma, run[0].sigma, sizeof(double) * (size_t)fx->nx);
+          for (int it = 0; it <= a->iters; it++) {
+            for (int k = 0; k < fx->nx; k++)
+              worst_x = fmax(worst_x, fabs(a->xs[it][k] - serial->xs[it][k]) /
+                                          fmax(fabs(serial->xs[it][k]), 1e-3));
+            worst_c = fmax(worst_c, fabs(a->cs[it] - serial->cs[it]) / serial->cs[it]);
+          }
+          for (int k = 0; k < fx->nx && a->us == WB_OK; k++)
+            if (serial->sigma[k] > 0.0)
+              worst_s = fmax(worst_s, fabs(a->sigma[k] - serial->sigma[k]) / serial->sigma[k]);
+          worst_m = fmax(worst_m, fabs(a->mse - serial->mse) / serial->mse);
+        }
+        for (int r = 0; r < ranks; r++) wb_fit_problem_destroy(part[r]);
+        pthread_barrier_destroy(&sum.bar);
+        wb_context_destroy(ctx);
+        free(flag);
+        free(run);
+      }
+      printf("# block ranks, %s variant %d: %d iterations, uncertainty %s\n",
+             wb_model_kind_name(fx->kind), variant, serial->iters,
+             serial->us == WB_OK ? "ok" : "rank deficient");
+      free(serial);
+    }
+  }
+  printf("# 2 and 3 ranks vs one: coefficients %.2e, cost %.2e, sigma %.2e, mse %.2e "
+         "(relative)\n", worst_x, worst_c, worst_s, worst_m);
+  assert_true(worst_x <= 5e-8);
+  assert_true(worst_c <= 1e-11);
+  assert_true(worst_s <= 5e-8);
+  assert_true(worst_m <= 1e-11);
+  /* a reduction needs the block path and a rank in [0, ranks) */
+  wb_fit_params par;
+  wb_fit_params_default(&par);
+  par.method = WB_FIT_VARPRO;
+  par.reduce = thread_reduce;
+  par.ranks = 2;
+  wb_context *ctx = wb_context_create(0);
+  assert_null(wb_fit_alloc(FX[0]->noisy, &par, ctx));
+  assert_int_equal(wb_context_status(ctx), WB_ERR_DOMAIN);
+  par.block_rows = 64;
+  par.rank = 2;
+  assert_null(wb_fit_alloc(FX[0]->noisy, &par, ctx));
+  wb_context_destroy(ctx);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_problem_matches_evaluator),
@@ -1478,6 +1663,7 @@ int main(void) {
       cmocka_unit_test(test_global_target),
       cmocka_unit_test(test_sanity_and_hash),
       cmocka_unit_test(test_block_rows),
+      cmocka_unit_test(test_block_ranks),
   };
   return cmocka_run_group_tests(tests, group_setup, group_teardown);
 }

@@ -315,6 +315,24 @@ typedef struct wb_fit_params {
    * WB_FIT_LM, the finite-difference Jacobian or k < 0: WB_ERR_DOMAIN
    * from wb_fit_alloc. */
   int block_rows;
+  /* The block path over samples spread across processes (each its own
+   * wb_fit_problem, the same parameters otherwise): every sum and extreme
+   * over the samples that the solver forms -- the weights' total, the
+   * Reynolds range, the Gram and Jacobian sums, the cost, the standard
+   * errors' R factors -- is passed to reduce, which replaces v[0 .. n)
+   * by its elementwise sum (max nonzero: maximum) over the processes and
+   * returns 0 (nonzero: WB_ERR_NUMERIC). Each process then takes the same
+   * steps: wb_fit_alloc, wb_fit_init, wb_fit_iterate, wb_fit_run,
+   * wb_fit_run_multistart, wb_fit_uncertainty and wb_fit_mse are
+   * collective, called on every process in the
+   * same order; the process of rank 0 (of ranks) carries the ridge's
+   * penalty rows. The combined R is the QR of the processes' R factors
+   * stacked in rank order. NULL (default): one process. reduce needs
+   * block_rows > 0 and 0 ≤ rank < ranks (else WB_ERR_DOMAIN); a process
+   * without samples is WB_ERR_DOMAIN on its own (give each some). */
+  int (*reduce)(double *v, size_t n, int max, void *user);
+  void *reduce_user;
+  int rank, ranks;
 } wb_fit_params;
 
 WB_EXPORT void wb_fit_params_default(wb_fit_params *params);

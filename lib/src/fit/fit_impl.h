@@ -57,6 +57,11 @@ void fit_lm_set_typical(fit_lm *lm, const double *typ); /* p values, copied */
 void fit_lm_set_max_step(fit_lm *lm, const double *smax);
 /* A cost at or below `floor` counts as zero (rounding level). */
 void fit_lm_set_floor(fit_lm *lm, double floor);
+/* The cost ‖r‖² of a point summed over processes holding parts of r:
+ * sum(v, user) replaces *v by the sum (0, else a negative status). A
+ * residual that is not finite on one process makes it not finite for all. */
+typedef int (*fit_lm_sum)(double *v, void *user, wb_context *ctx);
+void fit_lm_set_sum(fit_lm *lm, fit_lm_sum sum);
 wb_status fit_lm_init(fit_lm *lm, const double *x0, wb_context *ctx);
 wb_status fit_lm_iterate(fit_lm *lm, wb_context *ctx);
 int fit_lm_test(const fit_lm *lm, double xtol, double gtol, double ftol);
@@ -106,7 +111,9 @@ struct wb_fit {
   unsigned char *state;   /* nx: FIT_EXCLUDED / FIT_FREE / FIT_FIXED */
   int nfree, *free_idx;   /* free coefficients in increasing index order */
   int nbf, ngf;           /* free β (the first nbf of free_idx), free γ */
-  int m;                  /* N + nfree: residual rows of both formulations */
+  int m;                  /* N + nfree: residual rows of both formulations (N alone
+                             on a process of rank > 0: the penalty rows are rank 0's) */
+  double Ntot;            /* samples over every process (N on one) */
   double sl;              /* √λ */
   double *prior;          /* nx: the ridge's centre x_p (zeros without a prior) */
   double *s;              /* √(w_i / N), weights normalized to mean 1 */
@@ -120,6 +127,7 @@ struct wb_fit {
   double *Jbuf, *rbuf;    /* m × nfree and m: LM-form Jacobian and residual */
   double *typ;            /* nfree: typical magnitudes for differences */
   fit_lm *lm;
+  double cost;            /* without lm (linear VarPro): the cost, from init */
   int info;
   /* the factors f, d1, d2 and forces F, G are those of xw, computed by
    * the last residual call at the engine point xf_last (nfree; for VarPro
@@ -128,7 +136,7 @@ struct wb_fit {
   int fresh;
   double *xf_last;
   /* variable projection (fit_varpro.c) */
-  int mA;                 /* N + nbf */
+  int mA;                 /* N + nbf (N on rank > 0, as m) */
   double *A, *cs, *bA, *trw, *cache_g, *cache_x; /* cs: A's column norms */
   double *H, *X;          /* nbf × nbf Gram (Cholesky factor), nbf × ngf */
   struct tall_qr *qrA;    /* Householder QR of A when the Gram is ill-conditioned */
@@ -143,6 +151,10 @@ struct wb_fit {
   double *Ab, *bb, *Jb;   /* B × nbf, B, B × max(ngf, nfree) */
   double *T;              /* nbf × ngf: Aᵀ ∂r/∂γ summed over the blocks */
 };
+
+/* v[0 .. n) summed (max: their maxima) over the processes of
+ * wb_fit_params.reduce (nothing on one process): 0 or WB_ERR_NUMERIC. */
+int fit_reduce(const wb_fit *w, double *v, size_t n, int max, wb_context *ctx);
 
 /* ---- fit_residual.c -------------------------------------------------------------- */
 

@@ -40,6 +40,7 @@ struct fit_lm {
   fit_lm_df df;
   fit_lm_nf nf; /* block path: JᵀJ and Jᵀr without J (J and qtr not held) */
   fit_lm_bounds bounds;
+  fit_lm_sum sum; /* the cost over processes (NULL: one) */
   void *user;
   double mu0;
   int max_trials;
@@ -67,6 +68,13 @@ double fit_norm2(int n, const double *v) {
 static double sumsq(int n, const double *v) {
   double s = fit_norm2(n, v);
   return s * s;
+}
+
+/* The cost of residual r from f's return rc (HUGE_VAL when rc > 0), over
+ * every process; a negative status when the sum fails. */
+static int point_cost(fit_lm *lm, int rc, const double *r, double *cost, wb_context *ctx) {
+  *cost = rc == 0 ? sumsq(lm->m, r) : HUGE_VAL;
+  return lm->sum ? lm->sum(cost, lm->user, ctx) : 0;
 }
 
 static fit_lm *lm_alloc(int m, int p, wb_fit_solver solver, fit_lm_f f, fit_lm_df df,
@@ -125,7 +133,7 @@ static fit_lm *lm_alloc(int m, int p, wb_fit_solver solver, fit_lm_f f, fit_lm_d
   lm->qtr = malloc(sizeof(double) * (nf ? 1 : M));
   lm->S = malloc(sizeof(double) * 2 * P * P);
   lm->rhs = malloc(sizeof(double) * 2 * P);
-  lm->A = malloc(sizeof(double) * P * P);
+  lm->A = calloc(P * P, sizeof(double)); /* the lower triangle stays 0 (summed whole) */
   lm->M = malloc(sizeof(double) * P * P);
   lm->v = malloc(sizeof(double) * P);
   lm->typ = malloc(sizeof(double) * P);
@@ -202,6 +210,8 @@ void fit_lm_free(fit_lm *lm) {
 }
 
 void fit_lm_set_floor(fit_lm *lm, double floor) { lm->floor = floor > 0.0 ? floor : 0.0; }
+
+void fit_lm_set_sum(fit_lm *lm, fit_lm_sum sum) { lm->sum = sum; }
 
 void fit_lm_set_max_step(fit_lm *lm, const double *smax) {
   for (int k = 0; k < lm->p; k++) lm->smax[k] = smax[k] > 0.0 ? smax[k] : HUGE_VAL;
@@ -324,8 +334,9 @@ wb_status fit_lm_init(fit_lm *lm, const double *x0, wb_context *ctx) {
   int rc = lm->f(lm->x, lm->r, lm->user, ctx);
   lm->nfev++;
   if (rc < 0) return (wb_status)rc;
-  lm->cost = sumsq(lm->m, lm->r);
-  if (rc > 0 || !isfinite(lm->cost))
+  int sc = point_cost(lm, rc, lm->r, &lm->cost, ctx);
+  if (sc < 0) return (wb_status)sc;
+  if (!isfinite(lm->cost))
     return wb_fail(ctx, WB_ERR_NONFINITE,
                    "LM: the cost at the initial point is not finite (overflow)");
   wb_status st = prepare(lm, ctx);
@@ -430,7 +441,9 @@ wb_status fit_lm_iterate(fit_lm *lm, wb_context *ctx) {
     int rc = lm->f(lm->xt, lm->rt, lm->user, ctx);
     lm->nfev++;
     if (rc < 0) return (wb_status)rc;
-    const double cost_t = rc == 0 ? sumsq(lm->m, lm->rt) : HUGE_VAL;
+    double cost_t;
+    rc = point_cost(lm, rc, lm->rt, &cost_t, ctx);
+    if (rc < 0) return (wb_status)rc;
     if (isfinite(cost_t) && cost_t < lm->cost) {
       const double rho = pred > 0.0 ? (lm->cost - cost_t) / pred : 0.0;
       const double t = 2.0 * rho - 1.0;

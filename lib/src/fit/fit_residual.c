@@ -83,7 +83,7 @@ int fit_residual_from_forces(wb_fit *w, double *r) {
     r[i] = s[i] * (F[i] - y[i]);
     sum += r[i] * r[i];
   }
-  for (int k = 0; k < w->nfree; k++) {
+  for (int k = 0; k < w->m - N; k++) { /* the penalty rows, where held */
     const int j = w->free_idx[k];
     r[N + k] = w->sl * (w->xw[j] - w->prior[j]);
   }

@@ -67,6 +67,16 @@ const char *wb_fit_info_name(int info) {
 
 /* ---- the solver object -------------------------------------------------------------- */
 
+int fit_reduce(const wb_fit *w, double *v, size_t n, int max, wb_context *ctx) {
+  if (!w->par.reduce || w->par.reduce(v, n, max, w->par.reduce_user) == 0) return 0;
+  return wb_fail(ctx, WB_ERR_NUMERIC, "fit: the reduction across processes failed");
+}
+
+/* fit_lm_sum of the solver: the cost over the processes. */
+static int cost_sum(double *v, void *user, wb_context *ctx) {
+  return fit_reduce(user, v, 1, 0, ctx);
+}
+
 void wb_fit_free(wb_fit *w) {
   if (!w) return;
   fit_lm_free(w->lm);
@@ -109,12 +119,15 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
       (params->method != WB_FIT_LM && params->method != WB_FIT_VARPRO) ||
       (params->solver != WB_FIT_SOLVER_QR && params->solver != WB_FIT_SOLVER_CHOLESKY) ||
       params->blas_threads < -1 || params->block_rows < 0 ||
-      (params->block_rows > 0 && (params->method != WB_FIT_VARPRO || params->fd_jacobian))) {
+      (params->block_rows > 0 && (params->method != WB_FIT_VARPRO || params->fd_jacobian)) ||
+      (params->reduce && (params->block_rows < 1 || params->rank < 0 ||
+                          params->rank >= params->ranks))) {
     wb_fail(ctx, WB_ERR_DOMAIN, "wb_fit_alloc: bad parameters (lambda %g, gamma2 [%g, %g], "
-                                "exponent_max %g, blas_threads %d, block_rows %d: the "
-                                "block path is VarPro's with the analytic Jacobian)",
+                                "exponent_max %g, blas_threads %d, block_rows %d, rank %d of "
+                                "%d: the block path is VarPro's with the analytic Jacobian, "
+                                "a reduction needs it)",
             params->lambda, params->gamma2_min, params->gamma2_max, params->exponent_max,
-            params->blas_threads, params->block_rows);
+            params->blas_threads, params->block_rows, params->rank, params->ranks);
     return NULL;
   }
   if (p->n < 1) {
@@ -164,15 +177,25 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
     }
     memcpy(w->prior, params->prior, sizeof(double) * (size_t)w->nx);
   }
-  /* weights normalized to mean 1: s_i = √(w_i / N) with Σ w = N */
-  double sw = 0.0;
-  for (size_t i = 0; i < N; i++) sw += p->w[i];
+  /* weights normalized to mean 1: s_i = √(w_i / N) with Σ w = N (the sums
+   * over every process) */
+  double tot[2] = {0.0, (double)N};
+  for (size_t i = 0; i < N; i++) tot[0] += p->w[i];
+  if (fit_reduce(w, tot, 2, 0, ctx) != 0) goto fail;
+  const double sw = tot[0];
+  w->Ntot = tot[1];
   if (!(sw > 0.0)) {
     wb_fail(ctx, WB_ERR_DOMAIN, "fit: every sample has weight 0");
     wb_fit_free(w);
     return NULL;
   }
   for (size_t i = 0; i < N; i++) w->s[i] = sqrt(p->w[i] / sw);
+  /* per group: −(smallest Re), largest Re (maxima), Σ ln Re and the count
+   * (sums); then per β whether a sample informs it (maxima) */
+  const size_t nr = 4 * (size_t)p->ngr + (size_t)p->nb;
+  double *red = malloc(sizeof(double) * (nr > 0 ? nr : 1));
+  if (!red) goto nomem;
+  double *ext = red, *sums = red + 2 * p->ngr, *has = red + 4 * p->ngr;
   for (int g = 0; g < p->ngr; g++) {
     double lo = HUGE_VAL, hi = 0.0, sl = 0.0;
     size_t cnt = 0;
@@ -186,19 +209,38 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
         cnt++;
       }
     }
-    w->re_lo[g] = hi > 0.0 ? lo : 0.0;
-    w->re_hi[g] = hi;
-    w->lnref[g] = cnt ? sl / (double)cnt : 0.0; /* Re_ref: the geometric mean */
+    ext[2 * g] = -lo;
+    ext[2 * g + 1] = hi;
+    sums[2 * g] = sl;
+    sums[2 * g + 1] = (double)cnt;
   }
-  /* which coefficients are fitted */
-  int group_has[64] = {0};
-  int *gh = p->ngr <= 64 ? group_has : calloc((size_t)p->ngr, sizeof(int));
-  if (!gh) goto nomem;
   for (int j = 0; j < p->nb; j++) {
     int data = 0;
     const double *phi = p->phi + (size_t)j * C;
     for (size_t i = 0; i < N && !data; i++) data = phi[i] != 0.0 && w->s[i] > 0.0;
-    if (!p->beta_enabled[j] || !data) w->state[j] = FIT_EXCLUDED;
+    has[j] = data;
+  }
+  int rrc = fit_reduce(w, ext, 2 * (size_t)p->ngr, 1, ctx);
+  if (rrc == 0) rrc = fit_reduce(w, sums, 2 * (size_t)p->ngr + (size_t)p->nb, 0, ctx);
+  if (rrc != 0) {
+    free(red);
+    goto fail;
+  }
+  for (int g = 0; g < p->ngr; g++) {
+    const double hi = ext[2 * g + 1], cnt = sums[2 * g + 1];
+    w->re_lo[g] = hi > 0.0 ? -ext[2 * g] : 0.0;
+    w->re_hi[g] = hi;
+    w->lnref[g] = cnt > 0.0 ? sums[2 * g] / cnt : 0.0; /* Re_ref: the geometric mean */
+  }
+  /* which coefficients are fitted */
+  int group_has[64] = {0};
+  int *gh = p->ngr <= 64 ? group_has : calloc((size_t)p->ngr, sizeof(int));
+  if (!gh) {
+    free(red);
+    goto nomem;
+  }
+  for (int j = 0; j < p->nb; j++) {
+    if (!p->beta_enabled[j] || !(has[j] > 0.0)) w->state[j] = FIT_EXCLUDED;
     else w->state[j] = params->fixed && params->fixed[j] ? FIT_FIXED : FIT_FREE;
     if (w->state[j] != FIT_EXCLUDED && p->beta_group[j] >= 0) gh[p->beta_group[j]] = 1;
   }
@@ -209,6 +251,7 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
                            : params->fixed && params->fixed[k] ? FIT_FIXED : FIT_FREE;
     }
   if (gh != group_has) free(gh);
+  free(red);
   for (int k = 0; k < w->nx; k++)
     if (w->state[k] == FIT_FREE) {
       w->free_idx[w->nfree++] = k;
@@ -220,7 +263,8 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
     wb_fit_free(w);
     return NULL;
   }
-  w->m = w->N + w->nfree;
+  /* the ridge's penalty rows: rank 0's */
+  w->m = w->N + (w->par.rank == 0 ? w->nfree : 0);
   /* the block path holds no m × nfree Jacobian: Jbuf is scratch of nfree */
   w->Jbuf = malloc(sizeof(double) * (w->B > 0 ? 1 : (size_t)w->m) * (size_t)w->nfree);
   w->rbuf = malloc(sizeof(double) * (size_t)w->m);
@@ -255,10 +299,12 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
       }
     }
   }
+  if (w->lm && w->par.reduce) fit_lm_set_sum(w->lm, cost_sum);
   return w;
 nomem:
-  wb_fit_free(w);
   wb_fail(ctx, WB_ERR_NOMEM, "fit: out of memory for %d samples", p->n);
+fail:
+  wb_fit_free(w);
   return NULL;
 }
 
@@ -304,18 +350,9 @@ static wb_status fit_init(wb_fit *w, const double *x0, wb_context *ctx) {
     if (w->state[i1] != FIT_FREE || w->state[i2] != FIT_FREE || w->x[i1] != 0.0 ||
         w->x[i2] != 0.0)
       continue;
-    double sl = 0.0;
-    int cnt = 0;
-    for (int i = 0; i < w->N; i++) {
-      const double L = w->lnre[(size_t)g * w->N + i];
-      if (L != -HUGE_VAL && w->s[i] > 0.0) {
-        sl += L;
-        cnt++;
-      }
-    }
     const double g2 = fmin(fmax(w->par.gamma2_start, w->par.gamma2_min), w->par.gamma2_max);
     w->x[i2] = g2;
-    w->x[i1] = cnt ? 0.05 / exp(g2 * sl / cnt) : 0.05;
+    w->x[i1] = 0.05 / exp(g2 * w->lnref[g]); /* lnref 0 without data: 0.05 */
   }
   fit_project_full(w, w->x);
   w->info = WB_FIT_CONTINUE;
@@ -350,6 +387,11 @@ static wb_status fit_init(wb_fit *w, const double *x0, wb_context *ctx) {
       if (rc > 0)
         return wb_fail(ctx, WB_ERR_NONFINITE, "varpro: a Reynolds factor is not finite");
       memcpy(w->x, w->xw, sizeof(double) * (size_t)w->nx);
+      /* its cost, kept (wb_fit_cost): the forces are those of x */
+      fit_residual_from_forces(w, w->rbuf);
+      w->cost = 0.0;
+      for (int i = 0; i < w->m; i++) w->cost += w->rbuf[i] * w->rbuf[i];
+      if (fit_reduce(w, &w->cost, 1, 0, ctx) != 0) return wb_context_status(ctx);
       w->info = WB_FIT_CONVERGED_X;
       return WB_OK;
     }
@@ -360,6 +402,7 @@ static wb_status fit_init(wb_fit *w, const double *x0, wb_context *ctx) {
    * weighted mean square of the targets) counts as an exact fit */
   double y2 = 0.0;
   for (int i = 0; i < w->N; i++) y2 += w->s[i] * w->s[i] * w->p->y[i] * w->p->y[i];
+  if (fit_reduce(w, &y2, 1, 0, ctx) != 0) return wb_context_status(ctx);
   fit_lm_set_floor(w->lm, 1e6 * DBL_EPSILON * DBL_EPSILON * y2);
   if (w->par.method == WB_FIT_VARPRO) w->singular = 0;
   wb_status st = fit_lm_init(w->lm, xe, ctx);
@@ -541,16 +584,7 @@ const double *wb_fit_x(const wb_fit *w) { return w ? w->x : NULL; }
 
 double wb_fit_cost(const wb_fit *w) {
   if (!w) return NAN;
-  if (w->lm) return fit_lm_cost(w->lm);
-  /* linear VarPro: evaluate */
-  wb_fit *mw = (wb_fit *)w;
-  memcpy(mw->xw, w->x, sizeof(double) * (size_t)w->nx);
-  fit_factors(mw);
-  fit_forces(mw);
-  fit_residual_from_forces(mw, mw->rbuf);
-  double c = 0.0;
-  for (int i = 0; i < w->m; i++) c += mw->rbuf[i] * mw->rbuf[i];
-  return c;
+  return w->lm ? fit_lm_cost(w->lm) : w->cost; /* linear VarPro: init's */
 }
 
 double wb_fit_mse(const wb_fit *w) {
@@ -564,7 +598,7 @@ double wb_fit_mse(const wb_fit *w) {
     double e = w->s[i] * (w->F[i] - w->p->y[i]);
     c += e * e;
   }
-  return c;
+  return fit_reduce(w, &c, 1, 0, NULL) == 0 ? c : NAN;
 }
 
 int wb_fit_iterations(const wb_fit *w) { return w && w->lm ? fit_lm_iterations(w->lm) : 0; }

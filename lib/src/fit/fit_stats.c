@@ -20,6 +20,38 @@ static wb_status finish(const wb_fit *w, const double *R, int ldr, lapack_int in
                         double rcond, wb_status st, double s2, const double *scale,
                         double *Cmat, double *sigma, double *cov, wb_context *ctx);
 
+/* Over processes (wb_fit_params.reduce) the processes' R factors stacked
+ * in rank order and factored again: R of the whole scaled J_w, as a TSQR
+ * over the processes, into S (ld P p). Summing RᵀR instead would square
+ * the condition number that the rank test below reads (R's, 1e-14).
+ * A failed local QR (info ≠ 0) enters as NaN, so that every process
+ * fails alike. */
+static lapack_int stack_r(wb_fit *w, double *R, int ldr, lapack_int info, double **out,
+                          int *ldo, wb_context *ctx) {
+  const int p = w->nfree, P = w->par.ranks, ld = P * p;
+  double *S = calloc((size_t)ld * p + (size_t)p, sizeof(double)), q = 0.0;
+  if (!S) return wb_fail(ctx, WB_ERR_NOMEM, "fit: out of memory");
+  for (int c = 0; c < p; c++)
+    for (int r = 0; r <= c; r++)
+      S[(size_t)c * ld + (size_t)w->par.rank * p + r] = info == 0 ? R[(size_t)c * ldr + r] : NAN;
+  if (fit_reduce(w, S, (size_t)ld * p, 0, ctx) != 0) {
+    free(S);
+    return wb_context_status(ctx);
+  }
+  info = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, ld, p, S, ld, S + (size_t)ld * p, &q, -1);
+  double *work = info == 0 ? malloc(sizeof(double) * (size_t)fmax(q, 1.0)) : NULL;
+  if (work)
+    info = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, ld, p, S, ld, S + (size_t)ld * p, work,
+                               (lapack_int)fmax(q, 1.0));
+  else if (info == 0) info = -1;
+  for (size_t k = 0; info == 0 && k < (size_t)p * p; k++)
+    if (!isfinite(S[k % p + (k / p) * ld])) info = -1;
+  free(work);
+  *out = S;
+  *ldo = ld;
+  return info;
+}
+
 /* The block path's R: the column norms of the data rows summed over
  * blocks, then R of the scaled J_w by QR of [R; next block] (a TSQR over
  * the blocks), each block's Jacobian rows formed anew. */
@@ -51,6 +83,7 @@ static wb_status block_r(wb_fit *w, double *scale, double *Cmat, double *work3, 
         scale[c] += t * t;
       }
     }
+    if (fit_reduce(w, scale, (size_t)p, 0, ctx) != 0) st = wb_context_status(ctx);
     for (int c = 0; c < p; c++) scale[c] = scale[c] > 0.0 ? sqrt(scale[c]) : 1.0;
     for (size_t k = 0; k < (size_t)ld * p; k++) S[k] = 0.0;
     for (int i0 = 0; i0 < N && info == 0; i0 += B) {
@@ -64,10 +97,17 @@ static wb_status block_r(wb_fit *w, double *scale, double *Cmat, double *work3, 
       info = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, p + n, p, S, ld, tau, work, lw);
     }
   }
-  double rcond = 0.0;
+  double rcond = 0.0, *R = S, *St = NULL;
+  int ldr = ld;
+  if (st == WB_OK && w->par.reduce) {
+    info = stack_r(w, S, ld, info, &St, &ldr, ctx);
+    if (!St) st = wb_context_status(ctx);
+    R = St;
+  }
   if (st == WB_OK && info == 0)
-    info = LAPACKE_dtrcon_work(LAPACK_COL_MAJOR, '1', 'U', 'N', p, S, ld, &rcond, work3, iw);
-  if (st == WB_OK) st = finish(w, S, ld, info, rcond, st, s2, scale, Cmat, sigma, cov, ctx);
+    info = LAPACKE_dtrcon_work(LAPACK_COL_MAJOR, '1', 'U', 'N', p, R, ldr, &rcond, work3, iw);
+  if (st == WB_OK) st = finish(w, R, ldr, info, rcond, st, s2, scale, Cmat, sigma, cov, ctx);
+  free(St);
   free(work);
   free(S);
   free(cols);
@@ -77,8 +117,8 @@ static wb_status block_r(wb_fit *w, double *scale, double *Cmat, double *work3, 
 wb_status wb_fit_uncertainty(wb_fit *w, double *sigma, double *cov, wb_context *ctx) {
   if (!w) return wb_fail(ctx, WB_ERR_NULL, "wb_fit_uncertainty: NULL fit");
   const int N = w->N, m = w->m, p = w->nfree, nx = w->nx;
-  if (N <= p)
-    return wb_fail(ctx, WB_ERR_DOMAIN, "fit: %d samples for %d coefficients", N, p);
+  if (w->Ntot <= p)
+    return wb_fail(ctx, WB_ERR_DOMAIN, "fit: %.0f samples for %d coefficients", w->Ntot, p);
   double *J = w->Jbuf;
   memcpy(w->xw, w->x, sizeof(double) * (size_t)nx);
   fit_factors(w);
@@ -88,8 +128,9 @@ wb_status wb_fit_uncertainty(wb_fit *w, double *sigma, double *cov, wb_context *
     double e = w->s[i] * (w->F[i] - w->p->y[i]);
     sse += e * e;
   }
-  sse *= N;
-  const double s2 = sse / (N - p);
+  if (fit_reduce(w, &sse, 1, 0, ctx) != 0) return wb_context_status(ctx);
+  sse *= w->Ntot;
+  const double s2 = sse / (w->Ntot - p);
   double *scale = malloc(sizeof(double) * ((size_t)p * 5 + (size_t)p * p));
   lapack_int *iw = malloc(sizeof(lapack_int) * (size_t)p);
   double *tau = scale ? scale + p : NULL, *work3 = scale ? tau + p : NULL; /* 3p */
@@ -137,7 +178,8 @@ wb_status wb_fit_uncertainty(wb_fit *w, double *sigma, double *cov, wb_context *
 static wb_status finish(const wb_fit *w, const double *R, int ldr, lapack_int info,
                         double rcond, wb_status st, double s2, const double *scale,
                         double *Cmat, double *sigma, double *cov, wb_context *ctx) {
-  const int N = w->N, p = w->nfree, nx = w->nx;
+  const double N = w->Ntot;
+  const int p = w->nfree, nx = w->nx;
   if (st == WB_OK && (info != 0 || !(rcond >= 1e-14))) {
     for (int k = 0; sigma && k < nx; k++)
       sigma[k] = w->state[k] == FIT_FREE ? NAN : 0.0;

@@ -29,7 +29,10 @@
  * block's rows ∂r/∂γ − A X formed anew and summed into the outer LM's JᵀJ
  * and Jᵀr (fit_lm_alloc_normal). The same quantities as the dense Gram
  * path's, in another order of summation; the QR fallback of an
- * ill-conditioned Gram has no block form here (an error instead). */
+ * ill-conditioned Gram has no block form here (an error instead). Over
+ * processes (wb_fit_params.reduce) each sum, and the flag of a factor
+ * that is not finite, is reduced before it is used, so that every process
+ * takes the same decisions and steps. */
 #include <cblas.h>
 #include <lapacke.h>
 #include <math.h>
@@ -45,7 +48,7 @@
 
 wb_status fit_varpro_alloc(wb_fit *w, wb_context *ctx) {
   const int nbf = w->nbf, ngf = w->ngf;
-  w->mA = w->N + nbf;
+  w->mA = w->N + (w->m > w->N ? nbf : 0); /* the penalty rows with m's */
   const size_t mA = (size_t)w->mA, nb1 = (size_t)(nbf > 0 ? nbf : 1);
   const size_t ng1 = (size_t)(ngf > 0 ? ngf : 1);
   if (w->B > 0) { /* block path: a block of A, b and the Jacobian */
@@ -65,7 +68,7 @@ wb_status fit_varpro_alloc(wb_fit *w, wb_context *ctx) {
   w->cs = malloc(sizeof(double) * nb1);
   w->trw = malloc(sizeof(double) * 3 * nb1);
   w->iw = malloc(sizeof(lapack_int) * nb1);
-  w->H = malloc(sizeof(double) * nb1 * nb1);
+  w->H = calloc(nb1 * nb1, sizeof(double)); /* the lower triangle stays 0 (summed whole) */
   w->X = malloc(sizeof(double) * nb1 * ng1);
   w->cache_g = malloc(sizeof(double) * ng1);
   w->cache_x = malloc(sizeof(double) * (size_t)w->nx);
@@ -230,6 +233,9 @@ static int solve_blocks(wb_fit *w, int held, wb_context *ctx) {
     cblas_dsyrk(CblasColMajor, CblasUpper, CblasTrans, nbf, n, 1.0, w->Ab, n, beta, w->H, nbf);
     cblas_dgemv(CblasColMajor, CblasTrans, n, nbf, 1.0, w->Ab, n, w->bb, 1, beta, z, 1);
   }
+  int rc = fit_reduce(w, w->H, (size_t)nbf * nbf, 0, ctx);
+  if (rc == 0) rc = fit_reduce(w, z, (size_t)nbf, 0, ctx);
+  if (rc != 0) return rc;
   if (scale_gram(w) != 0) return 1;
   for (int k = 0; k < nbf; k++)
     if (!isfinite(z[k])) return 1;
@@ -250,14 +256,17 @@ int fit_varpro_solve_beta(wb_fit *w, const double *xe, wb_context *ctx) {
   w->singular = 0;
   w->cache_valid = 0;
   fit_factors(w);
-  for (size_t k = 0; k < (size_t)N * w->ngr; k++)
-    if (!isfinite(w->f[k])) return 1;
+  double bad = 0.0; /* a factor not finite on any process */
+  for (size_t k = 0; k < (size_t)N * w->ngr && bad == 0.0; k++) bad = !isfinite(w->f[k]);
+  int rc = fit_reduce(w, &bad, 1, 1, ctx);
+  if (rc != 0) return rc;
+  if (bad != 0.0) return 1;
   if (nbf > 0 && w->B > 0) {
     int held = 0;
     for (int k = 0; k < nbf; k++) w->xw[w->free_idx[k]] = 0.0;
     for (int j = 0; j < w->nb; j++) held |= w->state[j] == FIT_FIXED && w->xw[j] != 0.0;
     if (held) fit_forces(w);
-    int rc = solve_blocks(w, held, ctx);
+    rc = solve_blocks(w, held, ctx);
     if (rc != 0) return rc;
     for (int k = 0; k < nbf; k++) w->xw[w->free_idx[k]] = w->bA[k] / w->cs[k];
   } else if (nbf > 0) {
@@ -289,7 +298,7 @@ int fit_varpro_solve_beta(wb_fit *w, const double *xe, wb_context *ctx) {
     w->gram = solve_gram(w, NULL) == 0;
     if (!w->gram) {
       /* bA was only read by the Gram attempt */
-      int rc = solve_qr(w, ctx);
+      rc = solve_qr(w, ctx);
       if (rc != 0) return rc;
     }
     for (int k = 0; k < nbf; k++) w->xw[w->free_idx[k]] = w->bA[k] / w->cs[k];
@@ -402,6 +411,8 @@ int fit_varpro_nf(const double *x, const double *r, double *JtJ, double *g, void
       cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, nbf, ngf, n, 1.0, Ab, n, Jb, n,
                   i0 == 0 ? 0.0 : 1.0, X, nbf);
     }
+    int rc = fit_reduce(w, X, (size_t)nbf * ngf, 0, ctx);
+    if (rc != 0) return rc;
     for (int c = 0; c < ngf; c++)
       for (int k = 0; k < nbf; k++) X[(size_t)c * nbf + k] /= w->cs[k];
     lapack_int info = LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'U', nbf, ngf, w->H, nbf, X, nbf);
@@ -422,5 +433,6 @@ int fit_varpro_nf(const double *x, const double *r, double *JtJ, double *g, void
     cblas_dsyrk(CblasColMajor, CblasUpper, CblasTrans, ngf, n, 1.0, Jb, n, beta, JtJ, ngf);
     cblas_dgemv(CblasColMajor, CblasTrans, n, ngf, 1.0, Jb, n, r + i0, 1, beta, g, 1);
   }
-  return 0;
+  int rc = fit_reduce(w, JtJ, (size_t)ngf * ngf, 0, ctx);
+  return rc == 0 ? fit_reduce(w, g, (size_t)ngf, 0, ctx) : rc;
 }
