@@ -17,6 +17,7 @@
 #include <cjson/cJSON.h>
 
 #include "cli_common.h"
+#include "cli_mpi.h"
 #include "fit_cli.h"
 #include "wingbeat/fit.h"
 #include "wingbeat/record.h"
@@ -255,6 +256,36 @@ static wb_status freeze_flags(const wb_model *m, const char *list, unsigned char
 
 /* ---- run ------------------------------------------------------------------------------ */
 
+/* wb_fit_params.reduce under mpirun: the block sums over the ranks. */
+static int mpi_reduce(double *v, size_t n, int max, void *user) {
+  (void)user;
+  wb_cli_mpi_combine(v, n, max);
+  return 0;
+}
+
+/* Under mpirun (ranks > 1) the records are spread, record i to rank
+ * i mod ranks, and the block path's sums reduced over the ranks: the fit
+ * alone, without the options that need every record on one process. */
+static wb_status mpi_setup(const options *opt, int ndata, wb_fit_params *par, int lambda_auto,
+                           wb_context *ctx) {
+  if (opt->ranks == 1) return WB_OK;
+  if (par->block_rows < 1)
+    return wb_fail(ctx, WB_ERR_USAGE, "under mpirun give --block-rows N (the ranks sum the "
+                                      "blocks of their records)");
+  if (opt->validate || opt->train_wb || opt->valid_wb || opt->valid_rec || opt->leave_one_out ||
+      lambda_auto || opt->score || opt->json || opt->plot)
+    return wb_fail(ctx, WB_ERR_USAGE,
+                   "under mpirun the fit takes no validation split, --leave-one-out, --lambda "
+                   "auto, --score, --json or --plot");
+  if (ndata < opt->ranks)
+    return wb_fail(ctx, WB_ERR_USAGE, "%d records on %d ranks: give each rank a record",
+                   ndata, opt->ranks);
+  par->reduce = mpi_reduce;
+  par->rank = opt->rank;
+  par->ranks = opt->ranks;
+  return WB_OK;
+}
+
 /* One fit of r->train from x0: --starts K starts of the Reynolds exponents
  * (the lowest cost kept) or one run with progress lines. NULL on failure
  * (detail in ctx). */
@@ -368,6 +399,9 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
     return wb_fail(ctx, WB_ERR_USAGE, "--block-rows goes with --method varpro only");
   double fraction = 0.0, lambda = 0.0;
   int lambda_auto = opt->lambda && strcmp(opt->lambda, "auto") == 0;
+  const int mpi = opt->ranks > 1;
+  wb_status st = mpi_setup(opt, ndata, &par, lambda_auto, ctx);
+  if (st != WB_OK) return st;
   unsigned long long seed = 1;
   int max_iter = DEFAULT_MAX_ITER;
   char *end = NULL;
@@ -423,9 +457,16 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
   }
   /* the plot's .gp and .dat lie beside its image: checked when opened */
   const char *outputs[] = {opt->out, opt->json, opt->plot};
-  wb_status st = wb_cli_check_outputs(outputs, 3, ctx);
+  st = opt->rank == 0 ? wb_cli_check_outputs(outputs, 3, ctx) : WB_OK;
+  st = wb_cli_mpi_agree(st, ctx);
   if (st != WB_OK) return st;
-  st = load(opt, ndata, data, r, ctx);
+  /* this rank's records (all on one process); rank 0 reports a bad one */
+  const char **mine = malloc(sizeof *mine * (size_t)ndata);
+  int nmine = 0;
+  for (int i = opt->rank; mine && i < ndata; i += opt->ranks) mine[nmine++] = data[i];
+  st = mine ? load(opt, nmine, mine, r, ctx) : wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
+  free(mine);
+  st = wb_cli_mpi_agree(st, ctx);
   if (st != WB_OK) return st;
   const int nwb = wb_fit_problem_wingbeat_count(r->all);
   if (lists) {
@@ -466,12 +507,18 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
   }
   par.prior = opt->prior ? prior : NULL;
   par.fixed = opt->freeze ? fixed : NULL;
-  printf("fit: %s model (%s), %d records, %d wingbeats (%d samples): %d training%s, method %s%s\n",
-         wb_model_kind_name(wb_model_kind_of(r->model)), wb_cli_mode_name(opt->mode), r->nrec, nwb,
-         wb_fit_problem_sample_count(r->all), wb_fit_problem_sample_count(r->train),
+  long count[4] = {r->nrec, nwb, wb_fit_problem_sample_count(r->all),
+                   wb_fit_problem_sample_count(r->train)}; /* over the ranks */
+  wb_cli_mpi_sum(count, 4);
+  printf("fit: %s model (%s), %ld records, %ld wingbeats (%ld samples): %ld training%s, method "
+         "%s%s",
+         wb_model_kind_name(wb_model_kind_of(r->model)), wb_cli_mode_name(opt->mode), count[0],
+         count[1], count[2], count[3],
          r->valid ? (lists || opt->valid_rec ? ", validation as listed" : ", the rest validation")
                   : "",
          wb_fit_method_name(par.method), opt->balance ? ", records balanced" : "");
+  if (mpi) printf(", on %d ranks", opt->ranks);
+  putchar('\n');
   if (r->gall)
     printf("target: the global force vector (%d samples: x, y, z of every step and wing)\n",
            wb_fit_problem_sample_count(r->gall));
@@ -499,7 +546,7 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
   }
   par.lambda = lambda;
   int info = 0;
-  wb_fit *w = fit_once(opt, r, &par, x0, max_iter, 1, &info, ctx);
+  wb_fit *w = fit_once(opt, r, &par, x0, max_iter, opt->rank == 0, &info, ctx);
   if (!w) {
     free(x0);
     free(fixed);
@@ -509,21 +556,30 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
   const double *x = wb_fit_x(w);
   printf("converged after %d iterations (%s): cost %.10g, training RMSE %.6g N\n",
          wb_fit_iterations(w), wb_fit_info_name(info), wb_fit_cost(w), sqrt(wb_fit_mse(w)));
-  fit_errors *err = calloc((size_t)r->nrec + 1, sizeof *err); /* per record, then pooled */
+  /* per record, then pooled; under mpirun each record's from its rank (the
+   * others' zero in the sum), the pooled ones not known */
+  const int nrec = mpi ? ndata : r->nrec;
+  fit_errors *err = calloc((size_t)nrec + 1, sizeof *err);
   if (!err) st = wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
   for (int i = 0; st == WB_OK && i <= r->nrec; i++)
-    fit_errors_of(r, x, i < r->nrec ? i : -1, &err[i]);
-  if (st == WB_OK) fit_print_errors(r, err);
+    fit_errors_of(r, x, i < r->nrec ? i : -1,
+                  &err[i == r->nrec ? nrec : opt->rank + i * opt->ranks]);
+  if (st == WB_OK && mpi) { /* fit_errors: doubles only */
+    const size_t per = sizeof *err / sizeof(double);
+    wb_cli_mpi_combine((double *)err, per * (size_t)nrec, 0);
+    for (size_t k = 0; k < per; k++) ((double *)&err[nrec])[k] = NAN;
+  }
+  if (st == WB_OK) fit_print_errors(r, nrec, mpi ? data : NULL, err);
   phase_report *pr = st == WB_OK ? malloc(sizeof *pr) : NULL;
   if (st == WB_OK && !pr) st = wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
-  if (st == WB_OK) st = fit_phase_errors_of(r, x, opt->phase_bins, pr, ctx);
-  if (st == WB_OK) fit_print_phase_errors(pr);
+  if (st == WB_OK && !mpi) st = fit_phase_errors_of(r, x, opt->phase_bins, pr, ctx);
+  if (st == WB_OK && !mpi) fit_print_phase_errors(pr);
   /* uncertainty: standard errors of the fitted coefficients, NaN for the
    * others and when it cannot be computed */
   for (int k = 0; k < nx; k++) sigma[k] = NAN;
   wb_status us = wb_fit_uncertainty(w, sigma, NULL, ctx);
   if (us != WB_OK) {
-    fprintf(stderr, "wingbeat fit: warning: %s\n", wb_context_message(ctx));
+    if (opt->rank == 0) fprintf(stderr, "wingbeat fit: warning: %s\n", wb_context_message(ctx));
     wb_context_clear(ctx);
   }
   /* a coefficient held at a bound has no symmetric standard error */
@@ -562,7 +618,7 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
     if (have_sanity) wb_fit_sanity_print(&san, r->axis[0], stdout);
   }
   if (st == WB_OK)
-    st = fit_provenance(r->model, ndata, data, lambda, w, err[r->nrec].fz[0],
+    st = fit_provenance(r->model, ndata, data, lambda, w, err[nrec].fz[0],
                     wb_fit_method_name(par.method), info, ctx);
   if (st == WB_OK && opt->prior)
     st = wb_model_set_provenance(r->model, "prior", opt->prior, ctx);
@@ -572,7 +628,7 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
     st = wb_model_set_provenance(r->model, "weights", "records balanced", ctx);
   if (st == WB_OK && r->gall)
     st = wb_model_set_provenance(r->model, "target", "global force vector", ctx);
-  if (st == WB_OK) st = wb_model_write_coefficients(r->model, opt->out, ctx);
+  if (st == WB_OK && opt->rank == 0) st = wb_model_write_coefficients(r->model, opt->out, ctx);
   if (st == WB_OK && opt->json) {
     cJSON *rep = fit_report_json(r, w, lambda, info, err, have_sanity ? &san : NULL);
     if (rep) {
@@ -696,15 +752,29 @@ int wb_cmd_fit(int argc, char **argv) {
     free(rest);
     return wb_cli_usage_error(&cmd, "--out C.ini is required");
   }
+  /* under mpirun: the records spread over the ranks, rank 0 reports and
+   * writes for all */
+  opt.ranks = wb_cli_mpi_begin();
+  opt.rank = wb_cli_mpi_rank();
+  if (opt.rank > 0 && !freopen("/dev/null", "w", stdout)) {
+    wb_cli_mpi_end();
+    free(rest);
+    return WB_EXIT_FAILURE;
+  }
   wb_context *ctx = wb_cli_context(&cmd, 0);
   if (!ctx) {
+    wb_cli_mpi_end();
     free(rest);
     return WB_EXIT_FAILURE;
   }
   fit_run r;
   memset(&r, 0, sizeof r);
   wb_status st = run(&opt, ndata, data, &r, ctx);
-  if (st == WB_ERR_USAGE) {
+  if (opt.rank > 0) { /* rank 0 has the failure (wb_cli_mpi_agree) */
+    wb_output_discard_all(ctx);
+    wb_context_destroy(ctx);
+    rc = st == WB_OK ? WB_EXIT_OK : st == WB_ERR_USAGE ? WB_EXIT_USAGE : WB_EXIT_FAILURE;
+  } else if (st == WB_ERR_USAGE) {
     wb_output_discard_all(ctx);
     wb_cli_warnings(&cmd, ctx);
     rc = wb_cli_usage_error(&cmd, "%s", wb_context_message(ctx));
@@ -714,5 +784,6 @@ int wb_cmd_fit(int argc, char **argv) {
   }
   fit_run_free(&r);
   free(rest);
+  wb_cli_mpi_end();
   return rc;
 }

@@ -20,6 +20,7 @@ typedef struct options {
   wb_qsm_mode mode; /* from mode_name */
   int starts;       /* from starts_text */
   int block_rows;   /* from block_rows_text (0: the dense path) */
+  int rank, ranks;  /* under mpirun: this process and their number (else 0, 1) */
 } options;
 
 typedef struct fit_run {
@@ -105,7 +106,9 @@ void fit_print_phase_errors(const phase_report *pr);
 cJSON *fit_phase_json(const phase_report *pr);
 void fit_errors_of(const fit_run *r, const double *x, int record, fit_errors *e);
 void fit_print_percent(double v);
-void fit_print_errors(const fit_run *r, const fit_errors *err);
+/* err: nrec records, then pooled; labels NULL: r's records (nrec = r->nrec). */
+void fit_print_errors(const fit_run *r, int nrec, const char *const *labels,
+                      const fit_errors *err);
 cJSON *fit_report_json(const fit_run *r, const wb_fit *w, double lambda, int info,
                        const fit_errors *err, const wb_fit_sanity *san);
 wb_status fit_score(const options *opt, fit_run *r, wb_context *ctx);

@@ -25,7 +25,8 @@ const char *fit_coef_name(const wb_model *m, int k) {
 }
 
 /* Provenance: every data file (its base name) with its FNV-1a hash, in one
- * value "a.csv (fnv1a64:…), b.csv (fnv1a64:…)"; stdout lists the paths. */
+ * value "a.csv (fnv1a64:…), b.csv (fnv1a64:…)"; stdout lists the paths.
+ * nrmse NaN (not known: records spread over ranks) is left out. */
 wb_status fit_provenance(wb_model *m, int ndata, const char *const *data, double lambda,
                             const wb_fit *w, double nrmse, const char *method, int info,
                             wb_context *ctx) {
@@ -71,7 +72,7 @@ wb_status fit_provenance(wb_model *m, int ndata, const char *const *data, double
   snprintf(v, sizeof v, "%.6g N", sqrt(wb_fit_mse(w)));
   if (st == WB_OK) st = wb_model_set_provenance(m, "rmse", v, ctx);
   snprintf(v, sizeof v, "%.6g (training, pooled)", nrmse);
-  if (st == WB_OK) st = wb_model_set_provenance(m, "nrmse", v, ctx);
+  if (st == WB_OK && !isnan(nrmse)) st = wb_model_set_provenance(m, "nrmse", v, ctx);
   snprintf(v, sizeof v, "%s, %d iterations, converged by %s", method, wb_fit_iterations(w),
            wb_fit_info_name(info));
   if (st == WB_OK) st = wb_model_set_provenance(m, "fitted", v, ctx);
@@ -320,22 +321,24 @@ void fit_print_percent(double v) {
   else printf(" %8.2f%%", 100 * v);
 }
 
-void fit_print_errors(const fit_run *r, const fit_errors *err) {
+void fit_print_errors(const fit_run *r, int nrec, const char *const *labels,
+                      const fit_errors *err) {
   printf("normalized RMSE (RMSE / half the reference amplitude); F_z normal to the wing,\n"
          "vertical = global vertical force of both wings summed:\n");
   printf("  %-40s %9s %9s %9s %9s\n", "record", "Fz train", "Fz valid", "vert train",
          "vert valid");
-  for (int i = 0; i <= r->nrec; i++) {
-    if (i == r->nrec && r->nrec == 1) break;
-    printf("  %-40s", i < r->nrec ? wb_record_label(wb_dataset_record(r->data, i))
-                                  : "all records (pooled)");
+  for (int i = 0; i <= nrec; i++) {
+    if (i == nrec && nrec == 1) break;
+    printf("  %-40s", i == nrec ? "all records (pooled)"
+                      : labels  ? labels[i]
+                                : wb_record_label(wb_dataset_record(r->data, i)));
     fit_print_percent(err[i].fz[0]);
     fit_print_percent(err[i].fz[1]);
     fit_print_percent(err[i].vertical[0]);
     fit_print_percent(err[i].vertical[1]);
     putchar('\n');
   }
-  const fit_errors *all = &err[r->nrec];
+  const fit_errors *all = &err[nrec];
   if (!isnan(all->k_xz[0])) {
     printf("global force quality K = (|dF_x| + |dF_z|) / (|F_x| + |F_z|) (QSM-insects' "
            "metric, pooled): train");
@@ -495,7 +498,7 @@ wb_status fit_score(const options *opt, fit_run *r, wb_context *ctx) {
            r->init_path, r->nrec, nwb, wb_fit_problem_sample_count(r->all),
            r->valid ? "" : "; 'train' columns: every wingbeat");
     for (int i = 0; i <= r->nrec; i++) fit_errors_of(r, x, i < r->nrec ? i : -1, &err[i]);
-    fit_print_errors(r, err);
+    fit_print_errors(r, r->nrec, NULL, err);
     printf("  %-40s %9s %9s %9s %9s\n", "global force x and y components", "x train",
            "y train", "x valid", "y valid");
     for (int i = 0; i <= r->nrec; i++) {

@@ -6,8 +6,11 @@
 # rather than hanging the run; the serial discovery's ranking, importances
 # and errors (to rounding), the serial reference records byte for byte,
 # and a bad record on a rank other than 0 reported by rank 0 (exit 1, no
-# outputs) rather than hanging the run. The sweep and the multistart need
-# the optimize library: without it only the discovery part runs.
+# outputs) rather than hanging the run; `wingbeat fit --block-rows N` with
+# the records spread over the ranks: the serial block run's iterations,
+# cost, coefficients and standard errors, a bad record on a rank reported
+# by rank 0 (exit 1, no coefficient file). The sweep and the multistart
+# need the optimize library: without it the discovery and fit parts run.
 # Usage: cli_mpi_test.sh WINGBEAT MPIEXEC
 set -u
 wb=$1
@@ -133,4 +136,51 @@ for n in 2 3; do
     { cat "$tmp/err" >&2; fail "$n ranks: reference's bad record not reported"; }
   [ ! -e badref ] || fail "$n ranks: reference wrote outputs"
 done
+# the fit by blocks, record i on rank i mod ranks, the block sums reduced:
+# the serial block run's iterations and cost (10 digits), coefficients (to
+# rounding) and standard errors (the file's 6 digits; the nonlinear fit's
+# Jacobian is ill-conditioned, its errors agree to 2e-5)
+fitn=(--block-rows 500 --prior literature --lambda 1e-8)
+fitl=(--block-rows 500 --freeze gamma)
+expect 0 "$wb" fit --data ref/*.csv "${fitn[@]}" --out n1.ini
+expect 0 "$wb" fit --data ref/*.csv "${fitl[@]}" --out l1.ini
+for n in 2 3; do
+  expect 0 mpi "$n" "$wb" fit --data ref/*.csv "${fitn[@]}" --out n$n.ini
+  grep -q "^fit: .*, on $n ranks$" "$tmp/out" || fail "$n ranks: fit summary line"
+  grep -q "^  ref/kin5.csv  " "$tmp/out" || fail "$n ranks: fit errors of the last record"
+  expect 0 mpi "$n" "$wb" fit --data ref/*.csv "${fitl[@]}" --out l$n.ini
+done
+json_check "the fit on 2 and 3 ranks against the serial block run" <<'PY'
+import configparser
+def ini(f):
+    c = configparser.ConfigParser()
+    c.optionxform = str
+    c.read(f)
+    return c
+def rel(a, b):
+    return 0.0 if a == b else abs(a - b) / max(abs(a), abs(b))
+for kind, tol in (("n", 2e-5), ("l", 1e-5)):
+    s = ini(f"{kind}1.ini")
+    for n in (2, 3):
+        m = ini(f"{kind}{n}.ini")
+        for key in ("cost", "rmse", "fitted"):
+            assert s["coefficients"][key] == m["coefficients"][key], (kind, n, key)
+        assert "nrmse" not in m["coefficients"], (kind, n, "pooled error not known")
+        for sec, t in (("beta", 1e-12), ("gamma", 1e-12), ("beta_sigma", tol), ("gamma_sigma", tol)):
+            if sec in s:
+                worst = max(rel(float(s[sec][k]), float(m[sec][k])) for k in s[sec])
+                assert worst <= t, (kind, n, sec, worst)
+PY
+for n in 2 3; do
+  bad=(ref/kin1.csv bad.csv ref/kin3.csv)
+  [ "$n" -eq 3 ] && bad=(ref/kin1.csv ref/kin3.csv bad.csv)
+  expect 1 mpi "$n" "$wb" fit --data "${bad[@]}" "${fitn[@]}" --out badfit.ini
+  grep -q "rank $((n - 1)): bad.csv:40:right_Fz_N: not a number 'abc'" "$tmp/err" ||
+    { cat "$tmp/err" >&2; fail "$n ranks: fit's bad record not reported"; }
+  [ ! -e badfit.ini ] || fail "$n ranks: fit wrote its coefficients"
+done
+expect 2 mpi 2 "$wb" fit --data ref/*.csv --out dense.ini
+grep -q "under mpirun give --block-rows N" "$tmp/err" || fail "fit under mpirun without blocks"
+expect 2 mpi 2 "$wb" fit --data ref/*.csv "${fitn[@]}" --validate 0.25 --out split.ini
+grep -q "no validation split" "$tmp/err" || fail "fit under mpirun with a split"
 echo "cli_mpi_test: ok"
