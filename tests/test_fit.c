@@ -1445,11 +1445,30 @@ static void test_block_rows(void **state) {
   assert_true(worst_x <= 5e-8);
   assert_true(worst_c <= 1e-11);
   assert_true(worst_s <= 5e-8);
-  /* the block path is VarPro's, with the analytic Jacobian */
+  /* the residual block by block equals the dense one; no whole Jacobian */
   wb_fit_params par;
   wb_fit_params_default(&par);
-  par.block_rows = 100;
+  par.method = WB_FIT_VARPRO;
   wb_context *ctx = wb_context_create(0);
+  wb_fit *wd = alloc_ok(FX[1]->noisy, &par);
+  par.block_rows = 333;
+  wb_fit *wbk = alloc_ok(FX[1]->noisy, &par);
+  const int m = wb_fit_residual_count(wd);
+  assert_int_equal(wb_fit_residual_count(wbk), m);
+  double *rd = malloc(sizeof(double) * (size_t)m * 2), *rb = rd + m, J[1];
+  assert_int_equal(wb_fit_residual_jacobian(wd, FX[1]->x_true, rd, NULL, 0, ctx), WB_OK);
+  assert_int_equal(wb_fit_residual_jacobian(wbk, FX[1]->x_true, rb, NULL, 0, ctx), WB_OK);
+  double rmax = 0.0; /* r = s (F − y) cancels: rounding on the scale of the largest */
+  for (int i = 0; i < m; i++) rmax = fmax(rmax, fabs(rd[i]));
+  for (int i = 0; i < m; i++) assert_close(rb[i], rd[i], 1e-12 * rmax, 0.0);
+  assert_int_equal(wb_fit_residual_jacobian(wbk, FX[1]->x_true, rb, J, 0, ctx),
+                   WB_ERR_UNSUPPORTED);
+  free(rd);
+  wb_fit_free(wd);
+  wb_fit_free(wbk);
+  /* the block path is VarPro's, with the analytic Jacobian */
+  wb_fit_params_default(&par);
+  par.block_rows = 100;
   assert_null(wb_fit_alloc(FX[0]->noisy, &par, ctx));
   assert_int_equal(wb_context_status(ctx), WB_ERR_DOMAIN);
   par.method = WB_FIT_VARPRO;

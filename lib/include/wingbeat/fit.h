@@ -312,6 +312,9 @@ typedef struct wb_fit_params {
    * rows. The iterates equal the dense path's to rounding (test_fit: the
    * sums' order differs); a Gram too ill-conditioned for the normal
    * equations (where the dense path turns to QR) is WB_ERR_NUMERIC.
+   * The Reynolds factors, their derivatives and the forces are formed a
+   * block at a time too: per sample the solver keeps the weights and the
+   * residual (32 bytes) beside the problem's features and targets.
    * WB_FIT_LM, the finite-difference Jacobian or k < 0: WB_ERR_DOMAIN
    * from wb_fit_alloc. */
   int block_rows;
@@ -451,7 +454,10 @@ WB_EXPORT wb_status wb_fit_uncertainty(wb_fit *w, double *sigma, double *cov,
  * coefficients in increasing index order) of the plain LM formulation at
  * x (nb + ng), analytic or by central differences; J NULL: the residual
  * only. For derivative checks and for driving another least-squares
- * solver on the same cost (benchmarks/bench_fit.c: GSL). */
+ * solver on the same cost (benchmarks/bench_fit.c: GSL). The block path
+ * (block_rows > 0) forms the residual a block at a time and no whole
+ * Jacobian: J not NULL is WB_ERR_UNSUPPORTED there; over processes
+ * (reduce) r is this process's rows (the penalty rows on rank 0). */
 WB_EXPORT int wb_fit_residual_count(const wb_fit *w);
 WB_EXPORT wb_status wb_fit_residual_jacobian(wb_fit *w, const double *x, double *r, double *J,
                                              int finite_differences,

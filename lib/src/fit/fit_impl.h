@@ -117,13 +117,15 @@ struct wb_fit {
   double sl;              /* √λ */
   double *prior;          /* nx: the ridge's centre x_p (zeros without a prior) */
   double *s;              /* √(w_i / N), weights normalized to mean 1 */
-  double *lnre;           /* ln Re, −∞ for Re ≤ 0: [g * N + i] */
+  double *lnre;           /* ln Re, −∞ for Re ≤ 0: [g * N + i]; NULL on the block path */
+  double *Lb;             /* block path: ln Re of a block's rows (B) */
   double *re_lo, *re_hi;  /* per group: smallest and largest Re > 0 */
   double *lnref;          /* per group: ln Re_ref, the mean of ln Re (engine scaling) */
   double *x;              /* nx, current point */
   double *xw;             /* nx, work point of the residual callbacks */
-  double *f, *d1, *d2, *G;/* N × ngr: factor, ∂f/∂γ1, ∂f/∂γ2, Σ_{j∈g} β_j φ_j */
-  double *F;              /* N */
+  double *f, *d1, *d2, *G;/* ldf × ngr: factor, ∂f/∂γ1, ∂f/∂γ2, Σ_{j∈g} β_j φ_j */
+  double *F;              /* ldf */
+  int ldf;                /* N; on the block path B: the rows of one block */
   double *Jbuf, *rbuf;    /* m × nfree and m: LM-form Jacobian and residual */
   double *typ;            /* nfree: typical magnitudes for differences */
   fit_lm *lm;
@@ -163,17 +165,30 @@ static inline int fit_is_gamma1(const wb_fit *w, int idx) {
   return idx >= w->nb && (idx - w->nb) % 2 == 0;
 }
 
-/* Factors f, d1, d2 at w->xw's γ; then F and G at w->xw's β. */
+/* Factors f, d1, d2 at w->xw's γ; then F and G at w->xw's β: of every
+ * row (the dense path only), or of the data rows [i0, i0 + n) at offsets
+ * i − i0 (n ≤ ldf; the block path forms them a block at a time). */
 void fit_factors(wb_fit *w);
 void fit_forces(wb_fit *w);
+void fit_factors_rows(wb_fit *w, int i0, int n);
+void fit_forces_rows(wb_fit *w, int i0, int n);
+/* How many of the rows [i0, i0 + n) are data rows (< N). */
+int fit_block_data_rows(const wb_fit *w, int i0, int n);
 /* Residual [s(F − y); √λ x_free] at w->xw (after fit_forces); 0 or 1
  * (not finite). */
 int fit_residual_from_forces(wb_fit *w, double *r);
+/* The same at w->xw on either path: from the forces (dense, after
+ * fit_forces) or block by block, factors and forces formed anew. */
+int fit_residual(wb_fit *w, double *r);
+/* Σ (s (F − y))² over this process's rows at w->xw (the dense path leaves
+ * the factors and forces of every row in w). */
+double fit_sse(wb_fit *w);
 /* Analytic LM-form Jacobian columns of the free coefficients listed in
  * cols[0..ncols) (indices into free_idx) at w->xw (after fit_forces),
  * m rows, into J (ld m). */
 void fit_jacobian_columns(wb_fit *w, const int *cols, int ncols, double *J);
-/* The same columns' rows [i0, i0 + n) of the m rows, into J (ld n). */
+/* The same columns' rows [i0, i0 + n) of the m rows, into J (ld n), from
+ * the factors and forces of those rows (fit_factors_rows, _forces_rows). */
 void fit_jacobian_rows(const wb_fit *w, const int *cols, int ncols, int i0, int n, double *J);
 
 /* Engine coordinates: the γ1 of a group is carried as

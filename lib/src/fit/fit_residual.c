@@ -19,15 +19,19 @@
 
 /* ---- factors, forces, residual, Jacobian (fit_impl.h) ---------------------------- */
 
-void fit_factors(wb_fit *w) {
-  const int N = w->N, nb = w->nb;
+void fit_factors_rows(wb_fit *w, int i0, int n) {
+  const int nb = w->nb, ld = w->ldf;
   w->fresh = 0;
   for (int g = 0; g < w->ngr; g++) {
     const double g1 = w->xw[nb + 2 * g], g2 = w->xw[nb + 2 * g + 1];
-    const double *L = w->lnre + (size_t)g * N;
-    double *f = w->f + (size_t)g * N, *d1 = w->d1 + (size_t)g * N, *d2 = w->d2 + (size_t)g * N;
+    const double *L = w->lnre ? w->lnre + (size_t)g * w->N + i0 : w->Lb;
+    if (!w->lnre) { /* block path: ln Re of these rows anew */
+      const double *re = w->p->re + (size_t)g * w->p->cap + i0;
+      for (int i = 0; i < n; i++) w->Lb[i] = re[i] > 0.0 ? log(re[i]) : -HUGE_VAL;
+    }
+    double *f = w->f + (size_t)g * ld, *d1 = w->d1 + (size_t)g * ld, *d2 = w->d2 + (size_t)g * ld;
     if (w->p->factor[g] == WB_REYNOLDS_LINEAR) {
-      for (int i = 0; i < N; i++) {
+      for (int i = 0; i < n; i++) {
         if (L[i] == -HUGE_VAL) {
           f[i] = 1.0;
           d1[i] = d2[i] = 0.0;
@@ -39,7 +43,7 @@ void fit_factors(wb_fit *w) {
         d2[i] = e * L[i];
       }
     } else {
-      for (int i = 0; i < N; i++) {
+      for (int i = 0; i < n; i++) {
         if (L[i] == -HUGE_VAL) {
           f[i] = 1.0;
           d1[i] = d2[i] = 0.0;
@@ -54,25 +58,75 @@ void fit_factors(wb_fit *w) {
   }
 }
 
-void fit_forces(wb_fit *w) {
-  const int N = w->N;
+void fit_forces_rows(wb_fit *w, int i0, int n) {
+  const int ld = w->ldf;
   const wb_fit_problem *p = w->p;
   const size_t C = (size_t)p->cap;
   w->fresh = 0;
-  for (int i = 0; i < N; i++) w->F[i] = 0.0;
-  for (size_t k = 0; k < (size_t)N * w->ngr; k++) w->G[k] = 0.0;
+  for (int i = 0; i < n; i++) w->F[i] = 0.0;
+  for (int g = 0; g < w->ngr; g++)
+    for (int i = 0; i < n; i++) w->G[(size_t)g * ld + i] = 0.0;
   for (int j = 0; j < w->nb; j++) {
     const double b = w->xw[j];
     if (b == 0.0 || !p->beta_enabled[j]) continue;
     const int g = p->beta_group[j];
-    double *dst = g < 0 ? w->F : w->G + (size_t)g * N;
-    cblas_daxpy(N, b, p->phi + (size_t)j * C, 1, dst, 1);
+    double *dst = g < 0 ? w->F : w->G + (size_t)g * ld;
+    cblas_daxpy(n, b, p->phi + (size_t)j * C + i0, 1, dst, 1);
   }
   for (int g = 0; g < w->ngr; g++) {
-    const double *f = w->f + (size_t)g * N, *G = w->G + (size_t)g * N;
+    const double *f = w->f + (size_t)g * ld, *G = w->G + (size_t)g * ld;
     double *F = w->F;
-    for (int i = 0; i < N; i++) F[i] += f[i] * G[i];
+    for (int i = 0; i < n; i++) F[i] += f[i] * G[i];
   }
+}
+
+void fit_factors(wb_fit *w) { fit_factors_rows(w, 0, w->N); }
+void fit_forces(wb_fit *w) { fit_forces_rows(w, 0, w->N); }
+
+int fit_block_data_rows(const wb_fit *w, int i0, int n) {
+  const int left = w->N - i0;
+  return left <= 0 ? 0 : left < n ? left : n;
+}
+
+/* The penalty rows √λ (x − x_p) of the free coefficients, where held. */
+static void penalty_rows(const wb_fit *w, double *r) {
+  for (int k = 0; k < w->m - w->N; k++) {
+    const int j = w->free_idx[k];
+    r[w->N + k] = w->sl * (w->xw[j] - w->prior[j]);
+  }
+}
+
+int fit_residual(wb_fit *w, double *r) {
+  if (w->B == 0) return fit_residual_from_forces(w, r);
+  const double *y = w->p->y, *s = w->s, *F = w->F;
+  double sum = 0.0;
+  for (int i0 = 0; i0 < w->N; i0 += w->B) {
+    const int n = fit_block_data_rows(w, i0, w->B);
+    fit_factors_rows(w, i0, n);
+    fit_forces_rows(w, i0, n);
+    for (int i = 0; i < n; i++) {
+      r[i0 + i] = s[i0 + i] * (F[i] - y[i0 + i]);
+      sum += r[i0 + i] * r[i0 + i];
+    }
+  }
+  penalty_rows(w, r);
+  return isfinite(sum) ? 0 : 1;
+}
+
+double fit_sse(wb_fit *w) {
+  const int B = w->B > 0 ? w->B : w->N;
+  const double *y = w->p->y, *s = w->s, *F = w->F;
+  double c = 0.0;
+  for (int i0 = 0; i0 < w->N; i0 += B) {
+    const int n = fit_block_data_rows(w, i0, B);
+    fit_factors_rows(w, i0, n);
+    fit_forces_rows(w, i0, n);
+    for (int i = 0; i < n; i++) {
+      double e = s[i0 + i] * (F[i] - y[i0 + i]);
+      c += e * e;
+    }
+  }
+  return c;
 }
 
 int fit_residual_from_forces(wb_fit *w, double *r) {
@@ -83,10 +137,7 @@ int fit_residual_from_forces(wb_fit *w, double *r) {
     r[i] = s[i] * (F[i] - y[i]);
     sum += r[i] * r[i];
   }
-  for (int k = 0; k < w->m - N; k++) { /* the penalty rows, where held */
-    const int j = w->free_idx[k];
-    r[N + k] = w->sl * (w->xw[j] - w->prior[j]);
-  }
+  penalty_rows(w, r);
   return isfinite(sum) ? 0 : 1;
 }
 
@@ -119,7 +170,7 @@ void fit_jacobian_columns(wb_fit *w, const int *cols, int ncols, double *J) {
 }
 
 void fit_jacobian_rows(const wb_fit *w, const int *cols, int ncols, int i0, int n, double *J) {
-  const int N = w->N, nb = w->nb;
+  const int N = w->N, nb = w->nb, ld = w->ldf;
   const wb_fit_problem *p = w->p;
   const size_t C = (size_t)p->cap;
   const double *s = w->s;
@@ -133,14 +184,14 @@ void fit_jacobian_rows(const wb_fit *w, const int *cols, int ncols, int i0, int 
       if (g < 0)
         for (int i = i0; i < ed; i++) col[i - i0] = s[i] * phi[i];
       else {
-        const double *f = w->f + (size_t)g * N;
-        for (int i = i0; i < ed; i++) col[i - i0] = s[i] * phi[i] * f[i];
+        const double *f = w->f + (size_t)g * ld;
+        for (int i = i0; i < ed; i++) col[i - i0] = s[i] * phi[i] * f[i - i0];
       }
     } else {
       const int g = (idx - nb) / 2;
-      const double *d = ((idx - nb) % 2 ? w->d2 : w->d1) + (size_t)g * N;
-      const double *G = w->G + (size_t)g * N;
-      for (int i = i0; i < ed; i++) col[i - i0] = s[i] * d[i] * G[i];
+      const double *d = ((idx - nb) % 2 ? w->d2 : w->d1) + (size_t)g * ld;
+      const double *G = w->G + (size_t)g * ld;
+      for (int i = i0; i < ed; i++) col[i - i0] = s[i] * d[i - i0] * G[i - i0];
     }
     for (int i = i0 > N ? i0 : N; i < e; i++) col[i - i0] = i == N + k ? w->sl : 0.0;
   }
@@ -268,10 +319,14 @@ wb_status wb_fit_residual_jacobian(wb_fit *w, const double *x, double *r, double
                                    int finite_differences, wb_context *ctx) {
   if (!w || !x || !r) return wb_fail(ctx, WB_ERR_NULL, "wb_fit_residual_jacobian: NULL");
   const int m = w->m, nf = w->nfree;
+  if (w->B > 0 && J)
+    return wb_fail(ctx, WB_ERR_UNSUPPORTED, "fit: the block path forms no whole Jacobian");
   memcpy(w->xw, x, sizeof(double) * (size_t)w->nx);
-  fit_factors(w);
-  fit_forces(w);
-  if (fit_residual_from_forces(w, r) != 0)
+  if (w->B == 0) {
+    fit_factors(w);
+    fit_forces(w);
+  }
+  if (fit_residual(w, r) != 0)
     return wb_fail(ctx, WB_ERR_NONFINITE, "fit: residual not finite");
   if (!J) return WB_OK;
   if (!finite_differences) {

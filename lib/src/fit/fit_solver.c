@@ -85,6 +85,7 @@ void wb_fit_free(wb_fit *w) {
   free(w->free_idx);
   free(w->s);
   free(w->lnre);
+  free(w->Lb);
   free(w->re_lo);
   free(w->re_hi);
   free(w->lnref);
@@ -150,11 +151,15 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
   w->nx = p->nb + p->ng;
   w->sl = sqrt(params->lambda);
   w->B = params->block_rows;
-  const size_t N = (size_t)p->n, NG = N * (size_t)(p->ngr > 0 ? p->ngr : 1), C = (size_t)p->cap;
+  /* the block path holds the factors and forces of one block only */
+  w->ldf = w->B > 0 ? w->B : p->n;
+  const size_t N = (size_t)p->n, ngr1 = (size_t)(p->ngr > 0 ? p->ngr : 1), C = (size_t)p->cap;
+  const size_t NG = (size_t)w->ldf * ngr1;
   w->state = calloc((size_t)w->nx, 1);
   w->free_idx = malloc(sizeof(int) * (size_t)w->nx);
   w->s = malloc(sizeof(double) * N);
-  w->lnre = malloc(sizeof(double) * NG);
+  if (w->B == 0) w->lnre = malloc(sizeof(double) * N * ngr1);
+  else w->Lb = malloc(sizeof(double) * (size_t)w->B);
   w->re_lo = malloc(sizeof(double) * (size_t)(p->ngr + 1));
   w->re_hi = malloc(sizeof(double) * (size_t)(p->ngr + 1));
   w->lnref = malloc(sizeof(double) * (size_t)(p->ngr + 1));
@@ -165,8 +170,8 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
   w->d1 = malloc(sizeof(double) * NG);
   w->d2 = malloc(sizeof(double) * NG);
   w->G = malloc(sizeof(double) * NG);
-  w->F = malloc(sizeof(double) * N);
-  if (!w->state || !w->free_idx || !w->s || !w->lnre || !w->re_lo || !w->re_hi || !w->lnref || !w->x ||
+  w->F = malloc(sizeof(double) * (size_t)w->ldf);
+  if (!w->state || !w->free_idx || !w->s || !(w->lnre || w->Lb) || !w->re_lo || !w->re_hi || !w->lnref || !w->x ||
       !w->prior || !w->xw || !w->f || !w->d1 || !w->d2 || !w->G || !w->F)
     goto nomem;
   if (params->prior) {
@@ -201,7 +206,7 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
     size_t cnt = 0;
     for (size_t i = 0; i < N; i++) {
       const double re = p->re[(size_t)g * C + i];
-      w->lnre[(size_t)g * N + i] = re > 0.0 ? log(re) : -HUGE_VAL;
+      if (w->lnre) w->lnre[(size_t)g * N + i] = re > 0.0 ? log(re) : -HUGE_VAL;
       if (re > 0.0 && w->s[i] > 0.0) {
         lo = fmin(lo, re);
         hi = fmax(hi, re);
@@ -387,8 +392,8 @@ static wb_status fit_init(wb_fit *w, const double *x0, wb_context *ctx) {
       if (rc > 0)
         return wb_fail(ctx, WB_ERR_NONFINITE, "varpro: a Reynolds factor is not finite");
       memcpy(w->x, w->xw, sizeof(double) * (size_t)w->nx);
-      /* its cost, kept (wb_fit_cost): the forces are those of x */
-      fit_residual_from_forces(w, w->rbuf);
+      /* its cost, kept (wb_fit_cost): the dense path's forces are x's */
+      fit_residual(w, w->rbuf);
       w->cost = 0.0;
       for (int i = 0; i < w->m; i++) w->cost += w->rbuf[i] * w->rbuf[i];
       if (fit_reduce(w, &w->cost, 1, 0, ctx) != 0) return wb_context_status(ctx);
@@ -591,13 +596,7 @@ double wb_fit_mse(const wb_fit *w) {
   if (!w) return NAN;
   wb_fit *mw = (wb_fit *)w;
   memcpy(mw->xw, w->x, sizeof(double) * (size_t)w->nx);
-  fit_factors(mw);
-  fit_forces(mw);
-  double c = 0.0;
-  for (int i = 0; i < w->N; i++) {
-    double e = w->s[i] * (w->F[i] - w->p->y[i]);
-    c += e * e;
-  }
+  double c = fit_sse(mw);
   return fit_reduce(w, &c, 1, 0, NULL) == 0 ? c : NAN;
 }
 

@@ -77,6 +77,8 @@ static wb_status block_r(wb_fit *w, double *scale, double *Cmat, double *work3, 
     for (int c = 0; c < p; c++) scale[c] = 0.0;
     for (int i0 = 0; i0 < N; i0 += B) {
       const int n = N - i0 < B ? N - i0 : B;
+      fit_factors_rows(w, i0, n);
+      fit_forces_rows(w, i0, n);
       fit_jacobian_rows(w, cols, p, i0, n, Jb);
       for (int c = 0; c < p; c++) {
         const double t = fit_norm2(n, Jb + (size_t)c * n);
@@ -88,6 +90,8 @@ static wb_status block_r(wb_fit *w, double *scale, double *Cmat, double *work3, 
     for (size_t k = 0; k < (size_t)ld * p; k++) S[k] = 0.0;
     for (int i0 = 0; i0 < N && info == 0; i0 += B) {
       const int n = N - i0 < B ? N - i0 : B;
+      fit_factors_rows(w, i0, n);
+      fit_forces_rows(w, i0, n);
       fit_jacobian_rows(w, cols, p, i0, n, Jb);
       for (int c = 0; c < p; c++) {
         double *col = S + (size_t)c * ld;
@@ -121,13 +125,7 @@ wb_status wb_fit_uncertainty(wb_fit *w, double *sigma, double *cov, wb_context *
     return wb_fail(ctx, WB_ERR_DOMAIN, "fit: %.0f samples for %d coefficients", w->Ntot, p);
   double *J = w->Jbuf;
   memcpy(w->xw, w->x, sizeof(double) * (size_t)nx);
-  fit_factors(w);
-  fit_forces(w);
-  double sse = 0.0; /* Σ w e² with Σ w = N */
-  for (int i = 0; i < N; i++) {
-    double e = w->s[i] * (w->F[i] - w->p->y[i]);
-    sse += e * e;
-  }
+  double sse = fit_sse(w); /* Σ w e² with Σ w = N */
   if (fit_reduce(w, &sse, 1, 0, ctx) != 0) return wb_context_status(ctx);
   sse *= w->Ntot;
   const double s2 = sse / (w->Ntot - p);

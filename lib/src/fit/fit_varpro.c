@@ -23,7 +23,9 @@
  * digits), 96 against 114 ms an iteration in one noisy run.
  *
  * Block path (wb_fit_params.block_rows = B > 0): A, bA and the Jacobian are
- * never held whole. The Gram AᵀA and Aᵀb are summed over blocks of B rows
+ * never held whole, nor the Reynolds factors and forces: each block's are
+ * formed with it (fit_factors_rows; bench_fit at 75,000 samples: 116 ms
+ * an iteration against 72-76 ms dense, the fit's memory a block's). The Gram AᵀA and Aᵀb are summed over blocks of B rows
  * (solve_blocks), Kaufman's Jacobian in two passes (fit_varpro_nf): first
  * Aᵀ∂r/∂γ summed over the blocks, giving X = (AᵀA)⁻¹Aᵀ∂r/∂γ; then each
  * block's rows ∂r/∂γ − A X formed anew and summed into the outer LM's JᵀJ
@@ -178,8 +180,15 @@ static int solve_qr(wb_fit *w, wb_context *ctx) {
 
 /* ---- the block path: rows [i0, i0 + n) of A, b and ∂r/∂γ ---------------------- */
 
+/* The factors and forces of the data rows among [i0, i0 + n) at w->xw. */
+static void block_prepare(wb_fit *w, int i0, int n) {
+  const int nd = fit_block_data_rows(w, i0, n);
+  fit_factors_rows(w, i0, nd);
+  fit_forces_rows(w, i0, nd);
+}
+
 /* Rows [i0, i0 + n) of A (mA rows, zero below them: the Jacobian's γ
- * penalty rows) into Ab (ld n), at w->xw's factors. */
+ * penalty rows) into Ab (ld n), at the factors of these rows. */
 static void block_A(const wb_fit *w, int i0, int n, double *Ab) {
   const int N = w->N, nbf = w->nbf, mA = w->mA;
   const wb_fit_problem *p = w->p;
@@ -192,19 +201,19 @@ static void block_A(const wb_fit *w, int i0, int n, double *Ab) {
     if (g < 0)
       for (int i = i0; i < ed; i++) col[i - i0] = w->s[i] * phi[i];
     else {
-      const double *f = w->f + (size_t)g * N;
-      for (int i = i0; i < ed; i++) col[i - i0] = w->s[i] * phi[i] * f[i];
+      const double *f = w->f + (size_t)g * w->ldf;
+      for (int i = i0; i < ed; i++) col[i - i0] = w->s[i] * phi[i] * f[i - i0];
     }
     for (int i = i0 > N ? i0 : N; i < e; i++) col[i - i0] = i == N + k && i < mA ? w->sl : 0.0;
   }
 }
 
 /* Rows [i0, i0 + n) of b (mA rows): s (y − F_held) (held: F holds the
- * held β's forces), then √λ x_p. */
+ * held β's forces of these rows), then √λ x_p. */
 static void block_b(const wb_fit *w, int i0, int n, int held, double *bb) {
   const int N = w->N, e = i0 + n, ed = e < N ? e : N;
   const double *y = w->p->y;
-  for (int i = i0; i < ed; i++) bb[i - i0] = w->s[i] * (held ? y[i] - w->F[i] : y[i]);
+  for (int i = i0; i < ed; i++) bb[i - i0] = w->s[i] * (held ? y[i] - w->F[i - i0] : y[i]);
   for (int i = i0 > N ? i0 : N; i < e; i++)
     bb[i - i0] = i < w->mA ? w->sl * w->prior[w->free_idx[i - N]] : 0.0;
 }
@@ -220,20 +229,30 @@ static void block_Jg(wb_fit *w, int i0, int n, double *Jb) {
 }
 
 /* β* by the Gram AᵀA and Aᵀb summed over blocks of rows: z = bA[0..nbf)
- * and the Cholesky factor in w->H, as solve_gram. 0, 1 (not finite) or a
- * negative status (ill-conditioned: the dense path's QR is not here). */
+ * and the Cholesky factor in w->H, as solve_gram; each block's factors
+ * (and with held β their forces) formed first. 0, 1 (a factor or a sum not
+ * finite) or a negative status (ill-conditioned: the dense path's QR is
+ * not here). */
 static int solve_blocks(wb_fit *w, int held, wb_context *ctx) {
   const int nbf = w->nbf, mA = w->mA, B = w->B;
   double *z = w->T; /* Aᵀb: T is free until the Jacobian call */
+  double bad = 0.0; /* a factor not finite on any process */
   for (int i0 = 0; i0 < mA; i0 += B) {
-    const int n = mA - i0 < B ? mA - i0 : B;
+    const int n = mA - i0 < B ? mA - i0 : B, nd = fit_block_data_rows(w, i0, n);
     const double beta = i0 == 0 ? 0.0 : 1.0;
+    fit_factors_rows(w, i0, nd);
+    for (size_t k = 0; k < (size_t)w->ngr && bad == 0.0; k++)
+      for (int i = 0; i < nd; i++) bad += !isfinite(w->f[k * (size_t)B + (size_t)i]);
+    if (held) fit_forces_rows(w, i0, nd);
     block_A(w, i0, n, w->Ab);
     block_b(w, i0, n, held, w->bb);
     cblas_dsyrk(CblasColMajor, CblasUpper, CblasTrans, nbf, n, 1.0, w->Ab, n, beta, w->H, nbf);
     cblas_dgemv(CblasColMajor, CblasTrans, n, nbf, 1.0, w->Ab, n, w->bb, 1, beta, z, 1);
   }
-  int rc = fit_reduce(w, w->H, (size_t)nbf * nbf, 0, ctx);
+  int rc = fit_reduce(w, &bad, 1, 1, ctx);
+  if (rc != 0) return rc;
+  if (bad != 0.0) return 1;
+  rc = fit_reduce(w, w->H, (size_t)nbf * nbf, 0, ctx);
   if (rc == 0) rc = fit_reduce(w, z, (size_t)nbf, 0, ctx);
   if (rc != 0) return rc;
   if (scale_gram(w) != 0) return 1;
@@ -255,17 +274,18 @@ int fit_varpro_solve_beta(wb_fit *w, const double *xe, wb_context *ctx) {
   const size_t C = (size_t)p->cap;
   w->singular = 0;
   w->cache_valid = 0;
-  fit_factors(w);
-  double bad = 0.0; /* a factor not finite on any process */
-  for (size_t k = 0; k < (size_t)N * w->ngr && bad == 0.0; k++) bad = !isfinite(w->f[k]);
-  int rc = fit_reduce(w, &bad, 1, 1, ctx);
-  if (rc != 0) return rc;
-  if (bad != 0.0) return 1;
+  int rc = 0;
+  if (w->B > 0) { /* the factors block by block (solve_blocks, fit_residual) */
+    w->fresh = 0;
+  } else {
+    fit_factors(w);
+    for (size_t k = 0; k < (size_t)N * w->ngr; k++)
+      if (!isfinite(w->f[k])) return 1;
+  }
   if (nbf > 0 && w->B > 0) {
     int held = 0;
     for (int k = 0; k < nbf; k++) w->xw[w->free_idx[k]] = 0.0;
     for (int j = 0; j < w->nb; j++) held |= w->state[j] == FIT_FIXED && w->xw[j] != 0.0;
-    if (held) fit_forces(w);
     rc = solve_blocks(w, held, ctx);
     if (rc != 0) return rc;
     for (int k = 0; k < nbf; k++) w->xw[w->free_idx[k]] = w->bA[k] / w->cs[k];
@@ -303,7 +323,7 @@ int fit_varpro_solve_beta(wb_fit *w, const double *xe, wb_context *ctx) {
     }
     for (int k = 0; k < nbf; k++) w->xw[w->free_idx[k]] = w->bA[k] / w->cs[k];
   }
-  fit_forces(w);
+  if (w->B == 0) fit_forces(w);
   /* the cache key is the engine point the solve was asked for (xe), so
    * that the Jacobian call at the same point finds it bit for bit */
   if (xe) memcpy(w->cache_g, xe, sizeof(double) * (size_t)w->ngf);
@@ -343,7 +363,7 @@ int fit_varpro_f(const double *x, double *r, void *user, wb_context *ctx) {
   int rc = fit_varpro_solve_beta(w, x, ctx);
   if (rc == FIT_SINGULAR) return 1; /* reject the trial point */
   if (rc != 0) return rc;
-  return fit_residual_from_forces(w, r);
+  return fit_residual(w, r);
 }
 
 int fit_varpro_df(const double *x, const double *r, double *J, void *user, wb_context *ctx) {
@@ -396,16 +416,14 @@ int fit_varpro_nf(const double *x, const double *r, double *JtJ, double *g, void
   if (!fit_varpro_cached(w, x)) {
     int rc = fit_varpro_f(x, w->rbuf, user, ctx);
     if (rc != 0) return rc;
-  } else if (!w->fresh) {
+  } else { /* (β*, γ) of the cached solve: the blocks' factors are formed anew */
     memcpy(w->xw, w->cache_x, sizeof(double) * (size_t)w->nx);
-    fit_factors(w);
-    fit_forces(w);
-    w->fresh = 1;
   }
   double *X = w->X, *Jb = w->Jb, *Ab = w->Ab;
   if (nbf > 0) { /* X = D⁻¹ (A_sᵀA_s)⁻¹ D⁻¹ Aᵀ ∂r/∂γ, Aᵀ ∂r/∂γ summed over blocks */
     for (int i0 = 0; i0 < mA; i0 += B) {
       const int n = mA - i0 < B ? mA - i0 : B;
+      block_prepare(w, i0, n);
       block_A(w, i0, n, Ab);
       block_Jg(w, i0, n, Jb);
       cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, nbf, ngf, n, 1.0, Ab, n, Jb, n,
@@ -424,6 +442,7 @@ int fit_varpro_nf(const double *x, const double *r, double *JtJ, double *g, void
   for (int i0 = 0; i0 < m; i0 += B) {
     const int n = m - i0 < B ? m - i0 : B;
     const double beta = i0 == 0 ? 0.0 : 1.0;
+    block_prepare(w, i0, n);
     block_Jg(w, i0, n, Jb);
     if (nbf > 0 && i0 < mA) {
       block_A(w, i0, n, Ab);
