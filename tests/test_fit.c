@@ -1498,6 +1498,7 @@ typedef struct rank_run {
   const double *x0;
   double lambda;
   const double *prior;
+  const unsigned char *fixed;
   int nx, iters;
   double xs[RANK_ITERS + 1][128], cs[RANK_ITERS + 1], sigma[128], mse;
   wb_status st, us;
@@ -1536,6 +1537,7 @@ static void *rank_fit(void *arg) {
   par.block_rows = a->block;
   par.lambda = a->lambda;
   par.prior = a->prior;
+  par.fixed = a->fixed;
   if (a->sum) {
     par.reduce = thread_reduce;
     par.reduce_user = a;
@@ -1660,6 +1662,75 @@ static void test_block_ranks(void **state) {
   wb_context_destroy(ctx);
 }
 
+/* Nearly collinear features (φ_tc2 = φ_tc1 (1 + 3e-5 u), u uniform in
+ * [−1, 1]: the scaled Gram's reciprocal condition below the normal
+ * equations' 1e-8): the dense path solves the linear subproblem by
+ * Householder QR, the block path by the QR of [A b] block by block (it
+ * stopped with an error before), serially and on 2 ranks (threads). The γ
+ * held (one linear solve) and free (every iterate to convergence). */
+static void test_block_qr(void **state) {
+  (void)state;
+  const fixture *fx = FX[0];
+  const int nb = fx->nb, n = fx->n, j1 = wb_model_beta_index(fx->model, "tc1"),
+            j2 = wb_model_beta_index(fx->model, "tc2");
+  double *phi = malloc(sizeof(double) * (size_t)n * nb);
+  assert_non_null(phi);
+  memcpy(phi, fx->phi, sizeof(double) * (size_t)n * nb);
+  uint64_t h = 88172645463325252ull;
+  for (int i = 0; i < n; i++) {
+    h ^= h << 13, h ^= h >> 7, h ^= h << 17;
+    phi[(size_t)i * nb + j2] = phi[(size_t)i * nb + j1] * (1.0 + 3e-5 * ((double)(h >> 11) * 0x1p-52 - 1.0));
+  }
+  wb_fit_problem *p = wb_fit_problem_create(fx->model, NULL);
+  assert_int_equal(wb_fit_problem_add(p, n, phi, fx->re, fx->yn, NULL, 1.0, 0, 0, NULL), WB_OK);
+  unsigned char fixed[128] = {0};
+  for (int k = nb; k < fx->nx; k++) fixed[k] = 1;
+  double worst[2] = {0.0, 0.0};
+  for (int held = 1; held >= 0; held--) {
+    rank_run *run = calloc(4, sizeof *run); /* dense, block, two ranks */
+    assert_non_null(run);
+    for (int k = 0; k < 4; k++)
+      run[k] = (rank_run){.p = p, .x0 = fx->x_lit, .nx = fx->nx, .block = k ? 211 : 0,
+                          .fixed = held ? fixed : NULL};
+    rank_fit(&run[0]);
+    rank_fit(&run[1]);
+    /* two ranks: samples alternately (no wingbeat labels here) */
+    rank_sum sum = {.ranks = 2};
+    wb_fit_problem *part[2];
+    for (int r = 0; r < 2; r++) {
+      part[r] = wb_fit_problem_create(fx->model, NULL);
+      for (int i = r; i < n; i += 2)
+        assert_int_equal(wb_fit_problem_add(part[r], 1, phi + (size_t)i * nb, fx->re + (size_t)i * fx->ngr,
+                                            fx->yn + i, NULL, 1.0, 0, 0, NULL),
+                         WB_OK);
+      run[2 + r].p = part[r];
+      run[2 + r].sum = &sum;
+      run[2 + r].rank = r;
+    }
+    pthread_t th[2];
+    assert_int_equal(pthread_barrier_init(&sum.bar, NULL, 2), 0);
+    for (int r = 0; r < 2; r++) assert_int_equal(pthread_create(&th[r], NULL, rank_fit, &run[2 + r]), 0);
+    for (int r = 0; r < 2; r++) pthread_join(th[r], NULL);
+    pthread_barrier_destroy(&sum.bar);
+    for (int k = 1; k < 4; k++) {
+      if (run[k].st != WB_OK) fail_msg("held %d, run %d: status %d", held, k, (int)run[k].st);
+      assert_int_equal(run[k].iters, run[0].iters);
+      for (int it = 0; it <= run[0].iters; it++)
+        for (int j = 0; j < fx->nx; j++)
+          worst[held] = fmax(worst[held], fabs(run[k].xs[it][j] - run[0].xs[it][j]) /
+                                              fmax(fabs(run[0].xs[it][j]), 1e-3));
+    }
+    printf("# block QR, gamma %s: %d iterations, coefficients within %.2e of the dense QR's\n",
+           held ? "held" : "free", run[0].iters, worst[held]);
+    for (int r = 0; r < 2; r++) wb_fit_problem_destroy(part[r]);
+    free(run);
+  }
+  assert_true(worst[1] <= 1e-8);
+  assert_true(worst[0] <= 1e-6);
+  wb_fit_problem_destroy(p);
+  free(phi);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_problem_matches_evaluator),
@@ -1683,6 +1754,7 @@ int main(void) {
       cmocka_unit_test(test_sanity_and_hash),
       cmocka_unit_test(test_block_rows),
       cmocka_unit_test(test_block_ranks),
+      cmocka_unit_test(test_block_qr),
   };
   return cmocka_run_group_tests(tests, group_setup, group_teardown);
 }

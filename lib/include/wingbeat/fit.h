@@ -311,7 +311,7 @@ typedef struct wb_fit_params {
    * R factor of the covariance's Jacobian) are summed block by block of k
    * rows. The iterates equal the dense path's to rounding (test_fit: the
    * sums' order differs); a Gram too ill-conditioned for the normal
-   * equations (where the dense path turns to QR) is WB_ERR_NUMERIC.
+   * equations turns, as on the dense path, to QR: of [A b], block by block.
    * The Reynolds factors, their derivatives and the forces are formed a
    * block at a time too: per sample the solver keeps the weights and the
    * residual (32 bytes) beside the problem's features and targets.

@@ -1,7 +1,8 @@
 /* Private header of the fit module. Its files, one job each:
  *   fit_problem.c   the problem and its samples;
  *   fit_residual.c  the residual and Jacobian shared by both methods, the
- *                   engine coordinates and the γ bounds;
+ *                   engine coordinates, the γ bounds and the reductions
+ *                   over processes;
  *   fit_lm.c        the Levenberg–Marquardt engine (below) that both run;
  *   fit_varpro.c    variable projection: LM on γ of the reduced problem;
  *   fit_solver.c    the solver object (LM on (β, γ) or VarPro), multistart;
@@ -152,13 +153,22 @@ struct wb_fit {
   int B;
   double *Ab, *bb, *Jb;   /* B × nbf, B, B × max(ngf, nfree) */
   double *T;              /* nbf × ngf: Aᵀ ∂r/∂γ summed over the blocks */
+  double *Sq, *workq;     /* QR of [A_s b] over the blocks: (nbf + 1 + B) × (nbf + 1), τ */
+  lapack_int lwq;
 };
+
+/* ---- fit_residual.c -------------------------------------------------------------- */
 
 /* v[0 .. n) summed (max: their maxima) over the processes of
  * wb_fit_params.reduce (nothing on one process): 0 or WB_ERR_NUMERIC. */
 int fit_reduce(const wb_fit *w, double *v, size_t n, int max, wb_context *ctx);
-
-/* ---- fit_residual.c -------------------------------------------------------------- */
+/* The processes' R factors (upper p × p, ld ldr; info: their QR's) stacked
+ * in rank order and factored again, a TSQR over the processes: the R of
+ * all rows into *out (malloc'd, ld *ldo = ranks × p; NULL on no memory,
+ * status in ctx). Returns the QR's info (nonzero when one process's
+ * was). Collective. */
+lapack_int fit_stack_r(const wb_fit *w, int p, const double *R, int ldr, lapack_int info,
+                       double **out, int *ldo, wb_context *ctx);
 
 /* γ1 of a group (γ2 is the next index). */
 static inline int fit_is_gamma1(const wb_fit *w, int idx) {

@@ -13,9 +13,46 @@
 #include <cblas.h>
 #include <float.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "fit/fit_impl.h"
+
+/* ---- over processes (fit_impl.h) ------------------------------------------------- */
+
+int fit_reduce(const wb_fit *w, double *v, size_t n, int max, wb_context *ctx) {
+  if (!w->par.reduce || w->par.reduce(v, n, max, w->par.reduce_user) == 0) return 0;
+  return wb_fail(ctx, WB_ERR_NUMERIC, "fit: the reduction across processes failed");
+}
+
+/* The R's stacked rather than RᵀR summed: that would square the condition
+ * number the rank tests read (R's). A failed local QR (info ≠ 0) enters
+ * as NaN, so that every process fails alike. */
+lapack_int fit_stack_r(const wb_fit *w, int p, const double *R, int ldr, lapack_int info,
+                       double **out, int *ldo, wb_context *ctx) {
+  const int P = w->par.ranks, ld = P * p;
+  double *S = calloc((size_t)ld * p + (size_t)p, sizeof(double)), q = 0.0;
+  if (!S) return wb_fail(ctx, WB_ERR_NOMEM, "fit: out of memory");
+  for (int c = 0; c < p; c++)
+    for (int r = 0; r <= c; r++)
+      S[(size_t)c * ld + (size_t)w->par.rank * p + r] = info == 0 ? R[(size_t)c * ldr + r] : NAN;
+  if (fit_reduce(w, S, (size_t)ld * p, 0, ctx) != 0) {
+    free(S);
+    return wb_context_status(ctx);
+  }
+  info = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, ld, p, S, ld, S + (size_t)ld * p, &q, -1);
+  double *work = info == 0 ? malloc(sizeof(double) * (size_t)fmax(q, 1.0)) : NULL;
+  if (work)
+    info = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, ld, p, S, ld, S + (size_t)ld * p, work,
+                               (lapack_int)fmax(q, 1.0));
+  else if (info == 0) info = -1;
+  for (size_t k = 0; info == 0 && k < (size_t)p * p; k++)
+    if (!isfinite(S[k % p + (k / p) * ld])) info = -1;
+  free(work);
+  *out = S;
+  *ldo = ld;
+  return info;
+}
 
 /* ---- factors, forces, residual, Jacobian (fit_impl.h) ---------------------------- */
 

@@ -67,11 +67,6 @@ const char *wb_fit_info_name(int info) {
 
 /* ---- the solver object -------------------------------------------------------------- */
 
-int fit_reduce(const wb_fit *w, double *v, size_t n, int max, wb_context *ctx) {
-  if (!w->par.reduce || w->par.reduce(v, n, max, w->par.reduce_user) == 0) return 0;
-  return wb_fail(ctx, WB_ERR_NUMERIC, "fit: the reduction across processes failed");
-}
-
 /* fit_lm_sum of the solver: the cost over the processes. */
 static int cost_sum(double *v, void *user, wb_context *ctx) {
   return fit_reduce(user, v, 1, 0, ctx);

@@ -20,38 +20,6 @@ static wb_status finish(const wb_fit *w, const double *R, int ldr, lapack_int in
                         double rcond, wb_status st, double s2, const double *scale,
                         double *Cmat, double *sigma, double *cov, wb_context *ctx);
 
-/* Over processes (wb_fit_params.reduce) the processes' R factors stacked
- * in rank order and factored again: R of the whole scaled J_w, as a TSQR
- * over the processes, into S (ld P p). Summing RᵀR instead would square
- * the condition number that the rank test below reads (R's, 1e-14).
- * A failed local QR (info ≠ 0) enters as NaN, so that every process
- * fails alike. */
-static lapack_int stack_r(wb_fit *w, double *R, int ldr, lapack_int info, double **out,
-                          int *ldo, wb_context *ctx) {
-  const int p = w->nfree, P = w->par.ranks, ld = P * p;
-  double *S = calloc((size_t)ld * p + (size_t)p, sizeof(double)), q = 0.0;
-  if (!S) return wb_fail(ctx, WB_ERR_NOMEM, "fit: out of memory");
-  for (int c = 0; c < p; c++)
-    for (int r = 0; r <= c; r++)
-      S[(size_t)c * ld + (size_t)w->par.rank * p + r] = info == 0 ? R[(size_t)c * ldr + r] : NAN;
-  if (fit_reduce(w, S, (size_t)ld * p, 0, ctx) != 0) {
-    free(S);
-    return wb_context_status(ctx);
-  }
-  info = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, ld, p, S, ld, S + (size_t)ld * p, &q, -1);
-  double *work = info == 0 ? malloc(sizeof(double) * (size_t)fmax(q, 1.0)) : NULL;
-  if (work)
-    info = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, ld, p, S, ld, S + (size_t)ld * p, work,
-                               (lapack_int)fmax(q, 1.0));
-  else if (info == 0) info = -1;
-  for (size_t k = 0; info == 0 && k < (size_t)p * p; k++)
-    if (!isfinite(S[k % p + (k / p) * ld])) info = -1;
-  free(work);
-  *out = S;
-  *ldo = ld;
-  return info;
-}
-
 /* The block path's R: the column norms of the data rows summed over
  * blocks, then R of the scaled J_w by QR of [R; next block] (a TSQR over
  * the blocks), each block's Jacobian rows formed anew. */
@@ -104,7 +72,7 @@ static wb_status block_r(wb_fit *w, double *scale, double *Cmat, double *work3, 
   double rcond = 0.0, *R = S, *St = NULL;
   int ldr = ld;
   if (st == WB_OK && w->par.reduce) {
-    info = stack_r(w, S, ld, info, &St, &ldr, ctx);
+    info = fit_stack_r(w, p, S, ld, info, &St, &ldr, ctx);
     if (!St) st = wb_context_status(ctx);
     R = St;
   }

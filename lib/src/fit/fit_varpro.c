@@ -30,8 +30,9 @@
  * Aᵀ∂r/∂γ summed over the blocks, giving X = (AᵀA)⁻¹Aᵀ∂r/∂γ; then each
  * block's rows ∂r/∂γ − A X formed anew and summed into the outer LM's JᵀJ
  * and Jᵀr (fit_lm_alloc_normal). The same quantities as the dense Gram
- * path's, in another order of summation; the QR fallback of an
- * ill-conditioned Gram has no block form here (an error instead). Over
+ * path's, in another order of summation; an ill-conditioned Gram turns to
+ * the QR of [A b] block by block (solve_blocks_qr), whose R then stands in
+ * for the Gram's Cholesky factor in the projection. Over
  * processes (wb_fit_params.reduce) each sum, and the flag of a factor
  * that is not finite, is reduced before it is used, so that every process
  * takes the same decisions and steps. */
@@ -59,9 +60,17 @@ wb_status fit_varpro_alloc(wb_fit *w, wb_context *ctx) {
     w->bb = malloc(sizeof(double) * B);
     w->Jb = malloc(sizeof(double) * B * (nc > 0 ? nc : 1));
     w->T = malloc(sizeof(double) * nb1 * ng1);
+    const size_t q = nb1 + 1, ldq = q + B; /* the QR fallback's [R; block] */
+    double lq = 0.0;
+    w->Sq = malloc(sizeof(double) * (ldq * q + q));
+    w->lwq = 1;
+    if (w->Sq &&
+        LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, (int)ldq, (int)q, w->Sq, (int)ldq, w->Sq, &lq, -1) == 0)
+      w->lwq = (lapack_int)fmax(lq, 1.0);
+    w->workq = malloc(sizeof(double) * (size_t)w->lwq);
     w->A = malloc(sizeof(double)); /* not held */
     w->bA = malloc(sizeof(double) * nb1);
-    if (!w->Ab || !w->bb || !w->Jb || !w->T)
+    if (!w->Ab || !w->bb || !w->Jb || !w->T || !w->Sq || !w->workq)
       return wb_fail(ctx, WB_ERR_NOMEM, "varpro: out of memory for blocks of %d rows", w->B);
   } else {
     w->A = malloc(sizeof(double) * mA * nb1);
@@ -100,7 +109,9 @@ void fit_varpro_free(wb_fit *w) {
   free(w->bb);
   free(w->Jb);
   free(w->T);
-  w->Ab = w->bb = w->Jb = w->T = NULL;
+  free(w->Sq);
+  free(w->workq);
+  w->Ab = w->bb = w->Jb = w->T = w->Sq = w->workq = NULL;
   w->A = w->cs = w->bA = w->trw = w->H = w->X = w->cache_g = w->cache_x = NULL;
   w->qrA = NULL;
   w->iw = NULL;
@@ -228,11 +239,62 @@ static void block_Jg(wb_fit *w, int i0, int n, double *Jb) {
   fit_engine_jacobian(w, Jb, (size_t)n, nbf, ngf);
 }
 
+/* β* when the Gram is too ill-conditioned for the normal equations: the
+ * QR of [A_s b] over the blocks, each stacked under the R so far (over
+ * processes the R's stacked again, fit_stack_r), then R z = (Qᵀb)[0..nbf)
+ * into bA. R takes the Cholesky factor's place in w->H (RᵀR = A_sᵀA_s) for
+ * the Jacobian's projection. 0, FIT_SINGULAR (as solve_qr) or a negative
+ * status. */
+static int solve_blocks_qr(wb_fit *w, int held, wb_context *ctx) {
+  const int nbf = w->nbf, q = nbf + 1, mA = w->mA, B = w->B, ld = q + B;
+  double *S = w->Sq, *tau = S + (size_t)ld * q, *St = NULL, *R = S, rcond = 0.0;
+  int ldr = ld;
+  lapack_int info = 0;
+  for (size_t k = 0; k < (size_t)ld * q; k++) S[k] = 0.0;
+  for (int i0 = 0; i0 < mA && info == 0; i0 += B) {
+    const int n = mA - i0 < B ? mA - i0 : B, nd = fit_block_data_rows(w, i0, n);
+    fit_factors_rows(w, i0, nd);
+    if (held) fit_forces_rows(w, i0, nd);
+    block_A(w, i0, n, w->Ab);
+    block_b(w, i0, n, held, w->bb);
+    for (int c = 0; c < q; c++) {
+      double *col = S + (size_t)c * ld;
+      const double *src = c < nbf ? w->Ab + (size_t)c * n : w->bb;
+      const double sc = c < nbf ? 1.0 / w->cs[c] : 1.0;
+      for (int r = c + 1; r < q; r++) col[r] = 0.0; /* below R's diagonal */
+      for (int i = 0; i < n; i++) col[q + i] = src[i] * sc;
+    }
+    info = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, q + n, q, S, ld, tau, w->workq, w->lwq);
+  }
+  if (w->par.reduce) {
+    info = fit_stack_r(w, q, S, ld, info, &St, &ldr, ctx);
+    if (!St) return wb_context_status(ctx);
+    R = St;
+  }
+  if (info == 0)
+    info = LAPACKE_dtrcon_work(LAPACK_COL_MAJOR, '1', 'U', 'N', nbf, R, ldr, &rcond, w->trw,
+                               w->iw);
+  if (info != 0 || !(rcond > 1e-14)) {
+    free(St);
+    w->singular = 1;
+    w->sing_rcond = rcond;
+    return FIT_SINGULAR;
+  }
+  for (int k = 0; k < nbf; k++) w->bA[k] = R[(size_t)nbf * ldr + k];
+  info = LAPACKE_dtrtrs_work(LAPACK_COL_MAJOR, 'U', 'N', 'N', nbf, 1, R, ldr, w->bA, nbf);
+  for (int c = 0; c < nbf; c++)
+    for (int r = 0; r <= c; r++) w->H[(size_t)c * nbf + r] = R[(size_t)c * ldr + r];
+  free(St);
+  if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "varpro: QR solve failed (info %d)", (int)info);
+  w->gram = 0;
+  return 0;
+}
+
 /* β* by the Gram AᵀA and Aᵀb summed over blocks of rows: z = bA[0..nbf)
  * and the Cholesky factor in w->H, as solve_gram; each block's factors
- * (and with held β their forces) formed first. 0, 1 (a factor or a sum not
- * finite) or a negative status (ill-conditioned: the dense path's QR is
- * not here). */
+ * (and with held β their forces) formed first; an ill-conditioned Gram
+ * goes to solve_blocks_qr. 0, 1 (a factor or a sum not finite),
+ * FIT_SINGULAR or a negative status. */
 static int solve_blocks(wb_fit *w, int held, wb_context *ctx) {
   const int nbf = w->nbf, mA = w->mA, B = w->B;
   double *z = w->T; /* Aᵀb: T is free until the Jacobian call */
@@ -258,12 +320,7 @@ static int solve_blocks(wb_fit *w, int held, wb_context *ctx) {
   if (scale_gram(w) != 0) return 1;
   for (int k = 0; k < nbf; k++)
     if (!isfinite(z[k])) return 1;
-  if (solve_gram(w, z) != 0) {
-    w->singular = 1;
-    return wb_fail(ctx, WB_ERR_NUMERIC,
-                   "varpro: the linear subproblem is too ill-conditioned for the block "
-                   "path's normal equations (the dense path, block_rows 0, solves it by QR)");
-  }
+  if (solve_gram(w, z) != 0) return solve_blocks_qr(w, held, ctx);
   w->gram = 1;
   return 0;
 }
