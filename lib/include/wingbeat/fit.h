@@ -311,7 +311,10 @@ typedef struct wb_fit_params {
    * R factor of the covariance's Jacobian) are summed block by block of k
    * rows. The iterates equal the dense path's to rounding (test_fit: the
    * sums' order differs); a Gram too ill-conditioned for the normal
-   * equations (where the dense path turns to QR) is WB_ERR_NUMERIC.
+   * equations turns, as on the dense path, to QR: of [A b], block by block.
+   * The Reynolds factors, their derivatives and the forces are formed a
+   * block at a time too: per sample the solver keeps the weights and the
+   * residual (32 bytes) beside the problem's features and targets.
    * WB_FIT_LM, the finite-difference Jacobian or k < 0: WB_ERR_DOMAIN
    * from wb_fit_alloc. */
   int block_rows;
@@ -332,9 +335,28 @@ typedef struct wb_fit_params {
    * medians of 5 paired runs). wb_fit_iterations
    * counts the polish, wb_fit_coarse_iterations the coarse stage; the
    * callback sees the polish only. A coarse stage that fails leaves the
-   * run as without it. 0 or 1: off (the fit as before). wb_fit_init and
+   * run as without it. 0 or 1: off (the fit as before), and off with a
+   * reduction (reduce below: each process holds other labels). wb_fit_init and
    * wb_fit_iterate alone never run it. k < 0: WB_ERR_DOMAIN. */
   int coarse;
+  /* The block path over samples spread across processes (each its own
+   * wb_fit_problem, the same parameters otherwise): every sum and extreme
+   * over the samples that the solver forms -- the weights' total, the
+   * Reynolds range, the Gram and Jacobian sums, the cost, the standard
+   * errors' R factors -- is passed to reduce, which replaces v[0 .. n)
+   * by its elementwise sum (max nonzero: maximum) over the processes and
+   * returns 0 (nonzero: WB_ERR_NUMERIC). Each process then takes the same
+   * steps: wb_fit_alloc, wb_fit_init, wb_fit_iterate, wb_fit_run,
+   * wb_fit_run_multistart, wb_fit_uncertainty and wb_fit_mse are
+   * collective, called on every process in the
+   * same order; the process of rank 0 (of ranks) carries the ridge's
+   * penalty rows. The combined R is the QR of the processes' R factors
+   * stacked in rank order. NULL (default): one process. reduce needs
+   * block_rows > 0 and 0 ≤ rank < ranks (else WB_ERR_DOMAIN); a process
+   * without samples is WB_ERR_DOMAIN on its own (give each some). */
+  int (*reduce)(double *v, size_t n, int max, void *user);
+  void *reduce_user;
+  int rank, ranks;
 } wb_fit_params;
 /* Fewest wingbeats of a coarse stage (wb_fit_params.coarse), and its
  * iteration cap (or max_iter when smaller). bench_fit: the polish from the
@@ -462,7 +484,10 @@ WB_EXPORT wb_status wb_fit_uncertainty(wb_fit *w, double *sigma, double *cov,
  * coefficients in increasing index order) of the plain LM formulation at
  * x (nb + ng), analytic or by central differences; J NULL: the residual
  * only. For derivative checks and for driving another least-squares
- * solver on the same cost (benchmarks/bench_fit.c: GSL). */
+ * solver on the same cost (benchmarks/bench_fit.c: GSL). The block path
+ * (block_rows > 0) forms the residual a block at a time and no whole
+ * Jacobian: J not NULL is WB_ERR_UNSUPPORTED there; over processes
+ * (reduce) r is this process's rows (the penalty rows on rank 0). */
 WB_EXPORT int wb_fit_residual_count(const wb_fit *w);
 WB_EXPORT wb_status wb_fit_residual_jacobian(wb_fit *w, const double *x, double *r, double *J,
                                              int finite_differences,

@@ -1,7 +1,8 @@
 /* Private header of the fit module. Its files, one job each:
  *   fit_problem.c   the problem and its samples;
  *   fit_residual.c  the residual and Jacobian shared by both methods, the
- *                   engine coordinates and the γ bounds;
+ *                   engine coordinates, the γ bounds and the reductions
+ *                   over processes;
  *   fit_lm.c        the Levenberg–Marquardt engine (below) that both run;
  *   fit_varpro.c    variable projection: LM on γ of the reduced problem;
  *   fit_solver.c    the solver object (LM on (β, γ) or VarPro), multistart;
@@ -57,6 +58,11 @@ void fit_lm_set_typical(fit_lm *lm, const double *typ); /* p values, copied */
 void fit_lm_set_max_step(fit_lm *lm, const double *smax);
 /* A cost at or below `floor` counts as zero (rounding level). */
 void fit_lm_set_floor(fit_lm *lm, double floor);
+/* The cost ‖r‖² of a point summed over processes holding parts of r:
+ * sum(v, user) replaces *v by the sum (0, else a negative status). A
+ * residual that is not finite on one process makes it not finite for all. */
+typedef int (*fit_lm_sum)(double *v, void *user, wb_context *ctx);
+void fit_lm_set_sum(fit_lm *lm, fit_lm_sum sum);
 wb_status fit_lm_init(fit_lm *lm, const double *x0, wb_context *ctx);
 wb_status fit_lm_iterate(fit_lm *lm, wb_context *ctx);
 int fit_lm_test(const fit_lm *lm, double xtol, double gtol, double ftol);
@@ -106,21 +112,26 @@ struct wb_fit {
   unsigned char *state;   /* nx: FIT_EXCLUDED / FIT_FREE / FIT_FIXED */
   int nfree, *free_idx;   /* free coefficients in increasing index order */
   int nbf, ngf;           /* free β (the first nbf of free_idx), free γ */
-  int m;                  /* N + nfree: residual rows of both formulations */
+  int m;                  /* N + nfree: residual rows of both formulations (N alone
+                             on a process of rank > 0: the penalty rows are rank 0's) */
+  double Ntot;            /* samples over every process (N on one) */
   double sl;              /* √λ */
   double *prior;          /* nx: the ridge's centre x_p (zeros without a prior) */
   double *s;              /* √(w_i / N), weights normalized to mean 1 */
-  double *lnre;           /* ln Re, −∞ for Re ≤ 0: [g * N + i] */
+  double *lnre;           /* ln Re, −∞ for Re ≤ 0: [g * N + i]; NULL on the block path */
+  double *Lb;             /* block path: ln Re of a block's rows (B) */
   double *re_lo, *re_hi;  /* per group: smallest and largest Re > 0 */
   double *lnref;          /* per group: ln Re_ref, the mean of ln Re (engine scaling) */
   double *x;              /* nx, current point */
   double *xc;             /* nx, the coarse stage's point (wb_fit_run) */
   double *xw;             /* nx, work point of the residual callbacks */
-  double *f, *d1, *d2, *G;/* N × ngr: factor, ∂f/∂γ1, ∂f/∂γ2, Σ_{j∈g} β_j φ_j */
-  double *F;              /* N */
+  double *f, *d1, *d2, *G;/* ldf × ngr: factor, ∂f/∂γ1, ∂f/∂γ2, Σ_{j∈g} β_j φ_j */
+  double *F;              /* ldf */
+  int ldf;                /* N; on the block path B: the rows of one block */
   double *Jbuf, *rbuf;    /* m × nfree and m: LM-form Jacobian and residual */
   double *typ;            /* nfree: typical magnitudes for differences */
   fit_lm *lm;
+  double cost;            /* without lm (linear VarPro): the cost, from init */
   int info;
   int vco;                /* engine carries v = u γ2 (fit_engine_unpack) */
   int coarse_iter;        /* iterations of the last run's coarse stage */
@@ -131,7 +142,7 @@ struct wb_fit {
   int fresh;
   double *xf_last;
   /* variable projection (fit_varpro.c) */
-  int mA;                 /* N + nbf */
+  int mA;                 /* N + nbf (N on rank > 0, as m) */
   double *A, *cs, *bA, *trw, *cache_g, *cache_x; /* cs: A's column norms */
   double *H, *X;          /* nbf × nbf Gram (Cholesky factor), nbf × ngf */
   struct tall_qr *qrA;    /* Householder QR of A when the Gram is ill-conditioned */
@@ -145,26 +156,52 @@ struct wb_fit {
   int B;
   double *Ab, *bb, *Jb;   /* B × nbf, B, B × max(ngf, nfree) */
   double *T;              /* nbf × ngf: Aᵀ ∂r/∂γ summed over the blocks */
+  double *Sq, *workq;     /* QR of [A_s b] over the blocks: (nbf + 1 + B) × (nbf + 1), τ */
+  lapack_int lwq;
 };
 
 /* ---- fit_residual.c -------------------------------------------------------------- */
+
+/* v[0 .. n) summed (max: their maxima) over the processes of
+ * wb_fit_params.reduce (nothing on one process): 0 or WB_ERR_NUMERIC. */
+int fit_reduce(const wb_fit *w, double *v, size_t n, int max, wb_context *ctx);
+/* The processes' R factors (upper p × p, ld ldr; info: their QR's) stacked
+ * in rank order and factored again, a TSQR over the processes: the R of
+ * all rows into *out (malloc'd, ld *ldo = ranks × p; NULL on no memory,
+ * status in ctx). Returns the QR's info (nonzero when one process's
+ * was). Collective. */
+lapack_int fit_stack_r(const wb_fit *w, int p, const double *R, int ldr, lapack_int info,
+                       double **out, int *ldo, wb_context *ctx);
 
 /* γ1 of a group (γ2 is the next index). */
 static inline int fit_is_gamma1(const wb_fit *w, int idx) {
   return idx >= w->nb && (idx - w->nb) % 2 == 0;
 }
 
-/* Factors f, d1, d2 at w->xw's γ; then F and G at w->xw's β. */
+/* Factors f, d1, d2 at w->xw's γ; then F and G at w->xw's β: of every
+ * row (the dense path only), or of the data rows [i0, i0 + n) at offsets
+ * i − i0 (n ≤ ldf; the block path forms them a block at a time). */
 void fit_factors(wb_fit *w);
 void fit_forces(wb_fit *w);
+void fit_factors_rows(wb_fit *w, int i0, int n);
+void fit_forces_rows(wb_fit *w, int i0, int n);
+/* How many of the rows [i0, i0 + n) are data rows (< N). */
+int fit_block_data_rows(const wb_fit *w, int i0, int n);
 /* Residual [s(F − y); √λ x_free] at w->xw (after fit_forces); 0 or 1
  * (not finite). */
 int fit_residual_from_forces(wb_fit *w, double *r);
+/* The same at w->xw on either path: from the forces (dense, after
+ * fit_forces) or block by block, factors and forces formed anew. */
+int fit_residual(wb_fit *w, double *r);
+/* Σ (s (F − y))² over this process's rows at w->xw (the dense path leaves
+ * the factors and forces of every row in w). */
+double fit_sse(wb_fit *w);
 /* Analytic LM-form Jacobian columns of the free coefficients listed in
  * cols[0..ncols) (indices into free_idx) at w->xw (after fit_forces),
  * m rows, into J (ld m). */
 void fit_jacobian_columns(wb_fit *w, const int *cols, int ncols, double *J);
-/* The same columns' rows [i0, i0 + n) of the m rows, into J (ld n). */
+/* The same columns' rows [i0, i0 + n) of the m rows, into J (ld n), from
+ * the factors and forces of those rows (fit_factors_rows, _forces_rows). */
 void fit_jacobian_rows(const wb_fit *w, const int *cols, int ncols, int i0, int n, double *J);
 
 /* Engine coordinates: the γ1 of a group is carried as

@@ -45,16 +45,21 @@ static wb_status block_r(wb_fit *w, double *scale, double *Cmat, double *work3, 
     for (int c = 0; c < p; c++) scale[c] = 0.0;
     for (int i0 = 0; i0 < N; i0 += B) {
       const int n = N - i0 < B ? N - i0 : B;
+      fit_factors_rows(w, i0, n);
+      fit_forces_rows(w, i0, n);
       fit_jacobian_rows(w, cols, p, i0, n, Jb);
       for (int c = 0; c < p; c++) {
         const double t = fit_norm2(n, Jb + (size_t)c * n);
         scale[c] += t * t;
       }
     }
+    if (fit_reduce(w, scale, (size_t)p, 0, ctx) != 0) st = wb_context_status(ctx);
     for (int c = 0; c < p; c++) scale[c] = scale[c] > 0.0 ? sqrt(scale[c]) : 1.0;
     for (size_t k = 0; k < (size_t)ld * p; k++) S[k] = 0.0;
     for (int i0 = 0; i0 < N && info == 0; i0 += B) {
       const int n = N - i0 < B ? N - i0 : B;
+      fit_factors_rows(w, i0, n);
+      fit_forces_rows(w, i0, n);
       fit_jacobian_rows(w, cols, p, i0, n, Jb);
       for (int c = 0; c < p; c++) {
         double *col = S + (size_t)c * ld;
@@ -64,10 +69,17 @@ static wb_status block_r(wb_fit *w, double *scale, double *Cmat, double *work3, 
       info = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, p + n, p, S, ld, tau, work, lw);
     }
   }
-  double rcond = 0.0;
+  double rcond = 0.0, *R = S, *St = NULL;
+  int ldr = ld;
+  if (st == WB_OK && w->par.reduce) {
+    info = fit_stack_r(w, p, S, ld, info, &St, &ldr, ctx);
+    if (!St) st = wb_context_status(ctx);
+    R = St;
+  }
   if (st == WB_OK && info == 0)
-    info = LAPACKE_dtrcon_work(LAPACK_COL_MAJOR, '1', 'U', 'N', p, S, ld, &rcond, work3, iw);
-  if (st == WB_OK) st = finish(w, S, ld, info, rcond, st, s2, scale, Cmat, sigma, cov, ctx);
+    info = LAPACKE_dtrcon_work(LAPACK_COL_MAJOR, '1', 'U', 'N', p, R, ldr, &rcond, work3, iw);
+  if (st == WB_OK) st = finish(w, R, ldr, info, rcond, st, s2, scale, Cmat, sigma, cov, ctx);
+  free(St);
   free(work);
   free(S);
   free(cols);
@@ -77,19 +89,14 @@ static wb_status block_r(wb_fit *w, double *scale, double *Cmat, double *work3, 
 wb_status wb_fit_uncertainty(wb_fit *w, double *sigma, double *cov, wb_context *ctx) {
   if (!w) return wb_fail(ctx, WB_ERR_NULL, "wb_fit_uncertainty: NULL fit");
   const int N = w->N, m = w->m, p = w->nfree, nx = w->nx;
-  if (N <= p)
-    return wb_fail(ctx, WB_ERR_DOMAIN, "fit: %d samples for %d coefficients", N, p);
+  if (w->Ntot <= p)
+    return wb_fail(ctx, WB_ERR_DOMAIN, "fit: %.0f samples for %d coefficients", w->Ntot, p);
   double *J = w->Jbuf;
   memcpy(w->xw, w->x, sizeof(double) * (size_t)nx);
-  fit_factors(w);
-  fit_forces(w);
-  double sse = 0.0; /* Σ w e² with Σ w = N */
-  for (int i = 0; i < N; i++) {
-    double e = w->s[i] * (w->F[i] - w->p->y[i]);
-    sse += e * e;
-  }
-  sse *= N;
-  const double s2 = sse / (N - p);
+  double sse = fit_sse(w); /* Σ w e² with Σ w = N */
+  if (fit_reduce(w, &sse, 1, 0, ctx) != 0) return wb_context_status(ctx);
+  sse *= w->Ntot;
+  const double s2 = sse / (w->Ntot - p);
   double *scale = malloc(sizeof(double) * ((size_t)p * 5 + (size_t)p * p));
   lapack_int *iw = malloc(sizeof(lapack_int) * (size_t)p);
   double *tau = scale ? scale + p : NULL, *work3 = scale ? tau + p : NULL; /* 3p */
@@ -137,7 +144,8 @@ wb_status wb_fit_uncertainty(wb_fit *w, double *sigma, double *cov, wb_context *
 static wb_status finish(const wb_fit *w, const double *R, int ldr, lapack_int info,
                         double rcond, wb_status st, double s2, const double *scale,
                         double *Cmat, double *sigma, double *cov, wb_context *ctx) {
-  const int N = w->N, p = w->nfree, nx = w->nx;
+  const double N = w->Ntot;
+  const int p = w->nfree, nx = w->nx;
   if (st == WB_OK && (info != 0 || !(rcond >= 1e-14))) {
     for (int k = 0; sigma && k < nx; k++)
       sigma[k] = w->state[k] == FIT_FREE ? NAN : 0.0;

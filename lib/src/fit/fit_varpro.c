@@ -23,13 +23,19 @@
  * digits), 96 against 114 ms an iteration in one noisy run.
  *
  * Block path (wb_fit_params.block_rows = B > 0): A, bA and the Jacobian are
- * never held whole. The Gram AᵀA and Aᵀb are summed over blocks of B rows
+ * never held whole, nor the Reynolds factors and forces: each block's are
+ * formed with it (fit_factors_rows; bench_fit at 75,000 samples: 116 ms
+ * an iteration against 72-76 ms dense, the fit's memory a block's). The Gram AᵀA and Aᵀb are summed over blocks of B rows
  * (solve_blocks), Kaufman's Jacobian in two passes (fit_varpro_nf): first
  * Aᵀ∂r/∂γ summed over the blocks, giving X = (AᵀA)⁻¹Aᵀ∂r/∂γ; then each
  * block's rows ∂r/∂γ − A X formed anew and summed into the outer LM's JᵀJ
  * and Jᵀr (fit_lm_alloc_normal). The same quantities as the dense Gram
- * path's, in another order of summation; the QR fallback of an
- * ill-conditioned Gram has no block form here (an error instead). */
+ * path's, in another order of summation; an ill-conditioned Gram turns to
+ * the QR of [A b] block by block (solve_blocks_qr), whose R then stands in
+ * for the Gram's Cholesky factor in the projection. Over
+ * processes (wb_fit_params.reduce) each sum, and the flag of a factor
+ * that is not finite, is reduced before it is used, so that every process
+ * takes the same decisions and steps. */
 #include <cblas.h>
 #include <lapacke.h>
 #include <math.h>
@@ -45,7 +51,7 @@
 
 wb_status fit_varpro_alloc(wb_fit *w, wb_context *ctx) {
   const int nbf = w->nbf, ngf = w->ngf;
-  w->mA = w->N + nbf;
+  w->mA = w->N + (w->m > w->N ? nbf : 0); /* the penalty rows with m's */
   const size_t mA = (size_t)w->mA, nb1 = (size_t)(nbf > 0 ? nbf : 1);
   const size_t ng1 = (size_t)(ngf > 0 ? ngf : 1);
   if (w->B > 0) { /* block path: a block of A, b and the Jacobian */
@@ -54,9 +60,17 @@ wb_status fit_varpro_alloc(wb_fit *w, wb_context *ctx) {
     w->bb = malloc(sizeof(double) * B);
     w->Jb = malloc(sizeof(double) * B * (nc > 0 ? nc : 1));
     w->T = malloc(sizeof(double) * nb1 * ng1);
+    const size_t q = nb1 + 1, ldq = q + B; /* the QR fallback's [R; block] */
+    double lq = 0.0;
+    w->Sq = malloc(sizeof(double) * (ldq * q + q));
+    w->lwq = 1;
+    if (w->Sq &&
+        LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, (int)ldq, (int)q, w->Sq, (int)ldq, w->Sq, &lq, -1) == 0)
+      w->lwq = (lapack_int)fmax(lq, 1.0);
+    w->workq = malloc(sizeof(double) * (size_t)w->lwq);
     w->A = malloc(sizeof(double)); /* not held */
     w->bA = malloc(sizeof(double) * nb1);
-    if (!w->Ab || !w->bb || !w->Jb || !w->T)
+    if (!w->Ab || !w->bb || !w->Jb || !w->T || !w->Sq || !w->workq)
       return wb_fail(ctx, WB_ERR_NOMEM, "varpro: out of memory for blocks of %d rows", w->B);
   } else {
     w->A = malloc(sizeof(double) * mA * nb1);
@@ -65,7 +79,7 @@ wb_status fit_varpro_alloc(wb_fit *w, wb_context *ctx) {
   w->cs = malloc(sizeof(double) * nb1);
   w->trw = malloc(sizeof(double) * 3 * nb1);
   w->iw = malloc(sizeof(lapack_int) * nb1);
-  w->H = malloc(sizeof(double) * nb1 * nb1);
+  w->H = calloc(nb1 * nb1, sizeof(double)); /* the lower triangle stays 0 (summed whole) */
   w->X = malloc(sizeof(double) * nb1 * ng1);
   w->cache_g = malloc(sizeof(double) * ng1);
   w->cache_x = malloc(sizeof(double) * (size_t)w->nx);
@@ -95,7 +109,9 @@ void fit_varpro_free(wb_fit *w) {
   free(w->bb);
   free(w->Jb);
   free(w->T);
-  w->Ab = w->bb = w->Jb = w->T = NULL;
+  free(w->Sq);
+  free(w->workq);
+  w->Ab = w->bb = w->Jb = w->T = w->Sq = w->workq = NULL;
   w->A = w->cs = w->bA = w->trw = w->H = w->X = w->cache_g = w->cache_x = NULL;
   w->qrA = NULL;
   w->iw = NULL;
@@ -175,8 +191,15 @@ static int solve_qr(wb_fit *w, wb_context *ctx) {
 
 /* ---- the block path: rows [i0, i0 + n) of A, b and ∂r/∂γ ---------------------- */
 
+/* The factors and forces of the data rows among [i0, i0 + n) at w->xw. */
+static void block_prepare(wb_fit *w, int i0, int n) {
+  const int nd = fit_block_data_rows(w, i0, n);
+  fit_factors_rows(w, i0, nd);
+  fit_forces_rows(w, i0, nd);
+}
+
 /* Rows [i0, i0 + n) of A (mA rows, zero below them: the Jacobian's γ
- * penalty rows) into Ab (ld n), at w->xw's factors. */
+ * penalty rows) into Ab (ld n), at the factors of these rows. */
 static void block_A(const wb_fit *w, int i0, int n, double *Ab) {
   const int N = w->N, nbf = w->nbf, mA = w->mA;
   const wb_fit_problem *p = w->p;
@@ -189,19 +212,19 @@ static void block_A(const wb_fit *w, int i0, int n, double *Ab) {
     if (g < 0)
       for (int i = i0; i < ed; i++) col[i - i0] = w->s[i] * phi[i];
     else {
-      const double *f = w->f + (size_t)g * N;
-      for (int i = i0; i < ed; i++) col[i - i0] = w->s[i] * phi[i] * f[i];
+      const double *f = w->f + (size_t)g * w->ldf;
+      for (int i = i0; i < ed; i++) col[i - i0] = w->s[i] * phi[i] * f[i - i0];
     }
     for (int i = i0 > N ? i0 : N; i < e; i++) col[i - i0] = i == N + k && i < mA ? w->sl : 0.0;
   }
 }
 
 /* Rows [i0, i0 + n) of b (mA rows): s (y − F_held) (held: F holds the
- * held β's forces), then √λ x_p. */
+ * held β's forces of these rows), then √λ x_p. */
 static void block_b(const wb_fit *w, int i0, int n, int held, double *bb) {
   const int N = w->N, e = i0 + n, ed = e < N ? e : N;
   const double *y = w->p->y;
-  for (int i = i0; i < ed; i++) bb[i - i0] = w->s[i] * (held ? y[i] - w->F[i] : y[i]);
+  for (int i = i0; i < ed; i++) bb[i - i0] = w->s[i] * (held ? y[i] - w->F[i - i0] : y[i]);
   for (int i = i0 > N ? i0 : N; i < e; i++)
     bb[i - i0] = i < w->mA ? w->sl * w->prior[w->free_idx[i - N]] : 0.0;
 }
@@ -216,29 +239,88 @@ static void block_Jg(wb_fit *w, int i0, int n, double *Jb) {
   fit_engine_jacobian(w, Jb, (size_t)n, nbf, ngf);
 }
 
+/* β* when the Gram is too ill-conditioned for the normal equations: the
+ * QR of [A_s b] over the blocks, each stacked under the R so far (over
+ * processes the R's stacked again, fit_stack_r), then R z = (Qᵀb)[0..nbf)
+ * into bA. R takes the Cholesky factor's place in w->H (RᵀR = A_sᵀA_s) for
+ * the Jacobian's projection. 0, FIT_SINGULAR (as solve_qr) or a negative
+ * status. */
+static int solve_blocks_qr(wb_fit *w, int held, wb_context *ctx) {
+  const int nbf = w->nbf, q = nbf + 1, mA = w->mA, B = w->B, ld = q + B;
+  double *S = w->Sq, *tau = S + (size_t)ld * q, *St = NULL, *R = S, rcond = 0.0;
+  int ldr = ld;
+  lapack_int info = 0;
+  for (size_t k = 0; k < (size_t)ld * q; k++) S[k] = 0.0;
+  for (int i0 = 0; i0 < mA && info == 0; i0 += B) {
+    const int n = mA - i0 < B ? mA - i0 : B, nd = fit_block_data_rows(w, i0, n);
+    fit_factors_rows(w, i0, nd);
+    if (held) fit_forces_rows(w, i0, nd);
+    block_A(w, i0, n, w->Ab);
+    block_b(w, i0, n, held, w->bb);
+    for (int c = 0; c < q; c++) {
+      double *col = S + (size_t)c * ld;
+      const double *src = c < nbf ? w->Ab + (size_t)c * n : w->bb;
+      const double sc = c < nbf ? 1.0 / w->cs[c] : 1.0;
+      for (int r = c + 1; r < q; r++) col[r] = 0.0; /* below R's diagonal */
+      for (int i = 0; i < n; i++) col[q + i] = src[i] * sc;
+    }
+    info = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, q + n, q, S, ld, tau, w->workq, w->lwq);
+  }
+  if (w->par.reduce) {
+    info = fit_stack_r(w, q, S, ld, info, &St, &ldr, ctx);
+    if (!St) return wb_context_status(ctx);
+    R = St;
+  }
+  if (info == 0)
+    info = LAPACKE_dtrcon_work(LAPACK_COL_MAJOR, '1', 'U', 'N', nbf, R, ldr, &rcond, w->trw,
+                               w->iw);
+  if (info != 0 || !(rcond > 1e-14)) {
+    free(St);
+    w->singular = 1;
+    w->sing_rcond = rcond;
+    return FIT_SINGULAR;
+  }
+  for (int k = 0; k < nbf; k++) w->bA[k] = R[(size_t)nbf * ldr + k];
+  info = LAPACKE_dtrtrs_work(LAPACK_COL_MAJOR, 'U', 'N', 'N', nbf, 1, R, ldr, w->bA, nbf);
+  for (int c = 0; c < nbf; c++)
+    for (int r = 0; r <= c; r++) w->H[(size_t)c * nbf + r] = R[(size_t)c * ldr + r];
+  free(St);
+  if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "varpro: QR solve failed (info %d)", (int)info);
+  w->gram = 0;
+  return 0;
+}
+
 /* β* by the Gram AᵀA and Aᵀb summed over blocks of rows: z = bA[0..nbf)
- * and the Cholesky factor in w->H, as solve_gram. 0, 1 (not finite) or a
- * negative status (ill-conditioned: the dense path's QR is not here). */
+ * and the Cholesky factor in w->H, as solve_gram; each block's factors
+ * (and with held β their forces) formed first; an ill-conditioned Gram
+ * goes to solve_blocks_qr. 0, 1 (a factor or a sum not finite),
+ * FIT_SINGULAR or a negative status. */
 static int solve_blocks(wb_fit *w, int held, wb_context *ctx) {
   const int nbf = w->nbf, mA = w->mA, B = w->B;
   double *z = w->T; /* Aᵀb: T is free until the Jacobian call */
+  double bad = 0.0; /* a factor not finite on any process */
   for (int i0 = 0; i0 < mA; i0 += B) {
-    const int n = mA - i0 < B ? mA - i0 : B;
+    const int n = mA - i0 < B ? mA - i0 : B, nd = fit_block_data_rows(w, i0, n);
     const double beta = i0 == 0 ? 0.0 : 1.0;
+    fit_factors_rows(w, i0, nd);
+    for (size_t k = 0; k < (size_t)w->ngr && bad == 0.0; k++)
+      for (int i = 0; i < nd; i++) bad += !isfinite(w->f[k * (size_t)B + (size_t)i]);
+    if (held) fit_forces_rows(w, i0, nd);
     block_A(w, i0, n, w->Ab);
     block_b(w, i0, n, held, w->bb);
     cblas_dsyrk(CblasColMajor, CblasUpper, CblasTrans, nbf, n, 1.0, w->Ab, n, beta, w->H, nbf);
     cblas_dgemv(CblasColMajor, CblasTrans, n, nbf, 1.0, w->Ab, n, w->bb, 1, beta, z, 1);
   }
+  int rc = fit_reduce(w, &bad, 1, 1, ctx);
+  if (rc != 0) return rc;
+  if (bad != 0.0) return 1;
+  rc = fit_reduce(w, w->H, (size_t)nbf * nbf, 0, ctx);
+  if (rc == 0) rc = fit_reduce(w, z, (size_t)nbf, 0, ctx);
+  if (rc != 0) return rc;
   if (scale_gram(w) != 0) return 1;
   for (int k = 0; k < nbf; k++)
     if (!isfinite(z[k])) return 1;
-  if (solve_gram(w, z) != 0) {
-    w->singular = 1;
-    return wb_fail(ctx, WB_ERR_NUMERIC,
-                   "varpro: the linear subproblem is too ill-conditioned for the block "
-                   "path's normal equations (the dense path, block_rows 0, solves it by QR)");
-  }
+  if (solve_gram(w, z) != 0) return solve_blocks_qr(w, held, ctx);
   w->gram = 1;
   return 0;
 }
@@ -249,15 +331,19 @@ int fit_varpro_solve_beta(wb_fit *w, const double *xe, wb_context *ctx) {
   const size_t C = (size_t)p->cap;
   w->singular = 0;
   w->cache_valid = 0;
-  fit_factors(w);
-  for (size_t k = 0; k < (size_t)N * w->ngr; k++)
-    if (!isfinite(w->f[k])) return 1;
+  int rc = 0;
+  if (w->B > 0) { /* the factors block by block (solve_blocks, fit_residual) */
+    w->fresh = 0;
+  } else {
+    fit_factors(w);
+    for (size_t k = 0; k < (size_t)N * w->ngr; k++)
+      if (!isfinite(w->f[k])) return 1;
+  }
   if (nbf > 0 && w->B > 0) {
     int held = 0;
     for (int k = 0; k < nbf; k++) w->xw[w->free_idx[k]] = 0.0;
     for (int j = 0; j < w->nb; j++) held |= w->state[j] == FIT_FIXED && w->xw[j] != 0.0;
-    if (held) fit_forces(w);
-    int rc = solve_blocks(w, held, ctx);
+    rc = solve_blocks(w, held, ctx);
     if (rc != 0) return rc;
     for (int k = 0; k < nbf; k++) w->xw[w->free_idx[k]] = w->bA[k] / w->cs[k];
   } else if (nbf > 0) {
@@ -289,12 +375,12 @@ int fit_varpro_solve_beta(wb_fit *w, const double *xe, wb_context *ctx) {
     w->gram = solve_gram(w, NULL) == 0;
     if (!w->gram) {
       /* bA was only read by the Gram attempt */
-      int rc = solve_qr(w, ctx);
+      rc = solve_qr(w, ctx);
       if (rc != 0) return rc;
     }
     for (int k = 0; k < nbf; k++) w->xw[w->free_idx[k]] = w->bA[k] / w->cs[k];
   }
-  fit_forces(w);
+  if (w->B == 0) fit_forces(w);
   /* the cache key is the engine point the solve was asked for (xe), so
    * that the Jacobian call at the same point finds it bit for bit */
   if (xe) memcpy(w->cache_g, xe, sizeof(double) * (size_t)w->ngf);
@@ -334,7 +420,7 @@ int fit_varpro_f(const double *x, double *r, void *user, wb_context *ctx) {
   int rc = fit_varpro_solve_beta(w, x, ctx);
   if (rc == FIT_SINGULAR) return 1; /* reject the trial point */
   if (rc != 0) return rc;
-  return fit_residual_from_forces(w, r);
+  return fit_residual(w, r);
 }
 
 int fit_varpro_df(const double *x, const double *r, double *J, void *user, wb_context *ctx) {
@@ -387,21 +473,21 @@ int fit_varpro_nf(const double *x, const double *r, double *JtJ, double *g, void
   if (!fit_varpro_cached(w, x)) {
     int rc = fit_varpro_f(x, w->rbuf, user, ctx);
     if (rc != 0) return rc;
-  } else if (!w->fresh) {
+  } else { /* (β*, γ) of the cached solve: the blocks' factors are formed anew */
     memcpy(w->xw, w->cache_x, sizeof(double) * (size_t)w->nx);
-    fit_factors(w);
-    fit_forces(w);
-    w->fresh = 1;
   }
   double *X = w->X, *Jb = w->Jb, *Ab = w->Ab;
   if (nbf > 0) { /* X = D⁻¹ (A_sᵀA_s)⁻¹ D⁻¹ Aᵀ ∂r/∂γ, Aᵀ ∂r/∂γ summed over blocks */
     for (int i0 = 0; i0 < mA; i0 += B) {
       const int n = mA - i0 < B ? mA - i0 : B;
+      block_prepare(w, i0, n);
       block_A(w, i0, n, Ab);
       block_Jg(w, i0, n, Jb);
       cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, nbf, ngf, n, 1.0, Ab, n, Jb, n,
                   i0 == 0 ? 0.0 : 1.0, X, nbf);
     }
+    int rc = fit_reduce(w, X, (size_t)nbf * ngf, 0, ctx);
+    if (rc != 0) return rc;
     for (int c = 0; c < ngf; c++)
       for (int k = 0; k < nbf; k++) X[(size_t)c * nbf + k] /= w->cs[k];
     lapack_int info = LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'U', nbf, ngf, w->H, nbf, X, nbf);
@@ -413,6 +499,7 @@ int fit_varpro_nf(const double *x, const double *r, double *JtJ, double *g, void
   for (int i0 = 0; i0 < m; i0 += B) {
     const int n = m - i0 < B ? m - i0 : B;
     const double beta = i0 == 0 ? 0.0 : 1.0;
+    block_prepare(w, i0, n);
     block_Jg(w, i0, n, Jb);
     if (nbf > 0 && i0 < mA) {
       block_A(w, i0, n, Ab);
@@ -422,5 +509,6 @@ int fit_varpro_nf(const double *x, const double *r, double *JtJ, double *g, void
     cblas_dsyrk(CblasColMajor, CblasUpper, CblasTrans, ngf, n, 1.0, Jb, n, beta, JtJ, ngf);
     cblas_dgemv(CblasColMajor, CblasTrans, n, ngf, 1.0, Jb, n, r + i0, 1, beta, g, 1);
   }
-  return 0;
+  int rc = fit_reduce(w, JtJ, (size_t)ngf * ngf, 0, ctx);
+  return rc == 0 ? fit_reduce(w, g, (size_t)ngf, 0, ctx) : rc;
 }
