@@ -1267,6 +1267,70 @@ static void test_parts_refused(void **state) {
   small_free(&s);
 }
 
+/* split_rows: the groups follow data_seed (6 blocks for 8 groups: whole
+ * blocks would deal the rows one by one, the same for every data_seed),
+ * none is empty, and rows held in parts -- which whole blocks refuse with
+ * fewer blocks than groups -- land where the serial run puts them: the
+ * same group row counts and Grams to rounding. The elimination finds the
+ * two planted candidates. */
+static void test_split_rows(void **state) {
+  (void)state;
+  small s;
+  int plant[2] = {7, 23};
+  double coef[2] = {1.0, 0.7};
+  small_make_parts(&s, 40, 6, 40, 2, plant, coef, 0.2, 17, 2);
+  wb_discover_options o;
+  wb_discover_options_default(&o);
+  o.keep = 5;
+  o.block_rows = 32;
+  o.split_rows = 1;
+  wb_discover *serial = wb_discover_create(s.cand, s.data, &o, NULL);
+  o.data_seed = 2;
+  wb_discover *other = wb_discover_create(s.cand, s.data, &o, NULL);
+  o.data_seed = 1;
+  assert_non_null(serial);
+  assert_non_null(other);
+  long total = 0;
+  int same_as_other = 1;
+  for (int g = 0; g < o.groups; g++) {
+    long rs, ro;
+    (void)wb_discover_group_gram(serial, g, NULL, NULL, &rs);
+    (void)wb_discover_group_gram(other, g, NULL, NULL, &ro);
+    assert_true(rs > 0);
+    total += rs;
+    same_as_other &= rs == ro;
+  }
+  assert_int_equal(total, 240);
+  assert_false(same_as_other);
+  wb_discover *w[2];
+  for (int k = 0; k < 2; k++) {
+    w[k] = wb_discover_begin(s.cand, s.part[k], &o, NULL);
+    assert_non_null(w[k]);
+  }
+  assert_int_equal(pass_in_parts(w, 2), WB_OK);
+  const int nc = wb_discover_columns(serial);
+  for (int g = 0; g < o.groups; g++) {
+    long ra, rb;
+    const double *G0 = wb_discover_group_gram(serial, g, NULL, NULL, &ra);
+    const double *G1 = wb_discover_group_gram(w[1], g, NULL, NULL, &rb);
+    assert_int_equal(ra, rb);
+    for (int j = 0; j < nc; j++)
+      for (int i = 0; i <= j; i++)
+        assert_close(G1[(size_t)j * nc + i], G0[(size_t)j * nc + i], 1e-10 * (double)ra, 1e-10);
+  }
+  wb_discover_result r;
+  assert_int_equal(wb_discover_run(serial, 1, &r, NULL), WB_OK);
+  assert_int_equal(r.count, 5);
+  int found = 0;
+  for (int i = 0; i < 2; i++) found += r.survivor[i] == 7 || r.survivor[i] == 23;
+  assert_int_equal(found, 2);
+  wb_discover_result_free(&r);
+  for (int k = 0; k < 2; k++) wb_discover_destroy(w[k]);
+  wb_discover_destroy(other);
+  wb_discover_destroy(serial);
+  small_free(&s);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_counts),       cmocka_unit_test(test_names_and_rules),
@@ -1279,6 +1343,7 @@ int main(void) {
       cmocka_unit_test(test_lagged_values), cmocka_unit_test(test_lagged_derivatives),
       cmocka_unit_test(test_lagged_planted), cmocka_unit_test(test_ridge_physical),
       cmocka_unit_test(test_parts),        cmocka_unit_test(test_parts_refused),
+      cmocka_unit_test(test_split_rows),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

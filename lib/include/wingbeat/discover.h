@@ -34,7 +34,11 @@
  *
  * Scale. Θ is never stored. Rows are split into `groups` groups by whole
  * blocks (the block label of each row: a wingbeat), the block-to-group
- * assignment drawn with data_seed. One pass over the rows evaluates Θ block
+ * assignment drawn with data_seed; with `split_rows`, row by row instead
+ * (a row's group drawn from data_seed, its block label and its position
+ * among its block's rows, so rows held in parts go where the serial run
+ * puts them), which makes a half a random half of the rows as App. C
+ * reads ("we randomly selected half of the training data"). One pass over the rows evaluates Θ block
  * by block and accumulates, per group, the Gram matrix ΘᵀΘ (dsyrk), Θᵀy
  * (dgemv), column sums and y moments, of columns pre-scaled by global means
  * and standard deviations from a first pass (so that centring the Grams
@@ -151,6 +155,9 @@ typedef struct wb_discover_options {
   int keep;            /* survivors wanted (default 100) */
   int n_ave;           /* random halves per elimination step (10) */
   int groups;          /* row groups (8, even, ≥ 2) */
+  int split_rows;      /* 0 (default): whole blocks go to groups; 1: single
+                          rows, each to a group drawn with data_seed (see
+                          top, "Scale") */
   int n_lambda;        /* λ grid size (10) */
   double lambda_min, lambda_max; /* 1e-15, 1e1 */
   int magnitude;       /* 1 (default): I_j from |β|; 0: signed (the paper's formula) */

@@ -283,6 +283,7 @@ void wb_discover_options_default(wb_discover_options *o) {
   o->keep = 100;
   o->n_ave = 10;
   o->groups = 8;
+  o->split_rows = 0;
   o->n_lambda = 10;
   o->lambda_min = 1e-15;
   o->lambda_max = 1e1;
@@ -610,6 +611,37 @@ static wb_status hand_labels(wb_discover *w, wb_context *ctx) {
   return WB_OK;
 }
 
+/* Rows ordered by group, and the local row counts per group. */
+static void order_by_group(gram_build *b, long rows, size_t G) {
+  size_t k = 0;
+  for (size_t g = 0; g < G; g++)
+    for (long i = 0; i < rows; i++)
+      if ((size_t)b->grp_of_row[i] == g) {
+        b->idx[k++] = i;
+        b->lrows[g]++;
+      }
+}
+
+/* Row → group (split_rows): a draw from data_seed, the row's block label
+ * and its position among the rows of its block (the same in any part,
+ * since a block's rows are all in one part). seen[k]: rows of label
+ * lmin + k so far. */
+static wb_status assign_rows(wb_discover *w, wb_context *ctx) {
+  gram_build *b = w->build;
+  const wb_discover_data *d = w->data;
+  long *seen = calloc((size_t)b->span, sizeof *seen);
+  if (!seen) return wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory");
+  for (long i = 0; i < d->rows; i++) {
+    const long k = (long)(d->block[i] - b->lmin);
+    uint64_t s = ((uint64_t)d->block[i] << 32) ^ (uint64_t)seen[k]++;
+    s = splitmix(&s) ^ w->opt.data_seed;
+    b->grp_of_row[i] = (long)(splitmix(&s) % (uint64_t)w->G);
+  }
+  free(seen);
+  order_by_group(b, d->rows, (size_t)w->G);
+  return WB_OK;
+}
+
 /* Block → group: the distinct labels (in the combined range, ascending)
  * shuffled with data_seed, label position p in group perm[p] % G; with
  * fewer labels than groups, rows are dealt instead (groups must not be
@@ -617,6 +649,7 @@ static wb_status hand_labels(wb_discover *w, wb_context *ctx) {
  * pos[k]: the position of label lmin + k (or −1). */
 static wb_status assign_groups(wb_discover *w, const double *present, long parts,
                                wb_context *ctx) {
+  if (w->opt.split_rows) return assign_rows(w, ctx);
   gram_build *b = w->build;
   const wb_discover_data *d = w->data;
   const size_t G = (size_t)w->G;
@@ -648,14 +681,7 @@ static wb_status assign_groups(wb_discover *w, const double *present, long parts
     b->grp_of_row[i] = nl >= G ? perm[pos[(long)(d->block[i] - b->lmin)]] % (long)G : i % (long)G;
   free(perm);
   free(pos);
-  /* rows ordered by group */
-  size_t k = 0;
-  for (size_t g = 0; g < G; g++)
-    for (long i = 0; i < d->rows; i++)
-      if ((size_t)b->grp_of_row[i] == g) {
-        b->idx[k++] = i;
-        b->lrows[g]++;
-      }
+  order_by_group(b, d->rows, G);
   return WB_OK;
 }
 
