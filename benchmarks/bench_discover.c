@@ -39,6 +39,18 @@
  *                                   it; the stability of seed 1's survivors;
  *                                   the overlap of the signed and magnitude
  *                                   survivors; time per seed
+ *   bench_discover --stability CANDIDATES KEEP SEEDS GROUPS SPLIT_ROWS N_AVE RECORD...
+ *                                   seed stability of one variant (README
+ *                                   "Seed stability"), the --families
+ *                                   problem with magnitude importance,
+ *                                   GROUPS row groups of whole wingbeats
+ *                                   (SPLIT_ROWS 0) or of single rows (1),
+ *                                   N_AVE halves per step: survivors kept
+ *                                   by every seed of 1..SEEDS, the first
+ *                                   step's agreement, whether one seed's
+ *                                   survivors that seed 1 lacks are
+ *                                   stand-ins for seed 1's (correlation,
+ *                                   R²), classes of |r| ≥ 0.99, λ chosen
  * BENCH_PROGRESS=1 prints the progress lines of wb_discover.
  *
  * Export layout (little-endian): "WBDISC02", then int64 rows, cols (Θ's
@@ -298,35 +310,58 @@ static long rank_of(const wb_discover_result *r, int j) {
   return -r->eliminated_at[j];
 }
 
-static int run_families(int ncand, int keep, int seeds, int nrec, char **recs) {
-  wb_context *ctx = wb_context_create(1);
-  wb_model *m = NULL;
-  wb_insect *ins = NULL;
+/* The records' discovery rows (right wing) and the candidates: an evenly
+ * spread subset of ncand (as wingbeat discover --max-candidates) plus
+ * Table 4's functions. */
+typedef struct families {
+  wb_context *ctx;
+  wb_model *m;
+  wb_insect *ins;
+  wb_qsm *q;
+  wb_candidates *all, *c;
+  wb_discover_data *d;
+  int n; /* candidates of c */
+} families;
+
+static void families_close(families *f) {
+  wb_discover_data_destroy(f->d);
+  wb_candidates_destroy(f->c);
+  wb_candidates_destroy(f->all);
+  wb_qsm_destroy(f->q);
+  wb_insect_destroy(f->ins);
+  wb_model_destroy(f->m);
+  wb_context_destroy(f->ctx);
+}
+
+/* 0 on success; otherwise the exit status (message printed). */
+static int families_open(families *f, int ncand, int nrec, char **recs) {
+  memset(f, 0, sizeof *f);
+  wb_context *ctx = f->ctx = wb_context_create(1);
   wb_record *r0 = NULL;
   if (wb_record_read(recs[0], &r0, ctx) != WB_OK) return fail(ctx);
   const char *insect = wb_record_meta(r0, WB_META_INSECT);
-  if (wb_insect_read(insect ? insect : "embedded:hawkmoth/insect.ini", &ins, ctx) != WB_OK ||
-      wb_model_read("embedded:models/conventional.ini", &m, ctx) != WB_OK ||
-      wb_model_read_coefficients(m, "embedded:coefficients/conventional-literature.ini", ctx) !=
-          WB_OK)
+  if (wb_insect_read(insect ? insect : "embedded:hawkmoth/insect.ini", &f->ins, ctx) != WB_OK ||
+      wb_model_read("embedded:models/conventional.ini", &f->m, ctx) != WB_OK ||
+      wb_model_read_coefficients(f->m, "embedded:coefficients/conventional-literature.ini",
+                                 ctx) != WB_OK)
     return fail(ctx);
   wb_record_destroy(r0);
-  wb_qsm *q = wb_qsm_create(m, ins->wing, ins->density, ins->viscosity, 4096, ctx);
-  wb_candidates *all = wb_candidates_create(WB_CAND_DEFAULT, ctx);
-  if (!q || !all) return fail(ctx);
-  /* subset: evenly spread (as wingbeat discover --max-candidates) + Table 4 */
-  const int total = wb_candidates_count(all);
+  f->q = wb_qsm_create(f->m, f->ins->wing, f->ins->density, f->ins->viscosity, 4096, ctx);
+  f->all = wb_candidates_create(WB_CAND_DEFAULT, ctx);
+  if (!f->q || !f->all) return fail(ctx);
+  const int total = wb_candidates_count(f->all);
   unsigned char *in = calloc((size_t)total, 1);
   int *idx = malloc(sizeof *idx * (size_t)(total));
+  if (!in || !idx) return 1;
   if (ncand > 0) {
-    wb_candidates *spread = wb_candidates_spread(all, ncand < total ? ncand : total, ctx);
+    wb_candidates *spread = wb_candidates_spread(f->all, ncand < total ? ncand : total, ctx);
     if (!spread) return fail(ctx);
     for (int i = 0; i < wb_candidates_count(spread); i++)
-      in[wb_candidates_find_id(all, wb_candidates_id(spread, i))] = 1;
+      in[wb_candidates_find_id(f->all, wb_candidates_id(spread, i))] = 1;
     wb_candidates_destroy(spread);
   }
   for (int t = 0; t < TABLE4_N; t++) {
-    int j = wb_candidates_find(all, TABLE4[t].name);
+    int j = wb_candidates_find(f->all, TABLE4[t].name);
     if (j < 0) {
       fprintf(stderr, "bench_discover: %s is not in the library\n", TABLE4[t].name);
       return 1;
@@ -336,17 +371,31 @@ static int run_families(int ncand, int keep, int seeds, int nrec, char **recs) {
   int n = 0;
   for (int j = 0; j < total; j++)
     if (in[j]) idx[n++] = j;
-  wb_candidates *c = wb_candidates_subset(all, n, idx, ctx);
-  wb_discover_data *d = wb_discover_data_create(m, NULL, ctx);
-  if (!c || !d) return fail(ctx);
+  f->n = n;
+  f->c = wb_candidates_subset(f->all, n, idx, ctx);
+  free(in);
+  free(idx);
+  f->d = wb_discover_data_create(f->m, NULL, ctx);
+  if (!f->c || !f->d) return fail(ctx);
   for (int i = 0, block = 0; i < nrec; i++) {
     wb_record *r = NULL;
     if (wb_record_read(recs[i], &r, ctx) != WB_OK ||
-        wb_discover_data_add_record(d, q, r, WB_RIGHT, block, ctx) != WB_OK)
+        wb_discover_data_add_record(f->d, f->q, r, WB_RIGHT, block, ctx) != WB_OK)
       return fail(ctx);
     block += wb_record_wingbeat_count(r);
     wb_record_destroy(r);
   }
+  return 0;
+}
+
+static int run_families(int ncand, int keep, int seeds, int nrec, char **recs) {
+  families f;
+  int rc = families_open(&f, ncand, nrec, recs);
+  if (rc) return rc;
+  wb_context *ctx = f.ctx;
+  const wb_candidates *c = f.c;
+  const wb_discover_data *d = f.d;
+  const int n = f.n;
   printf("# %ld rows, %d candidates (%d spread + Table 4), keep %d, %d seeds\n",
          wb_discover_data_rows(d), n, ncand, keep, seeds);
   wb_discover_result *res[2];
@@ -414,21 +463,250 @@ static int run_families(int ncand, int keep, int seeds, int nrec, char **recs) {
     for (int s = 0; s < seeds; s++) wb_discover_result_free(&res[mag][s]);
     free(res[mag]);
   }
-  free(in);
-  free(idx);
-  wb_discover_data_destroy(d);
-  wb_candidates_destroy(c);
-  wb_candidates_destroy(all);
-  wb_qsm_destroy(q);
-  wb_insect_destroy(ins);
-  wb_model_destroy(m);
-  wb_context_destroy(ctx);
+  families_close(&f);
+  return 0;
+}
+
+/* Correlation of Θ's columns over all rows (n × n, from the group Grams). */
+static double *column_correlation(const wb_discover *w) {
+  const int n = wb_discover_columns(w);
+  double *C = calloc((size_t)n * (size_t)n, sizeof *C), *cs = calloc((size_t)n, sizeof *cs);
+  if (!C || !cs) {
+    free(C);
+    free(cs);
+    return NULL;
+  }
+  long rows = 0;
+  for (int g = 0;; g++) {
+    const double *sum, *xty;
+    long r;
+    const double *G = wb_discover_group_gram(w, g, &sum, &xty, &r);
+    if (!G) break;
+    for (int j = 0; j < n; j++) {
+      cs[j] += sum[j];
+      for (int i = 0; i <= j; i++) C[(size_t)j * n + i] += G[(size_t)j * n + i];
+    }
+    rows += r;
+  }
+  for (int j = 0; j < n; j++)
+    for (int i = 0; i <= j; i++)
+      C[(size_t)j * n + i] = C[(size_t)j * n + i] / rows - cs[i] / rows * (cs[j] / rows);
+  for (int j = 0; j < n; j++)
+    for (int i = 0; i < j; i++) {
+      const double d = sqrt(C[(size_t)i * n + i] * C[(size_t)j * n + j]);
+      C[(size_t)i * n + j] = C[(size_t)j * n + i] = d > 0.0 ? C[(size_t)j * n + i] / d : 0.0;
+    }
+  for (int j = 0; j < n; j++) C[(size_t)j * n + j] = 1.0;
+  free(cs);
+  return C;
+}
+
+/* R² of column j on the columns S[0..m-1] (correlation C, n columns):
+ * c_jSᵀ (C_SS + 1e-10 I)⁻¹ c_jS by a Cholesky factorization in A (m × m)
+ * and x (m). */
+static double r_squared(const double *C, int n, const int *S, int m, int j, double *A,
+                        double *x) {
+  for (int a = 0; a < m; a++) {
+    for (int b = 0; b <= a; b++) A[(size_t)a * m + b] = C[(size_t)S[a] * n + S[b]];
+    A[(size_t)a * m + a] += 1e-10;
+    x[a] = C[(size_t)S[a] * n + j];
+  }
+  for (int a = 0; a < m; a++) { /* A = L Lᵀ, L in the lower triangle */
+    for (int b = 0; b < a; b++) {
+      double v = A[(size_t)a * m + b];
+      for (int k = 0; k < b; k++) v -= A[(size_t)a * m + k] * A[(size_t)b * m + k];
+      A[(size_t)a * m + b] = v / A[(size_t)b * m + b];
+    }
+    double v = A[(size_t)a * m + a];
+    for (int k = 0; k < a; k++) v -= A[(size_t)a * m + k] * A[(size_t)a * m + k];
+    if (!(v > 0.0)) return NAN;
+    A[(size_t)a * m + a] = sqrt(v);
+  }
+  double r2 = 0.0; /* ‖L⁻¹ c‖² */
+  for (int a = 0; a < m; a++) {
+    double v = x[a];
+    for (int k = 0; k < a; k++) v -= A[(size_t)a * m + k] * x[k];
+    x[a] = v / A[(size_t)a * m + a];
+    r2 += x[a] * x[a];
+  }
+  return r2;
+}
+
+static int uf_find(int *uf, int a) {
+  while (uf[a] != a) a = uf[a] = uf[uf[a]];
+  return a;
+}
+
+/* Seed stability of one variant of the elimination (README "Seed
+ * stability"): survivors kept by every seed; the first step's agreement
+ * (one step from the common start: how many of its N_elim drops every
+ * seed makes); whether the survivors one seed has and seed 1 lacks are
+ * stand-ins for seed 1's (largest |correlation| with one of seed 1's
+ * missing survivors, R² on seed 1's survivors and the conventional
+ * columns); survivor classes of columns correlated at |r| ≥ 0.99; the λ
+ * grid positions seed 1's first halves chose. */
+static int run_stability(int ncand, int keep, int seeds, int groups, int split_rows, int n_ave,
+                         int nrec, char **recs) {
+  families f;
+  int rc = families_open(&f, ncand, nrec, recs);
+  if (rc) return rc;
+  wb_context *ctx = f.ctx;
+  const int n = f.n, nc = wb_discover_data_conv_count(f.d), N = nc + n;
+  wb_discover_options o;
+  wb_discover_options_default(&o);
+  o.blas_threads = -1; /* as wingbeat discover */
+  o.keep = keep;
+  o.groups = groups;
+  o.split_rows = split_rows;
+  o.n_ave = n_ave;
+  o.progress = getenv("BENCH_PROGRESS") ? stderr : NULL;
+  printf("# %ld rows, %d candidates (%d spread + Table 4), keep %d, %d seeds, %d groups of %s, "
+         "n_ave %d\n",
+         wb_discover_data_rows(f.d), n, ncand, keep, seeds, groups,
+         split_rows ? "rows" : "whole wingbeats", n_ave);
+  bench_report("group_grams", groups * (double)N * N * 8 / 1e6, "MB", 1, 0.0);
+  /* the first step alone: keep = n − N_elim(n) */
+  const int ne = wb_discover_elim_count(n);
+  o.keep = n - ne > keep ? n - ne : keep;
+  wb_discover *w = wb_discover_create(f.c, f.d, &o, ctx);
+  if (!w) return fail(ctx);
+  int *dropped = calloc((size_t)n, sizeof *dropped), *kept = calloc((size_t)n, sizeof *kept);
+  wb_discover_result *res = calloc((size_t)seeds, sizeof *res);
+  if (!dropped || !kept || !res) return 1;
+  for (int s = 0; s < seeds; s++) {
+    wb_discover_result r;
+    if (wb_discover_run(w, (uint64_t)s + 1, &r, ctx) != WB_OK) return fail(ctx);
+    for (int j = 0; j < n; j++) dropped[j] += r.eliminated_at[j] != 0;
+    wb_discover_result_free(&r);
+  }
+  wb_discover_destroy(w);
+  int by_all = 0, by_some = 0;
+  for (int j = 0; j < n; j++) {
+    by_all += dropped[j] == seeds;
+    by_some += dropped[j] > 0;
+  }
+  bench_report("first_step_dropped_by_every_seed", by_all, "candidates", seeds, 0.0);
+  bench_report("first_step_dropped_by_some_seed", by_some, "candidates", seeds, 0.0);
+  printf("# first step (%d candidates, N_elim %d): %d dropped by every seed, %d by some\n", n, ne,
+         by_all, by_some);
+  o.keep = keep;
+  w = wb_discover_create(f.c, f.d, &o, ctx);
+  if (!w) return fail(ctx);
+  double t0 = bench_now();
+  for (int s = 0; s < seeds; s++) {
+    if (wb_discover_run(w, (uint64_t)s + 1, &res[s], ctx) != WB_OK) return fail(ctx);
+    for (int i = 0; i < res[s].count; i++) kept[res[s].survivor[i]]++;
+  }
+  bench_report("stability_seed_time", (bench_now() - t0) / seeds, "s", seeds, 0.0);
+  const wb_discover_result *r1 = &res[0];
+  int every = 0, some = 0;
+  double mean = 0.0;
+  for (int j = 0; j < n; j++) {
+    every += kept[j] == seeds;
+    some += kept[j] > 0;
+  }
+  for (int i = 0; i < r1->count; i++) mean += (double)kept[r1->survivor[i]] / seeds / r1->count;
+  bench_report("survivors_kept_by_every_seed", every, "survivors", seeds, 0.0);
+  bench_report("survivors_kept_by_some_seed", some, "candidates", seeds, 0.0);
+  bench_report("stability_mean", mean, "fraction", seeds, 0.0);
+  printf("# kept by every seed %d of %d, by some seed %d; Table 4 kept by", every, keep, some);
+  for (int t = 0; t < TABLE4_N; t++) printf(" %d", kept[wb_candidates_find(f.c, TABLE4[t].name)]);
+  printf(" seeds (paper order)\n");
+  double *C = column_correlation(w);
+  int *S = malloc(sizeof *S * (size_t)(nc + keep)), *uf = malloc(sizeof *uf * (size_t)n);
+  double *A = malloc(sizeof *A * (size_t)(nc + keep) * (size_t)(nc + keep)),
+         *x = malloc(sizeof *x * (size_t)(nc + keep));
+  unsigned char *in1 = calloc((size_t)n, 1), *ins = calloc((size_t)n, 1);
+  if (!C || !S || !uf || !A || !x || !in1 || !ins) return 1;
+  const int m = nc + r1->count;
+  for (int j = 0; j < nc; j++) S[j] = j;
+  for (int i = 0; i < r1->count; i++) {
+    S[nc + i] = nc + r1->survivor[i];
+    in1[r1->survivor[i]] = 1;
+  }
+  int swaps = 0, partner99 = 0, span99 = 0;
+  double r2sum = 0.0;
+  for (int s = 1; s < seeds; s++) {
+    memset(ins, 0, (size_t)n);
+    for (int i = 0; i < res[s].count; i++) ins[res[s].survivor[i]] = 1;
+    for (int j = 0; j < n; j++) {
+      if (!ins[j] || in1[j]) continue;
+      double mx = 0.0;
+      for (int k = 0; k < n; k++)
+        if (in1[k] && !ins[k]) mx = fmax(mx, fabs(C[(size_t)(nc + j) * N + nc + k]));
+      const double r2 = r_squared(C, N, S, m, nc + j, A, x);
+      swaps++;
+      partner99 += mx >= 0.99;
+      r2sum += r2;
+      span99 += r2 >= 0.99;
+    }
+  }
+  bench_report("swaps_vs_seed1", swaps, "candidates", seeds, 0.0);
+  bench_report("swaps_partner_corr_0.99", partner99, "candidates", seeds, 0.0);
+  bench_report("swaps_r2_on_seed1_mean", swaps ? r2sum / swaps : 0.0, "R2", seeds, 0.0);
+  bench_report("swaps_r2_on_seed1_0.99", span99, "candidates", seeds, 0.0);
+  printf("# survivors of seeds 2..%d that seed 1 lacks: %d; a partner among seed 1's missing "
+         "survivors with |r| >= 0.99: %d; R^2 on seed 1's survivors + conventional: mean %.3f, "
+         ">= 0.99: %d\n",
+         seeds, swaps, partner99, swaps ? r2sum / swaps : 0.0, span99);
+  /* classes of candidates linked by |r| ≥ 0.99 */
+  for (int j = 0; j < n; j++) uf[j] = j;
+  for (int j = 0; j < n; j++)
+    for (int k = 0; k < j; k++)
+      if (fabs(C[(size_t)(nc + j) * N + nc + k]) >= 0.99) uf[uf_find(uf, j)] = uf_find(uf, k);
+  int *ck = calloc((size_t)n, sizeof *ck), classes = 0, classes_every = 0;
+  if (!ck) return 1;
+  for (int s = 0; s < seeds; s++) {
+    memset(ins, 0, (size_t)n);
+    for (int i = 0; i < res[s].count; i++) ins[uf_find(uf, res[s].survivor[i])] = 1;
+    for (int j = 0; j < n; j++) ck[j] += ins[j];
+  }
+  memset(ins, 0, (size_t)n);
+  for (int i = 0; i < r1->count; i++) {
+    const int root = uf_find(uf, r1->survivor[i]);
+    if (ins[root]) continue;
+    ins[root] = 1;
+    classes++;
+    classes_every += ck[root] == seeds;
+  }
+  bench_report("survivor_classes_0.99", classes, "classes", seeds, 0.0);
+  bench_report("survivor_classes_0.99_kept_by_every_seed", classes_every, "classes", seeds, 0.0);
+  printf("# seed 1's survivors in %d classes of |r| >= 0.99, %d kept by every seed\n", classes,
+         classes_every);
+  /* λ grid positions of seed 1's first halves */
+  int at[64] = {0};
+  for (int k = 0; k < r1->steps; k++) {
+    const double t = log(r1->history[k].lambda / o.lambda_min) / log(o.lambda_max / o.lambda_min);
+    const int l = o.n_lambda > 1 ? (int)lround(t * (o.n_lambda - 1)) : 0;
+    if (l >= 0 && l < 64) at[l]++;
+  }
+  printf("# seed 1, lambda of each step's first half, steps per grid value (%.0e .. %.0e):",
+         o.lambda_min, o.lambda_max);
+  for (int l = 0; l < o.n_lambda && l < 64; l++) printf(" %d", at[l]);
+  printf("\n");
+  free(ck);
+  free(C);
+  free(S);
+  free(uf);
+  free(A);
+  free(x);
+  free(in1);
+  free(ins);
+  for (int s = 0; s < seeds; s++) wb_discover_result_free(&res[s]);
+  free(res);
+  free(kept);
+  free(dropped);
+  wb_discover_destroy(w);
+  families_close(&f);
   return 0;
 }
 
 int main(int argc, char **argv) {
   if (argc >= 6 && strcmp(argv[1], "--families") == 0)
     return run_families(atoi(argv[2]), atoi(argv[3]), atoi(argv[4]), argc - 5, argv + 5);
+  if (argc >= 9 && strcmp(argv[1], "--stability") == 0)
+    return run_stability(atoi(argv[2]), atoi(argv[3]), atoi(argv[4]), atoi(argv[5]),
+                         atoi(argv[6]), atoi(argv[7]), argc - 8, argv + 8);
   if (argc == 5 && strcmp(argv[1], "--size") == 0)
     return run_size(atol(argv[2]), atoi(argv[3]), atoi(argv[4]), NULL);
   if (argc == 6 && strcmp(argv[1], "--export") == 0)
@@ -436,7 +714,8 @@ int main(int argc, char **argv) {
   if (argc > 2 || (argc == 2 && argv[1][0] == '-')) {
     fprintf(stderr, "usage: bench_discover [REPEATS] | --size ROWS CANDIDATES KEEP |\n"
                     "       --export FILE ROWS CANDIDATES KEEP |\n"
-                    "       --families CANDIDATES KEEP SEEDS RECORD...\n");
+                    "       --families CANDIDATES KEEP SEEDS RECORD... |\n"
+                    "       --stability CANDIDATES KEEP SEEDS GROUPS SPLIT_ROWS N_AVE RECORD...\n");
     return 2;
   }
   const int quick = getenv("WB_BENCH_QUICK") != NULL;
