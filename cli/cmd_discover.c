@@ -37,6 +37,10 @@ static const char DISCOVER_DETAILS[] =
     "--synthetic N instead draws N wingbeats of the insect's kinematics with\n"
     "randomly perturbed waveform parameters, targets the conventional QSM's\n"
     "own F_z plus the terms of --plant (development and CI).\n"
+    "--groups G splits the rows into G groups of whole wingbeats (a record's\n"
+    "wingbeat, or a synthetic one), a random half of which trains each\n"
+    "regression while the rest selects lambda; --split-rows draws each row's\n"
+    "group instead (README \"Seed stability\").\n"
     "--max-candidates N keeps an evenly spread subset of the library (reduced\n"
     "runs). The discovery point is p_tc of the QSM's representative points.\n"
     "--lagged adds the 222 lagged candidates (a component of omega_w or v_w\n"
@@ -62,7 +66,7 @@ static const char DISCOVER_DETAILS[] =
 typedef struct options {
   const char *model, *data, *insect, *keep, *seeds, *out, *exportf, *synthetic, *maxc,
       *steps, *baseline, *plant, *groups;
-  int signed_importance, quiet, lagged, plant_lagged;
+  int signed_importance, quiet, lagged, plant_lagged, split_rows;
 } options;
 
 /* The planted lagged mechanism of --plant-lagged: the rotational Wagner
@@ -309,6 +313,8 @@ int wb_cmd_discover(int argc, char **argv) {
       {"keep", "N", "survivors (default 100)", &o.keep, NULL},
       {"seeds", "N", "elimination runs with seeds 1..N (default 10)", &o.seeds, NULL},
       {"groups", "G", "row groups for the Grams (even, default 8)", &o.groups, NULL},
+      {"split-rows", NULL, "row groups of single rows drawn at random instead of whole wingbeats",
+       NULL, &o.split_rows},
       {"max-candidates", "N", "evenly spread subset of the library (default all)", &o.maxc, NULL},
       {"baseline", "K", "random models of conventional + 24 candidates (default 20)", &o.baseline, NULL},
       {"out", "DIR", "output directory (default discover-out)", &o.out, NULL},
@@ -517,6 +523,7 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
   dop.keep = keep;
   dop.magnitude = !o.signed_importance;
   dop.groups = groups;
+  dop.split_rows = o.split_rows;
   dop.progress = o.quiet || rank != 0 ? NULL : stderr;
   st = wb_cli_mpi_agree(st, ctx); /* the rows of every rank: the Gram pass timed alone */
   clock[1] = wb_cli_now();
@@ -659,6 +666,8 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
     cJSON_AddNumberToObject(json, "conventional_columns", nc);
     cJSON_AddNumberToObject(json, "keep", keep);
     cJSON_AddNumberToObject(json, "seeds", seeds);
+    cJSON_AddNumberToObject(json, "groups", groups);
+    cJSON_AddStringToObject(json, "groups_of", o.split_rows ? "rows" : "blocks");
     cJSON_AddNumberToObject(json, "ranks", ranks);
     cJSON *wt = cJSON_AddObjectToObject(json, "wall_time_s"); /* rank 0's */
     cJSON_AddNumberToObject(wt, "rows", clock[1] - clock[0]);

@@ -95,6 +95,14 @@ expect 0 "$wb" discover --data ref.csv "${run[@]}" --signed --out signed
 grep -q '"importance":[[:space:]]*"signed"' signed/run.json || fail "--signed not recorded"
 [ "$(wc -l <signed/ranked.csv)" -eq 11 ] || fail "--signed ranking"
 
+# --split-rows: groups of single rows, recorded; other halves, so other importances
+expect 0 "$wb" discover --data ref.csv "${run[@]}" --split-rows --out split
+grep -q '"groups_of":[[:space:]]*"rows"' split/run.json || fail "--split-rows not recorded"
+grep -q '"groups_of":[[:space:]]*"blocks"' res/run.json || fail "groups_of: blocks by default"
+[ "$(wc -l <split/ranked.csv)" -eq 11 ] || fail "--split-rows ranking"
+! cmp -s <(cut -d, -f4- res/ranked.csv) <(cut -d, -f4- split/ranked.csv) ||
+  fail "--split-rows: the same importances as whole wingbeats"
+
 # usage errors: exit 2, nothing written
 for args in "--keep 0" "--groups 3" "--seeds x" "--bogus" "--max-candidates -1" \
     "--data ref.csv"; do
