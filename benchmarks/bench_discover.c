@@ -51,6 +51,8 @@
  *                                   survivors that seed 1 lacks are
  *                                   stand-ins for seed 1's (correlation,
  *                                   R²), classes of |r| ≥ 0.99, λ chosen
+ *                                   (BENCH_EIG_ALL_LIMIT, BENCH_LAMBDA_MIN:
+ *                                   those options of wb_discover)
  * BENCH_PROGRESS=1 prints the progress lines of wb_discover.
  *
  * Export layout (little-endian): "WBDISC02", then int64 rows, cols (Θ's
@@ -532,6 +534,15 @@ static double r_squared(const double *C, int n, const int *S, int m, int j, doub
   return r2;
 }
 
+typedef struct rank_item {
+  double imp, sd;
+} rank_item;
+
+static int cmp_item(const void *a, const void *b) {
+  const double x = ((const rank_item *)a)->imp, y = ((const rank_item *)b)->imp;
+  return (x > y) - (x < y);
+}
+
 static int uf_find(int *uf, int a) {
   while (uf[a] != a) a = uf[a] = uf[uf[a]];
   return a;
@@ -560,10 +571,14 @@ static int run_stability(int ncand, int keep, int seeds, int groups, int split_r
   o.split_rows = split_rows;
   o.n_ave = n_ave;
   o.progress = getenv("BENCH_PROGRESS") ? stderr : NULL;
+  const char *eal = getenv("BENCH_EIG_ALL_LIMIT"), *lmin = getenv("BENCH_LAMBDA_MIN");
+  if (eal) o.eig_all_limit = atoi(eal);
+  if (lmin) o.lambda_min = atof(lmin);
   printf("# %ld rows, %d candidates (%d spread + Table 4), keep %d, %d seeds, %d groups of %s, "
-         "n_ave %d\n",
+         "n_ave %d, eig_all_limit %d, lambda %.2g .. %.2g\n",
          wb_discover_data_rows(f.d), n, ncand, keep, seeds, groups,
-         split_rows ? "rows" : "whole wingbeats", n_ave);
+         split_rows ? "rows" : "whole wingbeats", n_ave, o.eig_all_limit, o.lambda_min,
+         o.lambda_max);
   bench_report("group_grams", groups * (double)N * N * 8 / 1e6, "MB", 1, 0.0);
   /* the first step alone: keep = n − N_elim(n) */
   const int ne = wb_discover_elim_count(n);
@@ -573,10 +588,16 @@ static int run_stability(int ncand, int keep, int seeds, int groups, int split_r
   int *dropped = calloc((size_t)n, sizeof *dropped), *kept = calloc((size_t)n, sizeof *kept);
   wb_discover_result *res = calloc((size_t)seeds, sizeof *res);
   if (!dropped || !kept || !res) return 1;
+  double *m1 = calloc((size_t)n, sizeof *m1), *m2 = calloc((size_t)n, sizeof *m2);
+  if (!m1 || !m2) return 1;
   for (int s = 0; s < seeds; s++) {
     wb_discover_result r;
     if (wb_discover_run(w, (uint64_t)s + 1, &r, ctx) != WB_OK) return fail(ctx);
     for (int j = 0; j < n; j++) dropped[j] += r.eliminated_at[j] != 0;
+    for (int i = 0; i < r.count; i++) {
+      m1[r.survivor[i]] += r.importance[i];
+      m2[r.survivor[i]] += r.importance[i] * r.importance[i];
+    }
     wb_discover_result_free(&r);
   }
   wb_discover_destroy(w);
@@ -587,8 +608,38 @@ static int run_stability(int ncand, int keep, int seeds, int groups, int split_r
   }
   bench_report("first_step_dropped_by_every_seed", by_all, "candidates", seeds, 0.0);
   bench_report("first_step_dropped_by_some_seed", by_some, "candidates", seeds, 0.0);
-  printf("# first step (%d candidates, N_elim %d): %d dropped by every seed, %d by some\n", n, ne,
-         by_all, by_some);
+  /* candidates no seed dropped: the importance's spread between the seeds
+   * (coefficient of variation, median), and near the boundary (the
+   * 3 N_elim + 10 lowest by mean) the spread over the gap between
+   * neighbours */
+  rank_item *low = malloc(sizeof *low * (size_t)n);
+  double *cv = malloc(sizeof *cv * (size_t)n);
+  if (!low || !cv) return 1;
+  int nk = 0;
+  for (int j = 0; j < n; j++) {
+    if (dropped[j]) continue;
+    const double mean = m1[j] / seeds, sd = sqrt(fmax(m2[j] / seeds - mean * mean, 0.0));
+    low[nk] = (rank_item){mean, sd};
+    cv[nk++] = mean > 0.0 ? sd / mean : 0.0;
+  }
+  qsort(cv, (size_t)nk, sizeof *cv, bench_cmp);
+  qsort(low, (size_t)nk, sizeof *low, cmp_item);
+  const int nl = nk < 3 * ne + 10 ? nk : 3 * ne + 10;
+  double sd_sum = 0.0;
+  for (int i = 1; i < nl; i++) sd_sum += low[i].sd;
+  const double tie = nl > 1 && low[nl - 1].imp > low[0].imp
+                         ? sd_sum / (nl - 1) / ((low[nl - 1].imp - low[0].imp) / (nl - 1))
+                         : 0.0;
+  bench_report("first_step_importance_cv_median", nk ? cv[nk / 2] : 0.0, "fraction", seeds, 0.0);
+  bench_report("first_step_boundary_spread_over_gap", tie, "ratio", seeds, 0.0);
+  printf("# first step (%d candidates, N_elim %d): %d dropped by every seed, %d by some; "
+         "importance between seeds: median coefficient of variation %.3f, near the boundary "
+         "the spread %.1f times the gap between neighbours\n",
+         n, ne, by_all, by_some, nk ? cv[nk / 2] : 0.0, tie);
+  free(low);
+  free(cv);
+  free(m1);
+  free(m2);
   o.keep = keep;
   w = wb_discover_create(f.c, f.d, &o, ctx);
   if (!w) return fail(ctx);
@@ -683,7 +734,11 @@ static int run_stability(int ncand, int keep, int seeds, int groups, int split_r
   printf("# seed 1, lambda of each step's first half, steps per grid value (%.0e .. %.0e):",
          o.lambda_min, o.lambda_max);
   for (int l = 0; l < o.n_lambda && l < 64; l++) printf(" %d", at[l]);
-  printf("\n");
+  int most = 0;
+  for (int k = 0; k < r1->steps; k++)
+    if (fabs(r1->history[k].lambda / o.lambda_min - 1.0) < 1e-9 && r1->history[k].remaining > most)
+      most = r1->history[k].remaining;
+  printf("; at %.0e with at most %d candidates left\n", o.lambda_min, most);
   free(ck);
   free(C);
   free(S);
