@@ -38,8 +38,9 @@
  * (a row's group drawn from data_seed, its block label and its position
  * among its block's rows, so rows held in parts go where the serial run
  * puts them), which makes a half a random half of the rows as App. C
- * reads ("we randomly selected half of the training data"). One pass over the rows evaluates Θ block
- * by block and accumulates, per group, the Gram matrix ΘᵀΘ (dsyrk), Θᵀy
+ * reads ("we randomly selected half of the training data"; README "Seed
+ * stability" for what it changes). One pass over the rows evaluates Θ
+ * block by block and accumulates, per group, the Gram matrix ΘᵀΘ (dsyrk), Θᵀy
  * (dgemv), column sums and y moments, of columns pre-scaled by global means
  * and standard deviations from a first pass (so that centring the Grams
  * loses no precision). A random half is a random half of the groups; its
