@@ -2,7 +2,9 @@
  * balancing by a master. Rank 0's main thread answers the other ranks --
  * each asks for a point, runs it and sends its row back with the next
  * request -- and a second thread on rank 0 runs points too, so that every
- * rank computes. Rows reach the writer in any order; it puts them in point
+ * rank computes. A rank keeps IN_FLIGHT requests open (one point running,
+ * the next one's number already on its way), so it never waits for rank
+ * 0's answer between points. Rows reach the writer in any order; it puts them in point
  * order. The main thread polls (MPI_Iprobe, then a 0.1 ms sleep) rather than
  * blocking in MPI_Recv, which in Open MPI spins and would take a core from
  * the points. */
@@ -15,7 +17,8 @@
 #include "cli_mpi.h"
 
 enum { TAG_READY = 1, TAG_RESULT = 2, TAG_WORK = 3, TAG_STOP = 4, TAG_FATAL = 5 };
-enum { HEAD = 5 }; /* doubles before a result's row: the outcome */
+enum { HEAD = 5 };      /* doubles before a result's row: the outcome */
+enum { IN_FLIGHT = 2 }; /* open requests per rank: each is answered by a point or a stop */
 
 typedef struct master {
   const wb_sweep *sweep;
@@ -111,7 +114,7 @@ static void unpack(const char *buf, int len, wb_sweep_outcome *o, const char **r
 static wb_status run_master(master *m, int ranks, wb_context *ctx) {
   pthread_t thread;
   const int threaded = pthread_create(&thread, NULL, local_worker, m) == 0;
-  int active = ranks - 1;
+  int active = IN_FLIGHT * (ranks - 1); /* open requests */
   char *buf = NULL;
   int cap = 0;
   while (active > 0) {
@@ -163,15 +166,19 @@ static wb_status run_master(master *m, int ranks, wb_context *ctx) {
   return m->status;
 }
 
-/* Any rank but 0: ask, run, send back, until told to stop. A point that
- * leaves no row (no memory) is reported to rank 0, which stops the sweep. */
+/* Any rank but 0: ask, run, send back, until every open request has been
+ * answered by a stop. A point that leaves no row (no memory) is reported
+ * to rank 0, which stops the sweep. */
 static wb_status run_worker(const wb_sweep *s, wb_sweep_worker *worker, wb_context *ctx) {
-  MPI_Send(NULL, 0, MPI_BYTE, 0, TAG_READY, MPI_COMM_WORLD);
-  for (;;) {
+  for (int k = 0; k < IN_FLIGHT; k++) MPI_Send(NULL, 0, MPI_BYTE, 0, TAG_READY, MPI_COMM_WORLD);
+  for (int stops = 0; stops < IN_FLIGHT;) {
     long i;
     MPI_Status status;
     MPI_Recv(&i, 1, MPI_LONG, 0, MPI_ANY_TAG, MPI_COMM_WORLD, &status);
-    if (status.MPI_TAG == TAG_STOP) return WB_OK;
+    if (status.MPI_TAG == TAG_STOP) {
+      stops++;
+      continue;
+    }
     char *row = NULL;
     wb_sweep_outcome o;
     wb_status st = wb_sweep_run_point(s, worker, i, &row, &o, ctx);
@@ -193,6 +200,7 @@ static wb_status run_worker(const wb_sweep *s, wb_sweep_worker *worker, wb_conte
     free(buf);
     free(row);
   }
+  return WB_OK;
 }
 
 wb_status wb_cli_mpi_sweep(const wb_sweep *s, wb_sweep_writer *w, wb_sweep_progress progress,
