@@ -11,6 +11,8 @@
  *   mpi.allreduce_time[ranks=P,MB=S]        s
  *   mpi.allreduce_bandwidth[ranks=P,MB=S]   GB/s, S / time (the vector's
  *                                           bytes over the call's time)
+ * and, above 16 MB, the same in 16 MB pieces (",pieces=16MB"), one call
+ * each, as wb_cli_mpi_combine sends large arrays.
  * as the other benchmark programs do (bench_util.h). */
 #include <mpi.h>
 #include <stdio.h>
@@ -19,6 +21,7 @@
 #include "bench_util.h"
 
 enum { REPEATS = 5 };
+#define PIECE ((size_t)1 << 21) /* doubles, 16.8 MB: wb_cli_mpi_combine's piece */
 
 int main(int argc, char **argv) {
   MPI_Init(&argc, &argv);
@@ -39,25 +42,32 @@ int main(int argc, char **argv) {
       break;
     }
     for (size_t i = 0; i < n; i++) v[i] = (double)(i % 1000) * 1e-3 + rank;
-    double t[REPEATS];
-    for (int r = -1; r < REPEATS; r++) {
-      MPI_Barrier(MPI_COMM_WORLD);
-      const double t0 = bench_now();
-      MPI_Allreduce(MPI_IN_PLACE, v, (int)n, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
-      double dt = bench_now() - t0, slowest = dt;
-      MPI_Allreduce(&dt, &slowest, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-      if (r >= 0) t[r] = slowest;
+    /* whole, then (above PIECE) in pieces as wb_cli_mpi_combine sends it */
+    for (int pieces = 0; pieces < 2 && (pieces == 0 || n > PIECE); pieces++) {
+      const size_t step = pieces ? PIECE : n;
+      double t[REPEATS];
+      for (int r = -1; r < REPEATS; r++) {
+        MPI_Barrier(MPI_COMM_WORLD);
+        const double t0 = bench_now();
+        for (size_t i = 0; i < n; i += step)
+          MPI_Allreduce(MPI_IN_PLACE, v + i, (int)(n - i < step ? n - i : step), MPI_DOUBLE,
+                        MPI_SUM, MPI_COMM_WORLD);
+        double dt = bench_now() - t0, slowest = dt;
+        MPI_Allreduce(&dt, &slowest, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+        if (r >= 0) t[r] = slowest;
+      }
+      if (rank == 0) {
+        double median, spread;
+        char name[128];
+        const char *how = pieces ? ",pieces=16MB" : "";
+        bench_stats(t, REPEATS, &median, &spread);
+        snprintf(name, sizeof name, "mpi.allreduce_time[ranks=%d,MB=%g%s]", ranks, mb, how);
+        bench_report(name, median, "s", REPEATS, spread);
+        snprintf(name, sizeof name, "mpi.allreduce_bandwidth[ranks=%d,MB=%g%s]", ranks, mb, how);
+        bench_report(name, mb * 1e-3 / median, "GB/s", REPEATS, spread);
+      }
     }
     free(v);
-    if (rank == 0) {
-      double median, spread;
-      char name[128];
-      bench_stats(t, REPEATS, &median, &spread);
-      snprintf(name, sizeof name, "mpi.allreduce_time[ranks=%d,MB=%g]", ranks, mb);
-      bench_report(name, median, "s", REPEATS, spread);
-      snprintf(name, sizeof name, "mpi.allreduce_bandwidth[ranks=%d,MB=%g]", ranks, mb);
-      bench_report(name, mb * 1e-3 / median, "GB/s", REPEATS, spread);
-    }
   }
   MPI_Finalize();
   return rc;

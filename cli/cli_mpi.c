@@ -65,8 +65,11 @@ wb_status wb_cli_mpi_agree(wb_status st, wb_context *ctx) {
   return wb_fail(ctx, (wb_status)failure.status, "rank %d: %s", first, failure.message);
 }
 
-/* Counts of an MPI call are ints: large arrays go in pieces. */
-enum { MPI_PIECE = 1 << 28 };
+/* Large arrays go in pieces of 2^21 doubles (16.8 MB): counts of an MPI
+ * call are ints, and Open MPI's in-place sum between processes on one node
+ * ran at 0.5 GB/s for 126 and 252 MB in one call but 6 GB/s in these pieces
+ * (benchmarks/mpi_allreduce.c, 2 ranks, idle). */
+enum { MPI_PIECE = 1 << 21 };
 
 void wb_cli_mpi_combine(double *v, size_t n, int max) {
   if (!started) return;
