@@ -1088,6 +1088,23 @@ static wb_status select_tridiag(wb_discover *w, half *h, double *lambda, double 
   return WB_OK;
 }
 
+/* Validation and training errors of h->beta. */
+static void half_errors(wb_discover *w, half *h, double *etrain, double *eval) {
+  const int m = h->na;
+  if (eval)
+    *eval = nrmse(w, half_sse(h, w->V, h->Sv, h->Tv, h->syv, h->syyv, h->mv, h->beta, h->wv,
+                              h->c));
+  if (etrain) {
+    /* training error from the raw training Gram A */
+    double sy = h->muy * (double)h->mt, syy = (h->vary + h->muy * h->muy) * (double)h->mt;
+    for (int j = 0; j < m; j++) h->Sv[j] = h->mu[j] * (double)h->mt; /* validation sums no longer needed */
+    /* Θᵀy of training rows: b_j σ_j m + μ_j μy m */
+    for (int j = 0; j < m; j++)
+      h->Tv[j] = (h->b[j] * h->sig[j] + h->mu[j] * h->muy) * (double)h->mt;
+    *etrain = nrmse(w, half_sse(h, w->A, h->Sv, h->Tv, sy, syy, h->mt, h->beta, h->wv, h->c));
+  }
+}
+
 /* Cholesky solve at λ (moved up the grid while R + λI is not positive
  * definite). R is overwritten. */
 static wb_status solve_chol(wb_discover *w, half *h, double *lambda, double *etrain,
@@ -1106,19 +1123,7 @@ static wb_status solve_chol(wb_discover *w, half *h, double *lambda, double *etr
       info = LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'U', m, 1, w->R, m, h->beta, m);
       if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "discover: dpotrs failed");
       *lambda = lam;
-      if (eval)
-        *eval = nrmse(w, half_sse(h, w->V, h->Sv, h->Tv, h->syv, h->syyv, h->mv, h->beta,
-                                  h->wv, h->c));
-      if (etrain) {
-        /* training error from the raw training Gram A */
-        double sy = h->muy * (double)h->mt, syy = (h->vary + h->muy * h->muy) * (double)h->mt;
-        for (int j = 0; j < m; j++) h->Sv[j] = h->mu[j] * (double)h->mt; /* validation sums no longer needed */
-        /* Θᵀy of training rows: b_j σ_j m + μ_j μy m */
-        for (int j = 0; j < m; j++)
-          h->Tv[j] = (h->b[j] * h->sig[j] + h->mu[j] * h->muy) * (double)h->mt;
-        *etrain = nrmse(w, half_sse(h, w->A, h->Sv, h->Tv, sy, syy, h->mt, h->beta, h->wv,
-                                    h->c));
-      }
+      half_errors(w, h, etrain, eval);
       return WB_OK;
     }
     correlation_from_gram(w, h);
