@@ -2,10 +2,11 @@
  * names; candidate state derivatives against central differences; group
  * Gram accumulation against the dense product; ridge against a direct
  * LAPACKE solve; the elimination schedule; planted terms survive for 10 of
- * 10 seeds; seeds reproducible; rows from the parametric and the record
- * paths; extra-term export round trip; the Gram pass in parts against the
- * serial one. The direct solve links LAPACKE
- * itself (tests/CMakeLists.txt). */
+ * 10 seeds; seeds reproducible; the later halves by Cholesky against the
+ * λ selection, and by conjugate gradients against Cholesky; rows from the
+ * parametric and the record paths; extra-term export round trip; the
+ * Gram pass in parts against the serial one. The direct solve links
+ * LAPACKE itself (tests/CMakeLists.txt). */
 #include <lapacke.h>
 
 #include "test_util.h"
@@ -629,6 +630,98 @@ static void test_cholesky_halves(void **state) {
   small_free(&s);
 }
 
+static double rel_diff(double a, double b) {
+  return a == b ? 0.0 : fabs(a - b) / fmax(fabs(a), fabs(b));
+}
+
+static int step_sum(const wb_discover_result *r, int what) {
+  int t = 0;
+  for (int i = 0; i < r->steps; i++)
+    t += what == 0 ? r->history[i].pcg_solves
+         : what == 1 ? r->history[i].pcg_fallbacks
+                     : r->history[i].pcg_iterations;
+  return t;
+}
+
+/* Returns the largest relative difference of the importances and errors. */
+static double assert_same_run(const wb_discover_result *a, const wb_discover_result *b) {
+  double worst = 0.0;
+  assert_int_equal(a->count, b->count);
+  for (int i = 0; i < a->count; i++) {
+    assert_int_equal(a->survivor[i], b->survivor[i]);
+    assert_close(a->importance[i], b->importance[i], 1e-12, 1e-9);
+    worst = fmax(worst, rel_diff(a->importance[i], b->importance[i]));
+  }
+  assert_int_equal(a->steps, b->steps);
+  for (int i = 0; i < a->steps; i++) {
+    const wb_discover_step *x = &a->history[i], *y = &b->history[i];
+    assert_int_equal(x->remaining, y->remaining);
+    assert_close(x->lambda, y->lambda, 0.0, 0.0);
+    assert_close(x->train_error, y->train_error, 1e-12, 1e-9);
+    assert_close(x->validation_error, y->validation_error, 1e-12, 1e-9);
+    worst = fmax(worst, fmax(rel_diff(x->train_error, y->train_error),
+                             rel_diff(x->validation_error, y->validation_error)));
+  }
+  return worst;
+}
+
+/* The later halves' conjugate gradients (discover.h "Scale") against the
+ * Cholesky path (pcg_max_iterations 0), every step above eig_all_limit:
+ * the same survivors, ranks, eliminations and λ per step, importances and
+ * errors to rounding (1e-9 relative; the largest differences seen are
+ * printed). With a short iteration limit some halves do not converge and
+ * fall back to Cholesky; at a λ below the factorization's safe bound none
+ * is tried. */
+static void test_pcg_halves(void **state) {
+  (void)state;
+  small s;
+  int plant[5] = {12, 47, 70, 101, 113};
+  double coef[5] = {1.0, -0.8, 0.6, 0.9, 0.7};
+  small_make(&s, 120, 40, 50, 5, plant, coef, 0.3, 17);
+  const int limits[3] = {0, 40, 3}; /* Cholesky, default, short */
+  for (int tiny = 0; tiny < 2; tiny++) {
+    wb_discover_result r[3];
+    for (int k = 0; k < 3; k++) {
+      wb_discover_options o;
+      wb_discover_options_default(&o);
+      o.keep = 20;
+      o.eig_all_limit = 0;
+      o.pcg_max_iterations = limits[k];
+      if (tiny) { /* one λ, below 2 m(m + 1) u (1 + λ) at m ≥ 21 columns */
+        o.n_lambda = 1;
+        o.lambda_min = o.lambda_max = 1e-13;
+      }
+      wb_discover *w = wb_discover_create(s.cand, s.data, &o, NULL);
+      assert_non_null(w);
+      assert_int_equal(wb_discover_run(w, 4, &r[k], NULL), WB_OK);
+      wb_discover_destroy(w);
+    }
+    const int halves = (10 - 1) * r[0].steps; /* n_ave 10 */
+    print_message("pcg (%s): %d later halves; limit 40: %d solved in %d iterations, %d fell "
+                  "back; limit 3: %d solved, %d fell back\n",
+                  tiny ? "λ 1e-13" : "grid", halves, step_sum(&r[1], 0), step_sum(&r[1], 2),
+                  step_sum(&r[1], 1), step_sum(&r[2], 0), step_sum(&r[2], 1));
+    assert_int_equal(step_sum(&r[0], 0) + step_sum(&r[0], 1) + step_sum(&r[0], 2), 0);
+    if (tiny) {
+      for (int k = 1; k < 3; k++) assert_int_equal(step_sum(&r[k], 0) + step_sum(&r[k], 1), 0);
+    } else {
+      /* tried at the same halves (the steps' λ are the same), converged in
+       * at most 25 iterations on average with the limit 40 */
+      const int tried = step_sum(&r[1], 0);
+      assert_true(tried > 0 && tried <= halves);
+      assert_int_equal(step_sum(&r[1], 1), 0);
+      assert_true(step_sum(&r[1], 2) <= 25 * tried);
+      assert_true(step_sum(&r[2], 0) > 0 && step_sum(&r[2], 1) > 0);
+      assert_int_equal(step_sum(&r[2], 0) + step_sum(&r[2], 1), tried);
+    }
+    for (int k = 1; k < 3; k++)
+      print_message("pcg (%s), limit %d against Cholesky: largest relative difference %.1e\n",
+                    tiny ? "λ 1e-13" : "grid", limits[k], assert_same_run(&r[0], &r[k]));
+    for (int k = 0; k < 3; k++) wb_discover_result_free(&r[k]);
+  }
+  small_free(&s);
+}
+
 /* Rows from the parametric QSM path. */
 static void test_qsm_rows(void **state) {
   (void)state;
@@ -1143,10 +1236,6 @@ static wb_status pass_in_parts(wb_discover **w, int np) {
   }
 }
 
-static double rel_diff(double a, double b) {
-  return a == b ? 0.0 : fabs(a - b) / fmax(fabs(a), fabs(b));
-}
-
 /* Three parts of the rows by block and an empty fourth give every part
  * the serial object's group Grams and prescaling to rounding, and the
  * serial elimination: the same ranking, with importances and errors
@@ -1273,7 +1362,8 @@ int main(void) {
       cmocka_unit_test(test_derivatives),  cmocka_unit_test(test_gram),
       cmocka_unit_test(test_ridge_direct), cmocka_unit_test(test_schedule),
       cmocka_unit_test(test_planted),      cmocka_unit_test(test_reproducible),
-      cmocka_unit_test(test_cholesky_halves), cmocka_unit_test(test_spread),
+      cmocka_unit_test(test_cholesky_halves), cmocka_unit_test(test_pcg_halves),
+      cmocka_unit_test(test_spread),
       cmocka_unit_test(test_qsm_rows),     cmocka_unit_test(test_record_rows),
       cmocka_unit_test(test_export),       cmocka_unit_test(test_lagged_library),
       cmocka_unit_test(test_lagged_values), cmocka_unit_test(test_lagged_derivatives),

@@ -52,7 +52,26 @@
  * `eig_all_limit` columns, only the first half of each elimination step
  * selects λ; the other halves take its λ and a Cholesky solve (λ moved up
  * the grid if the factorization fails) -- one reduction per step instead
- * of n_ave, the difference between hours and minutes at full size.
+ * of n_ave, the difference between hours and minutes at full size. Those
+ * later halves first try preconditioned conjugate gradients on
+ * (R + λI)β = b (`pcg_max_iterations`): the first half's reduction at its
+ * λ, Q₁ (T₁ + λI)⁻¹ Q₁ᵀ = (R₁ + λI)⁻¹, is the preconditioner (two halves
+ * share half their rows on average, so R ≈ R₁), its β the start; an
+ * iteration costs three passes over n²/2 numbers (R + λI times a vector,
+ * Q₁ᵀ and Q₁, whose Householder vectors are kept as floats in the unused
+ * lower triangle of a working matrix, no further n² memory) against the
+ * factorization's n³/3 flops. A solve is accepted at a normwise backward
+ * error ‖b − (R + λI)β‖ / (‖R + λI‖ ‖β‖ + ‖b‖) below 1e-12, on the true
+ * residual, and only at a λ at which the factorization cannot fail
+ * (λ > 2 n(n + 1) u (1 + λ), u the unit round-off: Higham, "Accuracy and
+ * Stability of Numerical Algorithms", Thm. 10.7), so the half solves the
+ * Cholesky path's problem, to rounding: the same ranking, importances and
+ * errors within 1e-10 relative in test_discover. Otherwise -- not
+ * converged, or λ smaller -- the half is solved by Cholesky as before.
+ * The iterations stop after 5 when their mean rate so far would need more
+ * than pcg_max_iterations (few rows per column: 12,000 rows × 5,615
+ * candidates, where the halves differ too much), so a fallback costs
+ * about 5 iterations, at most pcg_max_iterations.
  * Memory: groups × n² doubles for the group Grams plus 3 n² for the
  * working matrices.
  */
@@ -157,6 +176,10 @@ typedef struct wb_discover_options {
   int eig_all_limit;   /* select λ in every half at or below this many
                           columns (800); above, in the first half of each
                           step only (see top) */
+  int pcg_max_iterations; /* conjugate-gradient iterations of a later
+                          half before it falls back to the Cholesky solve
+                          (see top; default 40); 0 solves every later half
+                          by Cholesky */
   int block_rows;      /* rows per Gram block (1024) */
   uint64_t data_seed;  /* group assignment (1) */
   FILE *progress;      /* a progress line per step, NULL for none */
@@ -260,6 +283,10 @@ typedef struct wb_discover_step {
   int remaining;       /* candidates before this step's elimination */
   double train_error, validation_error;
   double lambda;       /* λ of the first half */
+  int pcg_solves;      /* later halves solved by conjugate gradients (see top) */
+  int pcg_fallbacks;   /* later halves whose iterations did not converge
+                          (then solved by Cholesky) */
+  int pcg_iterations;  /* iterations of both */
 } wb_discover_step;
 
 typedef struct wb_discover_result {

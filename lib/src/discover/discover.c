@@ -1,6 +1,7 @@
 /* Discovery data and ridge recursive elimination (paper App. C "Feature
  * elimination") on group Gram matrices: Θ is evaluated block by block and
  * never stored (wingbeat/discover.h "Scale"). */
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -288,6 +289,7 @@ void wb_discover_options_default(wb_discover_options *o) {
   o->lambda_max = 1e1;
   o->magnitude = 1;
   o->eig_all_limit = 800;
+  o->pcg_max_iterations = 40;
   o->block_rows = 1024;
   o->data_seed = 1;
   o->progress = NULL;
@@ -332,6 +334,12 @@ struct wb_discover {
   long *grows;               /* G */
   /* workspaces, sized for n columns */
   double *A, *R, *V, *work, *vec;
+  /* the first half's reduction for the later halves (keep_reduction):
+   * 5 n (τ, the factor of T₁ + λI, β₁, n floats of work), its λ,
+   * ‖T₁ + λI‖∞, its column count (0: none); its Householder vectors are
+   * in A's strict lower triangle */
+  double *pre, pre_lambda, pre_norm;
+  int pre_m;
   int *runs;                 /* column runs of a gather, 2 n + 1 */
   lapack_int lwork;
   double *lambdas;
@@ -353,6 +361,7 @@ void wb_discover_destroy(wb_discover *w) {
   free(w->V);
   free(w->work);
   free(w->vec);
+  free(w->pre);
   free(w->runs);
   free(w->lambdas);
   free(w);
@@ -489,10 +498,11 @@ static wb_status build_buffer(gram_build *b, size_t n, wb_context *ctx) {
 
 static wb_status check_options(const wb_discover_options *o, wb_context *ctx) {
   if (o->groups < 2 || o->groups % 2 || o->groups > 256 || o->n_ave < 1 || o->n_lambda < 1 ||
-      o->keep < 1 || o->block_rows < 1 || !(o->lambda_min > 0) ||
+      o->keep < 1 || o->block_rows < 1 || o->pcg_max_iterations < 0 || !(o->lambda_min > 0) ||
       !(o->lambda_max >= o->lambda_min))
     return wb_fail(ctx, WB_ERR_DOMAIN, "discover: invalid options (groups even in [2, 256], n_ave, "
-                                       "n_lambda, keep, block_rows ≥ 1, 0 < lambda_min ≤ lambda_max)");
+                                       "n_lambda, keep, block_rows ≥ 1, pcg_max_iterations ≥ 0, "
+                                       "0 < lambda_min ≤ lambda_max)");
   return WB_OK;
 }
 
@@ -777,16 +787,18 @@ static void accumulate_grams(wb_discover *w) {
 }
 
 /* workspaces: A (training Gram), R (correlation, then its tridiagonal
- * reduction), V (validation Gram), vectors (half_bind), the dsytrd and
- * dormtr work (queried once, for all column counts up to n) */
+ * reduction), V (validation Gram), vectors (half_bind), the kept
+ * reduction (keep_reduction), the dsytrd and dormtr work (queried once,
+ * for all column counts up to n) */
 static wb_status alloc_workspaces(wb_discover *w, wb_context *ctx) {
   const size_t n = (size_t)w->n;
   w->A = malloc(sizeof(double) * n * n);
   w->R = malloc(sizeof(double) * n * n);
   w->V = malloc(sizeof(double) * n * n);
   w->vec = malloc(sizeof(double) * HALF_VECTORS * n);
+  w->pre = malloc(sizeof(double) * 5 * n);
   w->runs = malloc(sizeof(int) * (2 * n + 1));
-  if (!w->A || !w->R || !w->V || !w->vec || !w->runs)
+  if (!w->A || !w->R || !w->V || !w->vec || !w->pre || !w->runs)
     return wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory (groups × columns² doubles)");
   double q1 = 0.0, q2 = 0.0;
   const lapack_int ln = (lapack_int)n;
@@ -1131,6 +1143,154 @@ static wb_status solve_chol(wb_discover *w, half *h, double *lambda, double *etr
   return wb_fail(ctx, WB_ERR_NUMERIC, "discover: ridge matrix not positive definite at any λ");
 }
 
+/* The first half's reduction R₁ = Q₁ T₁ Q₁ᵀ (select_tridiag) kept for the
+ * later halves' preconditioner (solve_pcg): τ, the factor of T₁ + λI at
+ * its λ and β₁ into w->pre; the Householder vectors (dsytrd 'U': vector i
+ * has i entries, in column i + 1 of R above the diagonal), as floats,
+ * into A's strict lower triangle, which neither the gathers nor the
+ * solves touch: vector i into column m − 1 − i, whose part below the
+ * diagonal has room for i doubles. Only where later halves will use it. */
+static void keep_reduction(wb_discover *w, const half *h, double lambda) {
+  const int m = h->na;
+  w->pre_m = 0;
+  if (m <= w->opt.eig_all_limit || w->opt.n_ave < 2 || w->opt.pcg_max_iterations < 1) return;
+  double *tau = w->pre, *d = tau + m, *e = d + m, *beta = e + m;
+  double norm = 0.0;
+  for (int k = 0; k < m; k++) {
+    d[k] = h->td[k] + lambda;
+    norm = fmax(norm, fabs(d[k]) + (k ? fabs(h->te[k - 1]) : 0.0) +
+                          (k + 1 < m ? fabs(h->te[k]) : 0.0));
+  }
+  memcpy(e, h->te, sizeof *e * (size_t)(m > 1 ? m - 1 : 0));
+  memcpy(tau, h->tau, sizeof *tau * (size_t)(m > 1 ? m - 1 : 0));
+  memcpy(beta, h->beta, sizeof *beta * (size_t)m);
+  for (int i = 1; i < m - 1; i++) {
+    const size_t c = (size_t)(m - 1 - i);
+    const double *v = w->R + (size_t)(i + 1) * m;
+    float *to = (float *)(w->A + c * (size_t)m + c + 1);
+    for (int k = 0; k < i; k++) to[k] = (float)v[k];
+  }
+  /* T₁ + λI was factored at this λ in select_tridiag (a λ it skipped is never chosen) */
+  w->pre_m = LAPACKE_dpttrf_work(m, d, e) == 0 ? m : 0;
+  w->pre_lambda = lambda;
+  w->pre_norm = norm;
+}
+
+/* x ← Q₁ᵀx (trans) or Q₁x, Q₁ = H(m−2)···H(0), H(i) = I − τᵢ v vᵀ with
+ * v = (the kept vector i, 1, 0, …) (LAPACK dsytrd 'U'). */
+static void reflect(const wb_discover *w, int m, int trans, float *x) {
+  const double *tau = w->pre;
+  for (int k = 0; k < m - 1; k++) {
+    const int i = trans ? m - 2 - k : k;
+    const float *v = (const float *)(w->A + (size_t)(m - 1 - i) * (size_t)m + (size_t)(m - i));
+    const float t = (float)(tau[i] * (x[i] + cblas_sdot(i, v, 1, x, 1)));
+    x[i] -= t;
+    cblas_saxpy(i, -t, v, 1, x, 1);
+  }
+}
+
+/* z = (R₁ + λI)⁻¹ r = Q₁ (T₁ + λI)⁻¹ Q₁ᵀ r, Q₁ in single precision (half
+ * the memory traffic of an iteration's two applications; the
+ * preconditioner need not be exact: measured, the same iteration counts
+ * as in double) */
+static void precondition(const wb_discover *w, int m, const double *r, double *z) {
+  const double *d = w->pre + m, *e = d + m;
+  float *x = (float *)(w->pre + 4 * (size_t)m);
+  for (int j = 0; j < m; j++) x[j] = (float)r[j];
+  reflect(w, m, 1, x);
+  for (int j = 0; j < m; j++) z[j] = x[j];
+  LAPACKE_dpttrs_work(LAPACK_COL_MAJOR, m, 1, d, e, z, m); /* d > 0 checked by dpttrf */
+  for (int j = 0; j < m; j++) x[j] = (float)z[j];
+  reflect(w, m, 0, x);
+  for (int j = 0; j < m; j++) z[j] = x[j];
+}
+
+/* q = (R + λI) p (R: the upper triangle of w->R) */
+static void ridge_apply(const wb_discover *w, int m, double lambda, const double *p, double *q) {
+  memcpy(q, p, sizeof *q * (size_t)m);
+  cblas_dsymv(CblasColMajor, CblasUpper, m, 1.0, w->R, m, p, 1, lambda, q, 1);
+}
+
+/* Normwise backward error accepted by solve_pcg: ‖b − (R + λI)β‖ ≤ tol
+ * (‖R + λI‖ ‖β‖ + ‖b‖), ‖R + λI‖ ≈ ‖T₁ + λI‖∞ (Rigal-Gaches). A Cholesky
+ * solve's is bounded by about 3m u (Higham Thm. 10.4), smaller in practice;
+ * 1e-12 keeps the importances within 1e-10 of it (test_discover). */
+static const double PCG_BACKWARD_ERROR = 1e-12;
+
+/* Iterations after which solve_pcg gives up when the mean rate so far
+ * would need more than pcg_max_iterations: where the halves differ too
+ * much (few rows per column: 12,000 × 5,615 did not converge in 40), the
+ * fallback then costs this many iterations, not the limit. */
+enum { PCG_PROBE = 5 };
+
+/* Preconditioned conjugate gradients (discover.h "Scale") for
+ * (R + λI)β = b at the kept reduction's λ, from β₁, into h->beta; at most
+ * pcg_max_iterations. Returns 1 if converged (R is left intact), 0 if
+ * not tried -- no reduction at this λ and column count, or λ at which
+ * the Cholesky factorization could fail (discover.h) -- or not
+ * converged. Vectors: h's λ-selection ones. */
+static int solve_pcg(wb_discover *w, half *h, double lambda, wb_discover_step *step) {
+  const int m = h->na, maxit = w->opt.pcg_max_iterations;
+  const double u = DBL_EPSILON / 2;
+  if (maxit < 1 || w->pre_m != m || w->pre_lambda != lambda ||
+      !(lambda > 2.0 * m * (m + 1.0) * u * (1.0 + lambda)))
+    return 0;
+  double *x = h->beta, *r = h->c, *z = h->z, *p = h->td, *q = h->te;
+  const double bn = cblas_dnrm2(m, h->b, 1), hn = w->pre_norm;
+  memcpy(x, w->pre + 3 * (size_t)m, sizeof *x * (size_t)m);
+  ridge_apply(w, m, lambda, x, r);
+  for (int j = 0; j < m; j++) r[j] = h->b[j] - r[j];
+  precondition(w, m, r, z);
+  memcpy(p, z, sizeof *p * (size_t)m);
+  double rho = cblas_ddot(m, r, 1, z, 1), eta0 = 0.0;
+  for (int it = 0;; it++) {
+    const double eta = cblas_dnrm2(m, r, 1) / (hn * cblas_dnrm2(m, x, 1) + bn);
+    if (it == 0) eta0 = eta;
+    if (eta <= PCG_BACKWARD_ERROR) {
+      /* accepted on the true residual, not the recurrence's */
+      ridge_apply(w, m, lambda, x, q);
+      for (int j = 0; j < m; j++) q[j] = h->b[j] - q[j];
+      const int ok =
+          cblas_dnrm2(m, q, 1) <= PCG_BACKWARD_ERROR * (hn * cblas_dnrm2(m, x, 1) + bn);
+      step->pcg_solves += ok;
+      step->pcg_fallbacks += !ok;
+      step->pcg_iterations += it;
+      return ok;
+    }
+    const int slow = it >= PCG_PROBE && !(eta < eta0 && it * log(PCG_BACKWARD_ERROR / eta0) /
+                                                             log(eta / eta0) <= maxit);
+    if (it == maxit || slow || !(rho > 0.0)) {
+      step->pcg_fallbacks++;
+      step->pcg_iterations += it;
+      return 0;
+    }
+    ridge_apply(w, m, lambda, p, q);
+    const double pq = cblas_ddot(m, p, 1, q, 1);
+    if (!(pq > 0.0)) {
+      step->pcg_fallbacks++;
+      step->pcg_iterations += it + 1;
+      return 0;
+    }
+    const double alpha = rho / pq;
+    cblas_daxpy(m, alpha, p, 1, x, 1);
+    cblas_daxpy(m, -alpha, q, 1, r, 1);
+    precondition(w, m, r, z);
+    /* Polak-Ribière: robust to the preconditioner's rounding (flexible CG) */
+    const double rho1 = cblas_ddot(m, r, 1, z, 1), beta = -alpha * cblas_ddot(m, q, 1, z, 1) / rho;
+    for (int j = 0; j < m; j++) p[j] = z[j] + beta * p[j];
+    rho = rho1;
+  }
+}
+
+/* A later half of a step above eig_all_limit: at the first half's λ, by
+ * conjugate gradients, else by Cholesky. */
+static wb_status solve_later(wb_discover *w, half *h, double *lambda, double *etrain,
+                             double *eval, wb_discover_step *step, wb_context *ctx) {
+  if (!solve_pcg(w, h, *lambda, step)) return solve_chol(w, h, lambda, etrain, eval, ctx);
+  half_errors(w, h, etrain, eval);
+  return WB_OK;
+}
+
 /* The elimination and the ridges need the complete Gram pass. */
 static wb_status check_ready(const wb_discover *w, wb_context *ctx) {
   if (!w) return wb_fail(ctx, WB_ERR_NULL, "discover: NULL object");
@@ -1277,9 +1437,10 @@ static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const i
     double lam = lam0, et = 0.0, ev = 0.0;
     wb_status st;
     if (l == 0 || na <= w->opt.eig_all_limit) st = select_tridiag(w, &h, &lam, &et, &ev, ctx);
-    else st = solve_chol(w, &h, &lam, &et, &ev, ctx);
+    else st = solve_later(w, &h, &lam, &et, &ev, step, ctx);
     if (st != WB_OK) return st;
     if (l == 0) {
+      keep_reduction(w, &h, lam);
       lam0 = lam;
       step->lambda = lam;
     }
@@ -1322,7 +1483,7 @@ static wb_status discover_run(wb_discover *w, uint64_t seed, wb_discover_result 
   int na = w->n, remaining = ncand;
   wb_status st = WB_OK;
   for (;;) {
-    wb_discover_step step = {remaining, 0.0, 0.0, 0.0};
+    wb_discover_step step = {.remaining = remaining};
     if (w->blas_orig > 0) {
       int want = na <= BLAS_SMALL_COLUMNS ? 1 : w->blas_orig;
       if (openblas_get_num_threads() != want) openblas_set_num_threads(want);
