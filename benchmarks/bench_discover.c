@@ -39,7 +39,10 @@
  *                                   it; the stability of seed 1's survivors;
  *                                   the overlap of the signed and magnitude
  *                                   survivors; time per seed
- * BENCH_PROGRESS=1 prints the progress lines of wb_discover.
+ * BENCH_PROGRESS=1 prints the progress lines of wb_discover; with --size,
+ * BENCH_PCG=K sets the option pcg_max_iterations (0: every later half by
+ * Cholesky, the path before conjugate gradients), and the figures include
+ * the conjugate-gradient counts summed over the steps.
  *
  * Export layout (little-endian): "WBDISC02", then int64 rows, cols (Θ's
  * columns: conventional then candidates), nc (conventional columns),
@@ -232,6 +235,7 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   o.blas_threads = -1; /* as wingbeat discover */
   o.keep = keep;
   o.progress = getenv("BENCH_PROGRESS") ? stderr : NULL;
+  if (getenv("BENCH_PCG")) o.pcg_max_iterations = atoi(getenv("BENCH_PCG"));
   if (export && !export_problem(export, c, d, &o, 1)) {
     fprintf(stderr, "bench_discover: cannot write %s\n", export);
     return 1;
@@ -252,6 +256,15 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   snprintf(fig, sizeof fig, "eliminate_%ldx%d_to_%d", rows, ncand, keep);
   bench_report(fig, t3 - t2, "s", 1, 0.0);
   bench_report("elimination_steps", r.steps, "steps", 1, 0.0);
+  long pcg[3] = {0, 0, 0};
+  for (int i = 0; i < r.steps; i++) {
+    pcg[0] += r.history[i].pcg_solves;
+    pcg[1] += r.history[i].pcg_fallbacks;
+    pcg[2] += r.history[i].pcg_iterations;
+  }
+  bench_report("pcg_solves", (double)pcg[0], "halves", 1, 0.0);
+  bench_report("pcg_fallbacks", (double)pcg[1], "halves", 1, 0.0);
+  bench_report("pcg_iterations", (double)pcg[2], "iterations", 1, 0.0);
   if (export) {
     snprintf(fig, sizeof fig, "discover_loop_%ldx%d_to_%d", rows, ncand, keep);
     bench_report(fig, (t1 - t0) + (t3 - t2), "s", 1, 0.0);
