@@ -158,36 +158,7 @@ done:
 /* _evaluate_batch(insect, kinematics, model, coefficients, steps, mode,
  *                 names, X) -> summaries (rows × WB_QSM_FIGURE_COUNT)
  * Row i evaluates the kinematics with the named parameters set to X[i]:
- * one evaluator, one kinematics copy and one GIL release for all rows,
- * which go BATCH_ROWS at a time through wb_qsm_eval_batch (its SIMD stages:
- * the figures agree with wingbeat.evaluate to ~1e-15 relative). A chunk
- * that fails is run again row by row, so the error names its row. */
-enum { BATCH_ROWS = 64 };
-
-/* Rows [i0, i1) of X into P (parameter vectors built on base p). */
-static void batch_params(const double *x, int nnames, const int *params, const double *p, int np,
-                         npy_intp i0, npy_intp i1, double *P) {
-  for (npy_intp i = i0; i < i1; i++) {
-    double *row = P + (size_t)(i - i0) * (size_t)np;
-    memcpy(row, p, sizeof *row * (size_t)np);
-    for (int j = 0; j < nnames; j++) row[params[j]] = x[i * nnames + j];
-  }
-}
-
-/* The first failing row of a failed chunk, by the single-wingbeat path
- * (-1 when every row passes alone: the chunk's own error stands). */
-static npy_intp batch_bad_row(wb_py_evaluator *e, wb_py_insect *ins, eval_request *r,
-                              const double *P, int np, npy_intp i0, npy_intp i1,
-                              wb_status *st) {
-  for (npy_intp i = i0; i < i1; i++) {
-    wb_qsm_summary s;
-    *st = wb_kinematics_set_params(r->k, P + (size_t)(i - i0) * (size_t)np, ins->ctx);
-    if (*st == WB_OK) *st = wb_qsm_eval(e->q, r->k, ins->ins->hinge, 0.0, r->steps, &s, ins->ctx);
-    if (*st != WB_OK) return i;
-  }
-  return -1;
-}
-
+ * one evaluator, one kinematics copy and one GIL release for all rows. */
 PyObject *wb_py_evaluate_batch(PyObject *mod, PyObject *args, PyObject *kw) {
   (void)mod;
   (void)kw;
@@ -210,14 +181,10 @@ PyObject *wb_py_evaluate_batch(PyObject *mod, PyObject *args, PyObject *kw) {
   npy_intp dims[2] = {rows, WB_QSM_FIGURE_COUNT};
   if (!(out = PyArray_SimpleNew(2, dims, NPY_DOUBLE))) goto done;
   const int np = wb_kinematics_param_count(r.k);
-  /* p: the base vector, then BATCH_ROWS vectors and their summaries */
-  const size_t nvec = (size_t)np * (BATCH_ROWS + 1);
-  if (!(p = PyMem_Malloc(sizeof(double) * nvec + sizeof(wb_qsm_summary) * BATCH_ROWS))) {
+  if (!(p = PyMem_Malloc(sizeof(double) * (size_t)np))) {
     PyErr_NoMemory();
     goto done;
   }
-  double *P = p + np;
-  wb_qsm_summary *S = (wb_qsm_summary *)(void *)(p + nvec);
   wb_kinematics_get_params(r.k, p);
   const double *x = PyArray_DATA(X);
   double *res = PyArray_DATA((PyArrayObject *)out);
@@ -228,20 +195,17 @@ PyObject *wb_py_evaluate_batch(PyObject *mod, PyObject *args, PyObject *kw) {
   wb_context_clear(ins->ctx);
   wb_py_evaluator *e =
       wb_py_insect_evaluator(ins, r.model, r.coefficients, (wb_qsm_mode)r.mode, r.steps, &st);
-  for (npy_intp i0 = 0; e && st == WB_OK && i0 < rows; i0 += BATCH_ROWS) {
-    const npy_intp i1 = rows - i0 < BATCH_ROWS ? rows : i0 + BATCH_ROWS;
-    batch_params(x, nnames, params, p, np, i0, i1, P);
-    st = wb_qsm_eval_batch(e->q, r.k, P, (int)(i1 - i0), ins->ins->hinge, 0.0, r.steps, S,
-                           ins->ctx);
+  for (npy_intp i = 0; e && st == WB_OK && i < rows; i++) {
+    for (int j = 0; j < nnames; j++) p[params[j]] = x[i * nnames + j];
+    wb_qsm_summary s;
+    st = wb_kinematics_set_params(r.k, p, ins->ctx);
+    if (st == WB_OK) st = wb_qsm_eval(e->q, r.k, ins->ins->hinge, 0.0, r.steps, &s, ins->ctx);
     if (st != WB_OK) {
-      wb_status row_st = st;
-      bad_row = batch_bad_row(e, ins, &r, P, np, i0, i1, &row_st);
-      if (bad_row >= 0) st = row_st;
+      bad_row = i;
       break;
     }
-    for (npy_intp i = i0; i < i1; i++)
-      for (int f = 0; f < WB_QSM_FIGURE_COUNT; f++)
-        res[i * WB_QSM_FIGURE_COUNT + f] = wb_qsm_summary_figure(&S[i - i0], (wb_qsm_figure)f);
+    for (int f = 0; f < WB_QSM_FIGURE_COUNT; f++)
+      res[i * WB_QSM_FIGURE_COUNT + f] = wb_qsm_summary_figure(&s, (wb_qsm_figure)f);
   }
   Py_END_ALLOW_THREADS
   if (st != WB_OK) {

@@ -241,7 +241,7 @@ class Batch(unittest.TestCase):
             k["feathering.amplitude"] = 0.6
             s = wb.evaluate(moth, k, steps=48, model="data_driven").summary
             for f in wb.figure_names():
-                # wb_qsm_eval_batch's SIMD stages: equal to 1e-14 of the scale
+                # equal to single calls (to 1e-14 of the figure's scale)
                 self.assertLessEqual(abs(b[f][i] - s[f]), 1e-14 * _figure_scale(s, f), f)
         self.assertTrue(np.all(np.diff(b["lift"]) > 0))
 
