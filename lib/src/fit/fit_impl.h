@@ -187,6 +187,9 @@ void fit_factors_rows(wb_fit *w, int i0, int n);
 void fit_forces_rows(wb_fit *w, int i0, int n);
 /* How many of the rows [i0, i0 + n) are data rows (< N). */
 int fit_block_data_rows(const wb_fit *w, int i0, int n);
+/* The factors and forces of the data rows among [i0, i0 + n) at w->xw;
+ * returns their count (fit_block_data_rows). */
+int fit_block_prepare(wb_fit *w, int i0, int n);
 /* Residual [s(F − y); √λ x_free] at w->xw (after fit_forces); 0 or 1
  * (not finite). */
 int fit_residual_from_forces(wb_fit *w, double *r);
@@ -198,7 +201,7 @@ int fit_residual(wb_fit *w, double *r);
 double fit_sse(wb_fit *w);
 /* Analytic LM-form Jacobian columns of the free coefficients listed in
  * cols[0..ncols) (indices into free_idx) at w->xw (after fit_forces),
- * m rows, into J (ld m). */
+ * m rows, into J (ld m): fit_jacobian_rows over all rows (dense path). */
 void fit_jacobian_columns(wb_fit *w, const int *cols, int ncols, double *J);
 /* The same columns' rows [i0, i0 + n) of the m rows, into J (ld n), from
  * the factors and forces of those rows (fit_factors_rows, _forces_rows). */

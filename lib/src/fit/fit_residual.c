@@ -133,38 +133,39 @@ static void penalty_rows(const wb_fit *w, double *r) {
   }
 }
 
-int fit_residual(wb_fit *w, double *r) {
-  if (w->B == 0) return fit_residual_from_forces(w, r);
-  const double *y = w->p->y, *s = w->s, *F = w->F;
-  double sum = 0.0;
-  for (int i0 = 0; i0 < w->N; i0 += w->B) {
-    const int n = fit_block_data_rows(w, i0, w->B);
-    fit_factors_rows(w, i0, n);
-    fit_forces_rows(w, i0, n);
-    for (int i = 0; i < n; i++) {
-      r[i0 + i] = s[i0 + i] * (F[i] - y[i0 + i]);
-      sum += r[i0 + i] * r[i0 + i];
-    }
-  }
-  penalty_rows(w, r);
-  return isfinite(sum) ? 0 : 1;
+int fit_block_prepare(wb_fit *w, int i0, int n) {
+  const int nd = fit_block_data_rows(w, i0, n);
+  fit_factors_rows(w, i0, nd);
+  fit_forces_rows(w, i0, nd);
+  return nd;
 }
 
-double fit_sse(wb_fit *w) {
+/* Σ (s (F − y))² over the data rows at w->xw, block by block (B rows, or
+ * all at once), the factors and forces formed anew; r (NULL allowed)
+ * receives the data rows' residuals. */
+static double data_residuals(wb_fit *w, double *r) {
   const int B = w->B > 0 ? w->B : w->N;
   const double *y = w->p->y, *s = w->s, *F = w->F;
   double c = 0.0;
   for (int i0 = 0; i0 < w->N; i0 += B) {
-    const int n = fit_block_data_rows(w, i0, B);
-    fit_factors_rows(w, i0, n);
-    fit_forces_rows(w, i0, n);
+    const int n = fit_block_prepare(w, i0, B);
     for (int i = 0; i < n; i++) {
-      double e = s[i0 + i] * (F[i] - y[i0 + i]);
+      const double e = s[i0 + i] * (F[i] - y[i0 + i]);
+      if (r) r[i0 + i] = e;
       c += e * e;
     }
   }
   return c;
 }
+
+int fit_residual(wb_fit *w, double *r) {
+  if (w->B == 0) return fit_residual_from_forces(w, r);
+  const double sum = data_residuals(w, r);
+  penalty_rows(w, r);
+  return isfinite(sum) ? 0 : 1;
+}
+
+double fit_sse(wb_fit *w) { return data_residuals(w, NULL); }
 
 int fit_residual_from_forces(wb_fit *w, double *r) {
   const int N = w->N;
@@ -176,34 +177,6 @@ int fit_residual_from_forces(wb_fit *w, double *r) {
   }
   penalty_rows(w, r);
   return isfinite(sum) ? 0 : 1;
-}
-
-void fit_jacobian_columns(wb_fit *w, const int *cols, int ncols, double *J) {
-  const int N = w->N, m = w->m, nb = w->nb;
-  const wb_fit_problem *p = w->p;
-  const size_t C = (size_t)p->cap;
-  const double *s = w->s;
-  for (int c = 0; c < ncols; c++) {
-    const int k = cols[c], idx = w->free_idx[k];
-    double *col = J + (size_t)c * m;
-    if (idx < nb) { /* ∂F/∂β_j = φ_j f_g */
-      const double *phi = p->phi + (size_t)idx * C;
-      const int g = p->beta_group[idx];
-      if (g < 0)
-        for (int i = 0; i < N; i++) col[i] = s[i] * phi[i];
-      else {
-        const double *f = w->f + (size_t)g * N;
-        for (int i = 0; i < N; i++) col[i] = s[i] * phi[i] * f[i];
-      }
-    } else { /* ∂F/∂γ_g = Σ_{j∈g} β_j φ_j ∂f_g/∂γ */
-      const int g = (idx - nb) / 2;
-      const double *d = ((idx - nb) % 2 ? w->d2 : w->d1) + (size_t)g * N;
-      const double *G = w->G + (size_t)g * N;
-      for (int i = 0; i < N; i++) col[i] = s[i] * d[i] * G[i];
-    }
-    for (int i = N; i < m; i++) col[i] = 0.0;
-    col[N + k] = w->sl;
-  }
 }
 
 void fit_jacobian_rows(const wb_fit *w, const int *cols, int ncols, int i0, int n, double *J) {
@@ -232,6 +205,10 @@ void fit_jacobian_rows(const wb_fit *w, const int *cols, int ncols, int i0, int 
     }
     for (int i = i0 > N ? i0 : N; i < e; i++) col[i - i0] = i == N + k ? w->sl : 0.0;
   }
+}
+
+void fit_jacobian_columns(wb_fit *w, const int *cols, int ncols, double *J) {
+  fit_jacobian_rows(w, cols, ncols, 0, w->m, J);
 }
 
 /* ---- engine coordinates: u = γ1 Re_ref^γ2 (fit_impl.h) ---------------------------- */

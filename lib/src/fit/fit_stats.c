@@ -45,8 +45,7 @@ static wb_status block_r(wb_fit *w, double *scale, double *Cmat, double *work3, 
     for (int c = 0; c < p; c++) scale[c] = 0.0;
     for (int i0 = 0; i0 < N; i0 += B) {
       const int n = N - i0 < B ? N - i0 : B;
-      fit_factors_rows(w, i0, n);
-      fit_forces_rows(w, i0, n);
+      fit_block_prepare(w, i0, n);
       fit_jacobian_rows(w, cols, p, i0, n, Jb);
       for (int c = 0; c < p; c++) {
         const double t = fit_norm2(n, Jb + (size_t)c * n);
@@ -58,8 +57,7 @@ static wb_status block_r(wb_fit *w, double *scale, double *Cmat, double *work3, 
     for (size_t k = 0; k < (size_t)ld * p; k++) S[k] = 0.0;
     for (int i0 = 0; i0 < N && info == 0; i0 += B) {
       const int n = N - i0 < B ? N - i0 : B;
-      fit_factors_rows(w, i0, n);
-      fit_forces_rows(w, i0, n);
+      fit_block_prepare(w, i0, n);
       fit_jacobian_rows(w, cols, p, i0, n, Jb);
       for (int c = 0; c < p; c++) {
         double *col = S + (size_t)c * ld;

@@ -191,32 +191,10 @@ static int solve_qr(wb_fit *w, wb_context *ctx) {
 
 /* ---- the block path: rows [i0, i0 + n) of A, b and ∂r/∂γ ---------------------- */
 
-/* The factors and forces of the data rows among [i0, i0 + n) at w->xw. */
-static void block_prepare(wb_fit *w, int i0, int n) {
-  const int nd = fit_block_data_rows(w, i0, n);
-  fit_factors_rows(w, i0, nd);
-  fit_forces_rows(w, i0, nd);
-}
-
-/* Rows [i0, i0 + n) of A (mA rows, zero below them: the Jacobian's γ
- * penalty rows) into Ab (ld n), at the factors of these rows. */
+/* Rows [i0, i0 + n) of A (mA rows: the free β's LM-form Jacobian columns,
+ * zero below them) into Ab (ld n), at the factors of these rows. */
 static void block_A(const wb_fit *w, int i0, int n, double *Ab) {
-  const int N = w->N, nbf = w->nbf, mA = w->mA;
-  const wb_fit_problem *p = w->p;
-  const size_t C = (size_t)p->cap;
-  const int e = i0 + n, ed = e < N ? e : N;
-  for (int k = 0; k < nbf; k++) {
-    const int j = w->free_idx[k], g = p->beta_group[j];
-    const double *phi = p->phi + (size_t)j * C;
-    double *col = Ab + (size_t)k * n;
-    if (g < 0)
-      for (int i = i0; i < ed; i++) col[i - i0] = w->s[i] * phi[i];
-    else {
-      const double *f = w->f + (size_t)g * w->ldf;
-      for (int i = i0; i < ed; i++) col[i - i0] = w->s[i] * phi[i] * f[i - i0];
-    }
-    for (int i = i0 > N ? i0 : N; i < e; i++) col[i - i0] = i == N + k && i < mA ? w->sl : 0.0;
-  }
+  for (int k = 0; k < w->nbf; k++) fit_jacobian_rows(w, &k, 1, i0, n, Ab + (size_t)k * n);
 }
 
 /* Rows [i0, i0 + n) of b (mA rows): s (y − F_held) (held: F holds the
@@ -480,7 +458,7 @@ int fit_varpro_nf(const double *x, const double *r, double *JtJ, double *g, void
   if (nbf > 0) { /* X = D⁻¹ (A_sᵀA_s)⁻¹ D⁻¹ Aᵀ ∂r/∂γ, Aᵀ ∂r/∂γ summed over blocks */
     for (int i0 = 0; i0 < mA; i0 += B) {
       const int n = mA - i0 < B ? mA - i0 : B;
-      block_prepare(w, i0, n);
+      fit_block_prepare(w, i0, n);
       block_A(w, i0, n, Ab);
       block_Jg(w, i0, n, Jb);
       cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, nbf, ngf, n, 1.0, Ab, n, Jb, n,
@@ -499,7 +477,7 @@ int fit_varpro_nf(const double *x, const double *r, double *JtJ, double *g, void
   for (int i0 = 0; i0 < m; i0 += B) {
     const int n = m - i0 < B ? m - i0 : B;
     const double beta = i0 == 0 ? 0.0 : 1.0;
-    block_prepare(w, i0, n);
+    fit_block_prepare(w, i0, n);
     block_Jg(w, i0, n, Jb);
     if (nbf > 0 && i0 < mA) {
       block_A(w, i0, n, Ab);
