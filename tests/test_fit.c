@@ -1356,14 +1356,14 @@ static void test_global_target(void **state) {
 
 /* The block path (block_rows > 0) against the dense one: every iterate's
  * coefficients and cost, the convergence reason and the standard errors
- * equal to rounding, for both models, plain, with a prior ridge and with
- * held coefficients, at block sizes that do and do not divide the rows.
+ * equal to rounding, for both methods (VarPro's sums, plain LM's TSQR of
+ * [J r]) and both models, plain, with a prior ridge and with held
+ * coefficients, at block sizes that do and do not divide the rows.
  * Compared over the first 25 iterations (the sums' different order is
  * amplified along the data-driven model's slow descent: 1e-13-1e-11
  * relative in the first iterates, 7e-9 by iteration 25, 1e-7-1e-6 by
  * iteration 59). */
-static void test_block_rows(void **state) {
-  (void)state;
+static void block_rows_vs_dense(int lm) {
   double worst_x = 0.0, worst_c = 0.0, worst_s = 0.0;
   for (int mi = 0; mi < 2; mi++) {
     const fixture *fx = FX[mi];
@@ -1386,7 +1386,7 @@ static void test_block_rows(void **state) {
       for (int b = 0; b < 3; b++) {
         wb_fit_params par;
         wb_fit_params_default(&par);
-        par.method = WB_FIT_VARPRO;
+        par.method = lm ? WB_FIT_LM : WB_FIT_VARPRO;
         par.block_rows = blocks[b];
         par.blas_threads = 1;
         if (variant_i == 1) {
@@ -1435,16 +1435,22 @@ static void test_block_rows(void **state) {
         wb_context_destroy(ctx);
         wb_fit_free(w);
       }
-      printf("# block rows, %s variant %d: %d iterations, %s, uncertainty %s\n",
-             wb_model_kind_name(fx->kind), variant_i, nit, wb_fit_info_name(info0),
-             us0 == WB_OK ? "ok" : "rank deficient in both");
+      printf("# block rows, %s, %s variant %d: %d iterations, %s, uncertainty %s\n",
+             lm ? "lm" : "varpro", wb_model_kind_name(fx->kind), variant_i, nit,
+             wb_fit_info_name(info0), us0 == WB_OK ? "ok" : "rank deficient in both");
     }
   }
-  printf("# block rows vs dense: coefficients %.2e, cost %.2e, sigma %.2e (relative)\n",
-         worst_x, worst_c, worst_s);
+  printf("# block rows vs dense, %s: coefficients %.2e, cost %.2e, sigma %.2e (relative)\n",
+         lm ? "lm" : "varpro", worst_x, worst_c, worst_s);
   assert_true(worst_x <= 5e-8);
   assert_true(worst_c <= 1e-11);
   assert_true(worst_s <= 5e-8);
+}
+
+static void test_block_rows(void **state) {
+  (void)state;
+  block_rows_vs_dense(0);
+  block_rows_vs_dense(1);
   /* the residual block by block equals the dense one; no whole Jacobian */
   wb_fit_params par;
   wb_fit_params_default(&par);
@@ -1466,12 +1472,16 @@ static void test_block_rows(void **state) {
   free(rd);
   wb_fit_free(wd);
   wb_fit_free(wbk);
-  /* the block path is VarPro's, with the analytic Jacobian */
+  /* the block path takes the analytic Jacobian */
   wb_fit_params_default(&par);
   par.block_rows = 100;
+  par.fd_jacobian = 1;
   assert_null(wb_fit_alloc(FX[0]->noisy, &par, ctx));
   assert_int_equal(wb_context_status(ctx), WB_ERR_DOMAIN);
   par.method = WB_FIT_VARPRO;
+  assert_null(wb_fit_alloc(FX[0]->noisy, &par, ctx));
+  assert_int_equal(wb_context_status(ctx), WB_ERR_DOMAIN);
+  par.fd_jacobian = 0;
   par.block_rows = -1;
   assert_null(wb_fit_alloc(FX[0]->noisy, &par, ctx));
   wb_context_destroy(ctx);
@@ -1564,7 +1574,7 @@ typedef struct rank_sum {
 
 typedef struct rank_run {
   rank_sum *sum;
-  int rank, block;
+  int rank, block, lm; /* lm: plain LM, else VarPro */
   const wb_fit_problem *p;
   const double *x0;
   double lambda;
@@ -1604,7 +1614,7 @@ static void *rank_fit(void *arg) {
   rank_run *a = arg;
   wb_fit_params par;
   wb_fit_params_default(&par);
-  par.method = WB_FIT_VARPRO;
+  par.method = a->lm ? WB_FIT_LM : WB_FIT_VARPRO;
   par.block_rows = a->block;
   par.lambda = a->lambda;
   par.prior = a->prior;
@@ -1641,9 +1651,8 @@ static void *rank_fit(void *arg) {
  * rank takes the serial block path's iterates, costs, standard errors and
  * MSE to rounding (another summation order), and the ranks agree to the
  * bit. With and without a ridge toward a prior (the penalty rows on rank 0
- * only). */
-static void test_block_ranks(void **state) {
-  (void)state;
+ * only). Both methods. */
+static void block_ranks_vs_serial(int lm) {
   double worst_x = 0.0, worst_c = 0.0, worst_s = 0.0, worst_m = 0.0;
   for (int mi = 0; mi < 2; mi++) {
     const fixture *fx = FX[mi];
@@ -1653,7 +1662,7 @@ static void test_block_ranks(void **state) {
     for (int variant = 0; variant < 2; variant++) {
       rank_run *serial = calloc(1, sizeof *serial);
       assert_non_null(serial);
-      *serial = (rank_run){.p = fx->noisy, .x0 = fx->x_lit, .nx = fx->nx, .block = 97};
+      *serial = (rank_run){.p = fx->noisy, .x0 = fx->x_lit, .nx = fx->nx, .block = 97, .lm = lm};
       if (variant) {
         serial->lambda = 1e-3 * mean_square(fx->y, fx->n);
         serial->prior = prior;
@@ -1706,18 +1715,24 @@ static void test_block_ranks(void **state) {
         free(flag);
         free(run);
       }
-      printf("# block ranks, %s variant %d: %d iterations, uncertainty %s\n",
-             wb_model_kind_name(fx->kind), variant, serial->iters,
+      printf("# block ranks, %s, %s variant %d: %d iterations, uncertainty %s\n",
+             lm ? "lm" : "varpro", wb_model_kind_name(fx->kind), variant, serial->iters,
              serial->us == WB_OK ? "ok" : "rank deficient");
       free(serial);
     }
   }
-  printf("# 2 and 3 ranks vs one: coefficients %.2e, cost %.2e, sigma %.2e, mse %.2e "
-         "(relative)\n", worst_x, worst_c, worst_s, worst_m);
+  printf("# 2 and 3 ranks vs one, %s: coefficients %.2e, cost %.2e, sigma %.2e, mse %.2e "
+         "(relative)\n", lm ? "lm" : "varpro", worst_x, worst_c, worst_s, worst_m);
   assert_true(worst_x <= 5e-8);
   assert_true(worst_c <= 1e-11);
   assert_true(worst_s <= 5e-8);
   assert_true(worst_m <= 1e-11);
+}
+
+static void test_block_ranks(void **state) {
+  (void)state;
+  block_ranks_vs_serial(0);
+  block_ranks_vs_serial(1);
   /* a reduction needs the block path and a rank in [0, ranks) */
   wb_fit_params par;
   wb_fit_params_default(&par);
@@ -1737,10 +1752,11 @@ static void test_block_ranks(void **state) {
  * [−1, 1]: the scaled Gram's reciprocal condition below the normal
  * equations' 1e-8): the dense path solves the linear subproblem by
  * Householder QR, the block path by the QR of [A b] block by block (it
- * stopped with an error before), serially and on 2 ranks (threads). The γ
- * held (one linear solve) and free (every iterate to convergence). */
-static void test_block_qr(void **state) {
-  (void)state;
+ * stopped with an error before), serially and on 2 ranks (threads); plain
+ * LM's block path by the QR of [J r] block by block, as its dense path by
+ * the QR of J. The γ held (VarPro: one linear solve) and free (every
+ * iterate to convergence, VarPro; plain LM RANK_ITERS iterations). */
+static void block_qr_vs_dense(int lm) {
   const fixture *fx = FX[0];
   const int nb = fx->nb, n = fx->n, j1 = wb_model_beta_index(fx->model, "tc1"),
             j2 = wb_model_beta_index(fx->model, "tc2");
@@ -1762,7 +1778,7 @@ static void test_block_qr(void **state) {
     assert_non_null(run);
     for (int k = 0; k < 4; k++)
       run[k] = (rank_run){.p = p, .x0 = fx->x_lit, .nx = fx->nx, .block = k ? 211 : 0,
-                          .fixed = held ? fixed : NULL};
+                          .fixed = held ? fixed : NULL, .lm = lm};
     rank_fit(&run[0]);
     rank_fit(&run[1]);
     /* two ranks: samples alternately (no wingbeat labels here) */
@@ -1791,8 +1807,8 @@ static void test_block_qr(void **state) {
           worst[held] = fmax(worst[held], fabs(run[k].xs[it][j] - run[0].xs[it][j]) /
                                               fmax(fabs(run[0].xs[it][j]), 1e-3));
     }
-    printf("# block QR, gamma %s: %d iterations, coefficients within %.2e of the dense QR's\n",
-           held ? "held" : "free", run[0].iters, worst[held]);
+    printf("# block QR, %s, gamma %s: %d iterations, coefficients within %.2e of the dense "
+           "QR's\n", lm ? "lm" : "varpro", held ? "held" : "free", run[0].iters, worst[held]);
     for (int r = 0; r < 2; r++) wb_fit_problem_destroy(part[r]);
     free(run);
   }
@@ -1800,6 +1816,12 @@ static void test_block_qr(void **state) {
   assert_true(worst[0] <= 1e-6);
   wb_fit_problem_destroy(p);
   free(phi);
+}
+
+static void test_block_qr(void **state) {
+  (void)state;
+  block_qr_vs_dense(0);
+  block_qr_vs_dense(1);
 }
 
 int main(void) {

@@ -304,19 +304,22 @@ typedef struct wb_fit_params {
    * bit, across counts (test_threads: 1e-8 relative in a fit's
    * coefficients): for reproducible bits fix the count (the CLI does). */
   int blas_threads;
-  /* Rows per block of the VarPro fit's block path (0, the default: the
-   * dense path). With k > 0 the solver never holds a matrix with a row per
-   * sample: the linear subproblem's Gram AᵀA and Aᵀb, the products Aᵀ∂r/∂γ
-   * of Kaufman's Jacobian and the reduced problem's JᵀJ and Jᵀr (and the
-   * R factor of the covariance's Jacobian) are summed block by block of k
-   * rows. The iterates equal the dense path's to rounding (test_fit: the
-   * sums' order differs); a Gram too ill-conditioned for the normal
-   * equations turns, as on the dense path, to QR: of [A b], block by block.
-   * The Reynolds factors, their derivatives and the forces are formed a
-   * block at a time too: per sample the solver keeps the weights and the
-   * residual (32 bytes) beside the problem's features and targets.
-   * WB_FIT_LM, the finite-difference Jacobian or k < 0: WB_ERR_DOMAIN
-   * from wb_fit_alloc. */
+  /* Rows per block of the block path (0, the default: the dense path).
+   * With k > 0 the solver never holds a matrix with a row per sample.
+   * VarPro: the linear subproblem's Gram AᵀA and Aᵀb, the products
+   * Aᵀ∂r/∂γ of Kaufman's Jacobian and the reduced problem's JᵀJ and Jᵀr
+   * are summed block by block of k rows; a Gram too ill-conditioned for
+   * the normal equations turns, as on the dense path, to QR: of [A b],
+   * block by block. Plain LM: the R factor and Q₁ᵀr of its QR solver come
+   * from the QR of [J r] block by block (each block stacked under the R so
+   * far; the solver setting is not read), so the condition number is not
+   * squared. Both: the R factor of the covariance's Jacobian likewise; the
+   * iterates equal the dense path's to rounding (test_fit: the sums' order
+   * differs). The Reynolds factors, their derivatives and the forces are
+   * formed a block at a time too: per sample the solver keeps the weights
+   * and the residual (32 bytes) beside the problem's features and targets.
+   * The finite-difference Jacobian or k < 0: WB_ERR_DOMAIN from
+   * wb_fit_alloc. */
   int block_rows;
   /* Coarse to fine in wb_fit_run (VarPro only): with k ≥ 2 (default 8)
    * and at least k · WB_FIT_COARSE_MIN_WINGBEATS wingbeat labels, the fit

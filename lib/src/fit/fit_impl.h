@@ -52,6 +52,16 @@ typedef int (*fit_lm_nf)(const double *x, const double *r, double *JtJ, double *
  * dgemv over a stored J): no m × p matrix. */
 fit_lm *fit_lm_alloc_normal(int m, int p, fit_lm_f f, fit_lm_nf nf, fit_lm_bounds bounds,
                             void *user, double mu0, int max_trials, wb_context *ctx);
+/* R-factor callback of the plain LM's block path: R (p × p upper,
+ * column-major, ld p) of J and the first p values of Qᵀr, J = QR, at x
+ * whose residual r was the last f call's, formed without J (the QR of
+ * [J r] over blocks of rows). Same return convention. */
+typedef int (*fit_lm_rf)(const double *x, const double *r, double *R, double *qtr,
+                         void *user, wb_context *ctx);
+/* The engine with the QR solver's steps ([R; √μ D] δ ≈ [−Q₁ᵀr; 0]) on R
+ * and Q₁ᵀr from rf: no m × p matrix. */
+fit_lm *fit_lm_alloc_r(int m, int p, fit_lm_f f, fit_lm_rf rf, fit_lm_bounds bounds,
+                       void *user, double mu0, int max_trials, wb_context *ctx);
 void fit_lm_free(fit_lm *lm);
 void fit_lm_set_typical(fit_lm *lm, const double *typ); /* p values, copied */
 /* Largest move of each coordinate in one step (p values, ≤ 0: none). */
@@ -156,8 +166,10 @@ struct wb_fit {
   int B;
   double *Ab, *bb, *Jb;   /* B × nbf, B, B × max(ngf, nfree) */
   double *T;              /* nbf × ngf: Aᵀ ∂r/∂γ summed over the blocks */
-  double *Sq, *workq;     /* QR of [A_s b] over the blocks: (nbf + 1 + B) × (nbf + 1), τ */
+  double *Sq, *workq;     /* TSQR over the blocks (fit_tsqr_alloc): (q + B) × q, τ; VarPro's
+                             [A_s b] (q = nbf + 1), plain LM's [J r] (q = nfree + 1) */
   lapack_int lwq;
+  int q;
 };
 
 /* ---- fit_residual.c -------------------------------------------------------------- */
@@ -172,6 +184,16 @@ int fit_reduce(const wb_fit *w, double *v, size_t n, int max, wb_context *ctx);
  * was). Collective. */
 lapack_int fit_stack_r(const wb_fit *w, int p, const double *R, int ldr, lapack_int info,
                        double **out, int *ldo, wb_context *ctx);
+
+/* The blocks' TSQR: w->Sq, τ and the workspace for q columns and blocks
+ * of B rows. fit_tsqr_step stacks the n rows that the caller wrote at
+ * rows q .. q + n of Sq's columns under the R so far (the first q rows;
+ * all zero before the first block) and factors them again: the R of
+ * every block so far in Sq's upper triangle. Returns dgeqrf's info. */
+wb_status fit_tsqr_alloc(wb_fit *w, int q, wb_context *ctx);
+lapack_int fit_tsqr_step(wb_fit *w, int n);
+/* Sq (ld q + B) zeroed before the first block. */
+void fit_tsqr_clear(wb_fit *w);
 
 /* γ1 of a group (γ2 is the next index). */
 static inline int fit_is_gamma1(const wb_fit *w, int idx) {
@@ -230,6 +252,11 @@ void fit_engine_jacobian(const wb_fit *w, double *J, size_t ld, int first, int c
  * user: the wb_fit. */
 int fit_full_f(const double *x, double *r, void *user, wb_context *ctx);
 int fit_full_df(const double *x, const double *r, double *J, void *user, wb_context *ctx);
+/* The block path's R and Q₁ᵀr of the full formulation (fit_lm_rf): the
+ * QR of [J r] a block of rows at a time, over processes the R's stacked
+ * (fit_stack_r). */
+int fit_full_rf(const double *x, const double *r, double *R, double *qtr, void *user,
+                wb_context *ctx);
 void fit_full_bounds(const double *x, double *lo, double *hi, void *user);
 /* The γ bounds (fit.h) on a coefficient-form x (nx values), in place:
  * γ2 clamped, then |γ1| max_i Re_i^γ2 ≤ exponent_max. */

@@ -7,7 +7,10 @@
  * each trial μ solves the 2p × p least-squares problem [R; √μ D] δ ≈
  * [−Qᵀr; 0] (dgels) -- Moré's formulation, which never squares the
  * condition number. Cholesky solver: JᵀJ by dsyrk once per point, then
- * (JᵀJ + μD²) δ = −Jᵀr by dposv per trial.
+ * (JᵀJ + μD²) δ = −Jᵀr by dposv per trial. The block paths hold no J:
+ * the Cholesky steps on JᵀJ and Jᵀr from a callback (fit_lm_alloc_normal,
+ * VarPro's), the QR steps on R and Q₁ᵀr from one (fit_lm_alloc_r, plain
+ * LM's), each summed or stacked over blocks of rows by the caller.
  *
  * Bounds: projected LM with an active set (the bound-constrained variant of
  * Moré's method as in MINPACK-style codes, e.g. Kanzow, Yamashita &
@@ -39,6 +42,8 @@ struct fit_lm {
   fit_lm_f f;
   fit_lm_df df;
   fit_lm_nf nf; /* block path: JᵀJ and Jᵀr without J (J and qtr not held) */
+  fit_lm_rf rf; /* block path: R and Q₁ᵀr without J (J holds R, qtr p values) */
+  int ldj;      /* leading dimension of R in J: m, or p with rf */
   fit_lm_bounds bounds;
   fit_lm_sum sum; /* the cost over processes (NULL: one) */
   void *user;
@@ -78,13 +83,13 @@ static int point_cost(fit_lm *lm, int rc, const double *r, double *cost, wb_cont
 }
 
 static fit_lm *lm_alloc(int m, int p, wb_fit_solver solver, fit_lm_f f, fit_lm_df df,
-                        fit_lm_nf nf, fit_lm_bounds bounds, void *user, double mu0,
-                        int max_trials, wb_context *ctx);
+                        fit_lm_nf nf, fit_lm_rf rf, fit_lm_bounds bounds, void *user,
+                        double mu0, int max_trials, wb_context *ctx);
 
 fit_lm *fit_lm_alloc(int m, int p, wb_fit_solver solver, fit_lm_f f, fit_lm_df df,
                      fit_lm_bounds bounds, void *user, double mu0, int max_trials,
                      wb_context *ctx) {
-  return lm_alloc(m, p, solver, f, df, NULL, bounds, user, mu0, max_trials, ctx);
+  return lm_alloc(m, p, solver, f, df, NULL, NULL, bounds, user, mu0, max_trials, ctx);
 }
 
 fit_lm *fit_lm_alloc_normal(int m, int p, fit_lm_f f, fit_lm_nf nf, fit_lm_bounds bounds,
@@ -93,13 +98,23 @@ fit_lm *fit_lm_alloc_normal(int m, int p, fit_lm_f f, fit_lm_nf nf, fit_lm_bound
     wb_fail(ctx, WB_ERR_DOMAIN, "LM: no normal-equations callback");
     return NULL;
   }
-  return lm_alloc(m, p, WB_FIT_SOLVER_CHOLESKY, f, NULL, nf, bounds, user, mu0, max_trials,
+  return lm_alloc(m, p, WB_FIT_SOLVER_CHOLESKY, f, NULL, nf, NULL, bounds, user, mu0,
+                  max_trials, ctx);
+}
+
+fit_lm *fit_lm_alloc_r(int m, int p, fit_lm_f f, fit_lm_rf rf, fit_lm_bounds bounds,
+                       void *user, double mu0, int max_trials, wb_context *ctx) {
+  if (!rf) {
+    wb_fail(ctx, WB_ERR_DOMAIN, "LM: no R-factor callback");
+    return NULL;
+  }
+  return lm_alloc(m, p, WB_FIT_SOLVER_QR, f, NULL, NULL, rf, bounds, user, mu0, max_trials,
                   ctx);
 }
 
 static fit_lm *lm_alloc(int m, int p, wb_fit_solver solver, fit_lm_f f, fit_lm_df df,
-                        fit_lm_nf nf, fit_lm_bounds bounds, void *user, double mu0,
-                        int max_trials, wb_context *ctx) {
+                        fit_lm_nf nf, fit_lm_rf rf, fit_lm_bounds bounds, void *user,
+                        double mu0, int max_trials, wb_context *ctx) {
   if (m < p || p < 1 || !f) {
     wb_fail(ctx, WB_ERR_DOMAIN, "LM: %d residuals for %d parameters", m, p);
     return NULL;
@@ -115,6 +130,8 @@ static fit_lm *lm_alloc(int m, int p, wb_fit_solver solver, fit_lm_f f, fit_lm_d
   lm->f = f;
   lm->df = df;
   lm->nf = nf;
+  lm->rf = rf;
+  lm->ldj = rf ? p : m;
   lm->bounds = bounds;
   lm->user = user;
   lm->mu0 = mu0 > 0.0 ? mu0 : 1e-3;
@@ -122,15 +139,15 @@ static fit_lm *lm_alloc(int m, int p, wb_fit_solver solver, fit_lm_f f, fit_lm_d
   const size_t M = (size_t)m, P = (size_t)p;
   lm->x = malloc(sizeof(double) * P);
   lm->r = malloc(sizeof(double) * M);
-  /* the block path holds no m × p Jacobian (the Cholesky steps read only
-   * JᵀJ and g) */
-  lm->J = malloc(sizeof(double) * (nf ? 1 : M * P));
+  /* the block paths hold no m × p Jacobian (the Cholesky steps read only
+   * JᵀJ and g, the QR steps R and Q₁ᵀr) */
+  lm->J = malloc(sizeof(double) * (nf ? 1 : rf ? P * P : M * P));
   lm->D = malloc(sizeof(double) * P);
   lm->g = malloc(sizeof(double) * P);
   lm->dx = malloc(sizeof(double) * P);
   lm->xt = malloc(sizeof(double) * P);
   lm->rt = malloc(sizeof(double) * M);
-  lm->qtr = malloc(sizeof(double) * (nf ? 1 : M));
+  lm->qtr = malloc(sizeof(double) * (nf ? 1 : rf ? P : M));
   lm->S = malloc(sizeof(double) * 2 * P * P);
   lm->rhs = malloc(sizeof(double) * 2 * P);
   lm->A = calloc(P * P, sizeof(double)); /* the lower triangle stays 0 (summed whole) */
@@ -159,10 +176,11 @@ static fit_lm *lm_alloc(int m, int p, wb_fit_solver solver, fit_lm_f f, fit_lm_d
   /* one-time workspace queries: the QR of J (m × p, Qᵀ on one column) and
    * dgels (2p × p, one right-hand side) */
   double q3 = 0.0;
-  if (solver == WB_FIT_SOLVER_QR) lm->qr = tall_qr_alloc(m, p, 1);
+  const int dense_qr = solver == WB_FIT_SOLVER_QR && !rf;
+  if (dense_qr) lm->qr = tall_qr_alloc(m, p, 1);
   lapack_int i3 = LAPACKE_dgels_work(LAPACK_COL_MAJOR, 'N', 2 * p, p, 1, lm->S, 2 * p,
                                      lm->rhs, 2 * p, &q3, -1);
-  if ((solver == WB_FIT_SOLVER_QR && !lm->qr) || i3 != 0) {
+  if ((dense_qr && !lm->qr) || i3 != 0) {
     fit_lm_free(lm);
     wb_fail(ctx, WB_ERR_NUMERIC, "LM: LAPACK workspace query failed");
     return NULL;
@@ -259,24 +277,15 @@ static void clamp(fit_lm *lm, double *x, double *lo, double *hi) {
 /* Jacobian at the accepted point, then gradient, scaling and factorization. */
 static wb_status prepare(fit_lm *lm, wb_context *ctx);
 
-/* prepare() of the block path: JᵀJ and g from the callback, the column
- * norms from JᵀJ's diagonal. */
-static wb_status prepare_normal(fit_lm *lm, wb_context *ctx) {
-  const int p = lm->p;
-  int rc = lm->nf(lm->x, lm->r, lm->A, lm->g, lm->user, ctx);
-  lm->njev++;
-  if (rc < 0) return (wb_status)rc;
-  for (int c = 0; c < p && rc == 0; c++) {
-    rc = !isfinite(lm->g[c]);
-    for (int r = 0; r <= c && rc == 0; r++) rc = !isfinite(lm->A[(size_t)c * p + r]);
-  }
-  if (rc > 0) return wb_fail(ctx, WB_ERR_NONFINITE, "LM: Jacobian not finite");
+/* From g and the column norms: Moré's scaling D_k = max over iterations
+ * of ‖J_:k‖, the active set -- at a bound (to rounding; the clamp sets x
+ * to it exactly) with the descent direction −g pointing outward -- and
+ * the gradient cosine over the coordinates not held. */
+static void scale_and_activate(fit_lm *lm) {
   const double rnorm = sqrt(lm->cost);
   lm->gcos = 0.0;
-  for (int k = 0; k < p; k++) {
-    const double d = lm->A[(size_t)k * p + k];
-    const double c = d > 0.0 ? sqrt(d) : 0.0;
-    lm->colnorm[k] = c;
+  for (int k = 0; k < lm->p; k++) {
+    const double c = lm->colnorm[k];
     if (c > lm->D[k]) lm->D[k] = c;
     const double tl = 1e-12 * (1.0 + fabs(lm->lo[k])), th = 1e-12 * (1.0 + fabs(lm->hi[k]));
     lm->act[k] = (unsigned char)((lm->x[k] <= lm->lo[k] + tl && lm->g[k] > 0.0) ||
@@ -284,12 +293,56 @@ static wb_status prepare_normal(fit_lm *lm, wb_context *ctx) {
     if (!lm->act[k] && c > 0.0 && rnorm > 0.0)
       lm->gcos = fmax(lm->gcos, fabs(lm->g[k]) / (c * rnorm));
   }
+}
+
+/* 1 when g or the upper triangle of the p × p matrix T (ld p) is not finite. */
+static int upper_not_finite(const fit_lm *lm, const double *T) {
+  const int p = lm->p;
+  for (int c = 0; c < p; c++) {
+    if (!isfinite(lm->g[c])) return 1;
+    for (int r = 0; r <= c; r++)
+      if (!isfinite(T[(size_t)c * p + r])) return 1;
+  }
+  return 0;
+}
+
+/* prepare() of the normal-equations block path: JᵀJ and g from the
+ * callback, the column norms from JᵀJ's diagonal. */
+static wb_status prepare_normal(fit_lm *lm, wb_context *ctx) {
+  const int p = lm->p;
+  int rc = lm->nf(lm->x, lm->r, lm->A, lm->g, lm->user, ctx);
+  lm->njev++;
+  if (rc < 0) return (wb_status)rc;
+  if (rc > 0 || upper_not_finite(lm, lm->A))
+    return wb_fail(ctx, WB_ERR_NONFINITE, "LM: Jacobian not finite");
+  for (int k = 0; k < p; k++) {
+    const double d = lm->A[(size_t)k * p + k];
+    lm->colnorm[k] = d > 0.0 ? sqrt(d) : 0.0;
+  }
+  scale_and_activate(lm);
+  return WB_OK;
+}
+
+/* prepare() of the QR block path: R (into J, ld p) and Q₁ᵀr from the
+ * callback; g = Jᵀr = Rᵀ Q₁ᵀr and ‖J_:k‖ = ‖R_:k‖, as Q is orthogonal. */
+static wb_status prepare_r(fit_lm *lm, wb_context *ctx) {
+  const int p = lm->p;
+  int rc = lm->rf(lm->x, lm->r, lm->J, lm->qtr, lm->user, ctx);
+  lm->njev++;
+  if (rc < 0) return (wb_status)rc;
+  memcpy(lm->g, lm->qtr, sizeof(double) * (size_t)p);
+  cblas_dtrmv(CblasColMajor, CblasUpper, CblasTrans, CblasNonUnit, p, lm->J, p, lm->g, 1);
+  if (rc > 0 || upper_not_finite(lm, lm->J))
+    return wb_fail(ctx, WB_ERR_NONFINITE, "LM: Jacobian not finite");
+  for (int k = 0; k < p; k++) lm->colnorm[k] = fit_norm2(k + 1, lm->J + (size_t)k * p);
+  scale_and_activate(lm);
   return WB_OK;
 }
 
 static wb_status prepare(fit_lm *lm, wb_context *ctx) {
   const int m = lm->m, p = lm->p;
   if (lm->nf) return prepare_normal(lm, ctx);
+  if (lm->rf) return prepare_r(lm, ctx);
   int rc = lm->df ? lm->df(lm->x, lm->r, lm->J, lm->user, ctx)
                   : fit_lm_fd_jacobian(lm, lm->x, lm->J, ctx);
   lm->njev++;
@@ -298,20 +351,8 @@ static wb_status prepare(fit_lm *lm, wb_context *ctx) {
   for (size_t i = 0; i < (size_t)m * p; i++)
     if (!isfinite(lm->J[i])) return wb_fail(ctx, WB_ERR_NONFINITE, "LM: Jacobian not finite");
   cblas_dgemv(CblasColMajor, CblasTrans, m, p, 1.0, lm->J, m, lm->r, 1, 0.0, lm->g, 1);
-  const double rnorm = sqrt(lm->cost);
-  lm->gcos = 0.0;
-  for (int k = 0; k < p; k++) {
-    double c = fit_norm2(m, lm->J + (size_t)k * m);
-    lm->colnorm[k] = c;
-    if (c > lm->D[k]) lm->D[k] = c; /* Moré: D_k = max over iterations of ‖J_:k‖ */
-    /* active set: at a bound (to rounding; the clamp sets x to it exactly)
-     * with the descent direction −g pointing outward */
-    const double tl = 1e-12 * (1.0 + fabs(lm->lo[k])), th = 1e-12 * (1.0 + fabs(lm->hi[k]));
-    lm->act[k] = (unsigned char)((lm->x[k] <= lm->lo[k] + tl && lm->g[k] > 0.0) ||
-                                 (lm->x[k] >= lm->hi[k] - th && lm->g[k] < 0.0));
-    if (!lm->act[k] && c > 0.0 && rnorm > 0.0)
-      lm->gcos = fmax(lm->gcos, fabs(lm->g[k]) / (c * rnorm));
-  }
+  for (int k = 0; k < p; k++) lm->colnorm[k] = fit_norm2(m, lm->J + (size_t)k * m);
+  scale_and_activate(lm);
   if (lm->solver == WB_FIT_SOLVER_CHOLESKY) {
     cblas_dsyrk(CblasColMajor, CblasUpper, CblasTrans, p, m, 1.0, lm->J, m, 0.0, lm->A, p);
     return WB_OK;
@@ -351,7 +392,7 @@ wb_status fit_lm_init(fit_lm *lm, const double *x0, wb_context *ctx) {
 
 /* Damped step for the current μ into lm->dx; 0 or 1 (singular: raise μ). */
 static int damped_step(fit_lm *lm) {
-  const int m = lm->m, p = lm->p;
+  const int m = lm->ldj, p = lm->p;
   const double smu = sqrt(lm->mu);
   int nf = 0;
   for (int k = 0; k < p; k++)
@@ -393,7 +434,7 @@ static int damped_step(fit_lm *lm) {
 
 /* Predicted reduction ‖r‖² − ‖J δ + r‖² of the linear model for lm->dx. */
 static double predicted(fit_lm *lm) {
-  const int m = lm->m, p = lm->p;
+  const int m = lm->ldj, p = lm->p;
   if (lm->solver == WB_FIT_SOLVER_CHOLESKY) {
     cblas_dsymv(CblasColMajor, CblasUpper, p, 1.0, lm->A, p, lm->dx, 1, 0.0, lm->v, 1);
     return -2.0 * cblas_ddot(p, lm->g, 1, lm->dx, 1) - cblas_ddot(p, lm->dx, 1, lm->v, 1);

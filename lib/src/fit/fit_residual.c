@@ -54,6 +54,35 @@ lapack_int fit_stack_r(const wb_fit *w, int p, const double *R, int ldr, lapack_
   return info;
 }
 
+/* ---- the blocks' TSQR (fit_impl.h) ----------------------------------------------- */
+
+wb_status fit_tsqr_alloc(wb_fit *w, int q, wb_context *ctx) {
+  const int ld = q + w->B;
+  double lq = 0.0;
+  w->q = q;
+  w->Sq = malloc(sizeof(double) * ((size_t)ld * q + (size_t)q));
+  w->lwq = 1;
+  if (w->Sq && LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, ld, q, w->Sq, ld, w->Sq, &lq, -1) == 0)
+    w->lwq = (lapack_int)fmax(lq, 1.0);
+  w->workq = malloc(sizeof(double) * (size_t)w->lwq);
+  if (!w->Sq || !w->workq)
+    return wb_fail(ctx, WB_ERR_NOMEM, "fit: out of memory for blocks of %d rows", w->B);
+  return WB_OK;
+}
+
+void fit_tsqr_clear(wb_fit *w) {
+  for (size_t k = 0; k < (size_t)(w->q + w->B) * w->q; k++) w->Sq[k] = 0.0;
+}
+
+lapack_int fit_tsqr_step(wb_fit *w, int n) {
+  const int q = w->q, ld = q + w->B;
+  double *S = w->Sq;
+  for (int c = 0; c < q; c++)
+    for (int r = c + 1; r < q; r++) S[(size_t)c * ld + r] = 0.0; /* below R's diagonal */
+  return LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, q + n, q, S, ld, S + (size_t)ld * q, w->workq,
+                             w->lwq);
+}
+
 /* ---- factors, forces, residual, Jacobian (fit_impl.h) ---------------------------- */
 
 void fit_factors_rows(wb_fit *w, int i0, int n) {
@@ -272,6 +301,7 @@ int fit_full_f(const double *x, double *r, void *user, wb_context *ctx) {
   (void)ctx;
   wb_fit *w = user;
   fit_engine_unpack(w, x, 0, w->nfree);
+  if (w->B > 0) return fit_residual(w, r); /* the factors block by block */
   fit_factors(w);
   fit_forces(w);
   memcpy(w->xf_last, x, sizeof(double) * (size_t)w->nfree);
@@ -293,6 +323,44 @@ int fit_full_df(const double *x, const double *r, double *J, void *user, wb_cont
   for (int c = 0; c < w->nfree; c++) fit_jacobian_columns(w, &c, 1, J + (size_t)c * w->m);
   fit_engine_jacobian(w, J, (size_t)w->m, 0, w->nfree);
   return 0;
+}
+
+/* The block path solves by the QR of [J r] over the blocks (each stacked
+ * under the R so far), not by the normal equations: the dense path's steps
+ * come from the QR of J (fit_lm.c), whose R this is (up to the signs of
+ * its rows, which no step sees), so the iterates equal the dense path's to
+ * rounding; JᵀJ would square J's condition number, and the plain LM's J
+ * is ill-conditioned where VarPro's reduced one is not (β beside the γ
+ * they scale, nearly collinear features: test_block_qr). */
+int fit_full_rf(const double *x, const double *r, double *R, double *qtr, void *user,
+                wb_context *ctx) {
+  wb_fit *w = user;
+  const int p = w->nfree, q = p + 1, m = w->m, B = w->B, ld = q + B;
+  double *S = w->Sq, *Jb = w->Jb, *St = NULL, *Rq = S;
+  int ldr = ld;
+  lapack_int info = 0;
+  fit_engine_unpack(w, x, 0, p);
+  fit_tsqr_clear(w);
+  for (int i0 = 0; i0 < m && info == 0; i0 += B) {
+    const int n = m - i0 < B ? m - i0 : B;
+    fit_block_prepare(w, i0, n);
+    for (int c = 0; c < p; c++) fit_jacobian_rows(w, &c, 1, i0, n, Jb + (size_t)c * n);
+    fit_engine_jacobian(w, Jb, (size_t)n, 0, p);
+    for (int c = 0; c < q; c++)
+      memcpy(S + (size_t)c * ld + q, c < p ? Jb + (size_t)c * n : r + i0,
+             sizeof(double) * (size_t)n);
+    info = fit_tsqr_step(w, n);
+  }
+  if (w->par.reduce) {
+    info = fit_stack_r(w, q, S, ld, info, &St, &ldr, ctx);
+    if (!St) return wb_context_status(ctx);
+    Rq = St;
+  }
+  for (int c = 0; c < p; c++)
+    for (int k = 0; k < p; k++) R[(size_t)c * p + k] = k <= c ? Rq[(size_t)c * ldr + k] : 0.0;
+  for (int k = 0; k < p; k++) qtr[k] = Rq[(size_t)p * ldr + k];
+  free(St);
+  return info == 0 ? 0 : 1;
 }
 
 /* ---- the γ bounds (fit.h) ---------------------------------------------------------- */

@@ -117,13 +117,13 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
       (params->method != WB_FIT_LM && params->method != WB_FIT_VARPRO) ||
       (params->solver != WB_FIT_SOLVER_QR && params->solver != WB_FIT_SOLVER_CHOLESKY) ||
       params->blas_threads < -1 || params->block_rows < 0 || params->coarse < 0 ||
-      (params->block_rows > 0 && (params->method != WB_FIT_VARPRO || params->fd_jacobian)) ||
+      (params->block_rows > 0 && params->fd_jacobian) ||
       (params->reduce && (params->block_rows < 1 || params->rank < 0 ||
                           params->rank >= params->ranks))) {
     wb_fail(ctx, WB_ERR_DOMAIN, "wb_fit_alloc: bad parameters (lambda %g, gamma2 [%g, %g], "
                                 "exponent_max %g, blas_threads %d, block_rows %d, rank %d of "
-                                "%d: the block path is VarPro's with the analytic Jacobian, "
-                                "a reduction needs it)",
+                                "%d: the block path takes the analytic Jacobian, a reduction "
+                                "needs it)",
             params->lambda, params->gamma2_min, params->gamma2_max, params->exponent_max,
             params->blas_threads, params->block_rows, params->rank, params->ranks);
     return NULL;
@@ -274,7 +274,15 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
   w->typ = malloc(sizeof(double) * (size_t)w->nfree);
   w->xf_last = malloc(sizeof(double) * (size_t)w->nfree);
   if (!w->Jbuf || !w->rbuf || !w->typ || !w->xf_last) goto nomem;
-  if (params->method == WB_FIT_LM) {
+  if (params->method == WB_FIT_LM && w->B > 0) {
+    /* a block of J and the QR of [J r] over the blocks (fit_full_rf) */
+    w->Jb = malloc(sizeof(double) * (size_t)w->B * (size_t)w->nfree);
+    if (!w->Jb) goto nomem;
+    if (fit_tsqr_alloc(w, w->nfree + 1, ctx) != WB_OK) goto fail;
+    w->lm = fit_lm_alloc_r(w->m, w->nfree, fit_full_f, fit_full_rf, fit_full_bounds, w,
+                           params->mu0, params->max_trials, ctx);
+    if (!w->lm) goto fail;
+  } else if (params->method == WB_FIT_LM) {
     w->lm = fit_lm_alloc(w->m, w->nfree, params->solver, fit_full_f,
                          params->fd_jacobian ? NULL : fit_full_df, fit_full_bounds, w, params->mu0,
                          params->max_trials, ctx);

@@ -60,18 +60,13 @@ wb_status fit_varpro_alloc(wb_fit *w, wb_context *ctx) {
     w->bb = malloc(sizeof(double) * B);
     w->Jb = malloc(sizeof(double) * B * (nc > 0 ? nc : 1));
     w->T = malloc(sizeof(double) * nb1 * ng1);
-    const size_t q = nb1 + 1, ldq = q + B; /* the QR fallback's [R; block] */
-    double lq = 0.0;
-    w->Sq = malloc(sizeof(double) * (ldq * q + q));
-    w->lwq = 1;
-    if (w->Sq &&
-        LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, (int)ldq, (int)q, w->Sq, (int)ldq, w->Sq, &lq, -1) == 0)
-      w->lwq = (lapack_int)fmax(lq, 1.0);
-    w->workq = malloc(sizeof(double) * (size_t)w->lwq);
     w->A = malloc(sizeof(double)); /* not held */
     w->bA = malloc(sizeof(double) * nb1);
-    if (!w->Ab || !w->bb || !w->Jb || !w->T || !w->Sq || !w->workq)
+    if (!w->Ab || !w->bb || !w->Jb || !w->T)
       return wb_fail(ctx, WB_ERR_NOMEM, "varpro: out of memory for blocks of %d rows", w->B);
+    /* the QR fallback's [R; block] of [A_s b] */
+    wb_status st = fit_tsqr_alloc(w, nbf + 1, ctx);
+    if (st != WB_OK) return st;
   } else {
     w->A = malloc(sizeof(double) * mA * nb1);
     w->bA = malloc(sizeof(double) * mA);
@@ -225,10 +220,10 @@ static void block_Jg(wb_fit *w, int i0, int n, double *Jb) {
  * status. */
 static int solve_blocks_qr(wb_fit *w, int held, wb_context *ctx) {
   const int nbf = w->nbf, q = nbf + 1, mA = w->mA, B = w->B, ld = q + B;
-  double *S = w->Sq, *tau = S + (size_t)ld * q, *St = NULL, *R = S, rcond = 0.0;
+  double *S = w->Sq, *St = NULL, *R = S, rcond = 0.0;
   int ldr = ld;
   lapack_int info = 0;
-  for (size_t k = 0; k < (size_t)ld * q; k++) S[k] = 0.0;
+  fit_tsqr_clear(w);
   for (int i0 = 0; i0 < mA && info == 0; i0 += B) {
     const int n = mA - i0 < B ? mA - i0 : B, nd = fit_block_data_rows(w, i0, n);
     fit_factors_rows(w, i0, nd);
@@ -239,10 +234,9 @@ static int solve_blocks_qr(wb_fit *w, int held, wb_context *ctx) {
       double *col = S + (size_t)c * ld;
       const double *src = c < nbf ? w->Ab + (size_t)c * n : w->bb;
       const double sc = c < nbf ? 1.0 / w->cs[c] : 1.0;
-      for (int r = c + 1; r < q; r++) col[r] = 0.0; /* below R's diagonal */
       for (int i = 0; i < n; i++) col[q + i] = src[i] * sc;
     }
-    info = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, q + n, q, S, ld, tau, w->workq, w->lwq);
+    info = fit_tsqr_step(w, n);
   }
   if (w->par.reduce) {
     info = fit_stack_r(w, q, S, ld, info, &St, &ldr, ctx);
