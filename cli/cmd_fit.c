@@ -63,10 +63,11 @@ static const char FIT_DETAILS[] =
     "--mode blade-element evaluates the model over the whole wing instead of\n"
     "at the representative points.\n"
     "\n"
-    "Under mpirun (with --block-rows N) rank r reads records r, r + P, ... of\n"
-    "the P ranks and the block sums are added across them; rank 0 reports and\n"
-    "writes. No validation split, --leave-one-out, --lambda auto, --score,\n"
-    "--json or --plot there.\n"
+    "Under mpirun (with --block-rows N) rank r reads records r, r + P, ...\n"
+    "of the P ranks, the block sums added across them; rank 0 reports and\n"
+    "writes (--json: pooled errors null). Splits there: the wingbeat lists,\n"
+    "--validate-records; --validate F, --leave-one-out, --lambda auto,\n"
+    "--score and --plot are serial only.\n"
     "\n"
     "Prints per record the paper's normalized RMSE (RMSE over half the\n"
     "reference amplitude) on training and validation wingbeats of F_z normal\n"
@@ -269,19 +270,29 @@ static int mpi_reduce(double *v, size_t n, int max, void *user) {
 }
 
 /* Under mpirun (ranks > 1) the records are spread, record i to rank
- * i mod ranks, and the block path's sums reduced over the ranks: the fit
- * alone, without the options that need every record on one process. */
+ * i mod ranks, and the block path's sums reduced over the ranks: the fit,
+ * the splits by wingbeat index or by record and --json, without the
+ * options that need every record on one process (the random split draws
+ * over every record's wingbeats, --lambda auto and --leave-one-out fit
+ * on validation errors pooled over the records, --score and --plot print
+ * and draw every record's samples). */
 static wb_status mpi_setup(const options *opt, int ndata, wb_fit_params *par, int lambda_auto,
                            wb_context *ctx) {
   if (opt->ranks == 1) return WB_OK;
   if (par->block_rows < 1)
     return wb_fail(ctx, WB_ERR_USAGE, "under mpirun give --block-rows N (the ranks sum the "
                                       "blocks of their records)");
-  if (opt->validate || opt->train_wb || opt->valid_wb || opt->valid_rec || opt->leave_one_out ||
-      lambda_auto || opt->score || opt->json || opt->plot)
-    return wb_fail(ctx, WB_ERR_USAGE,
-                   "under mpirun the fit takes no validation split, --leave-one-out, --lambda "
-                   "auto, --score, --json or --plot");
+  const char *serial_only[] = {opt->validate ? "--validate" : NULL,
+                               opt->leave_one_out ? "--leave-one-out" : NULL,
+                               lambda_auto ? "--lambda auto" : NULL,
+                               opt->score ? "--score" : NULL, opt->plot ? "--plot" : NULL};
+  for (int k = 0; k < 5; k++)
+    if (serial_only[k])
+      return wb_fail(ctx, WB_ERR_USAGE,
+                     "under mpirun the fit takes no %s (serial only, as --validate FRACTION, "
+                     "--leave-one-out, --lambda auto, --score and --plot; splits under mpirun: "
+                     "--train-wingbeats with --validate-wingbeats, or --validate-records)",
+                     serial_only[k]);
   if (ndata < opt->ranks)
     return wb_fail(ctx, WB_ERR_USAGE, "%d records on %d ranks: give each rank a record",
                    ndata, opt->ranks);
@@ -401,8 +412,6 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
     return wb_fail(ctx, WB_ERR_USAGE, "--method: '%s' is not lm or varpro", opt->method);
   par.block_rows = opt->block_rows;
   if (opt->coarse >= 0) par.coarse = opt->coarse;
-  if (par.block_rows > 0 && par.method != WB_FIT_VARPRO)
-    return wb_fail(ctx, WB_ERR_USAGE, "--block-rows goes with --method varpro only");
   double fraction = 0.0, lambda = 0.0;
   int lambda_auto = opt->lambda && strcmp(opt->lambda, "auto") == 0;
   const int mpi = opt->ranks > 1;
@@ -475,17 +484,16 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
   st = wb_cli_mpi_agree(st, ctx);
   if (st != WB_OK) return st;
   const int nwb = wb_fit_problem_wingbeat_count(r->all);
-  if (lists) {
-    st = fit_list_split(opt, r, nwb, ctx);
-    if (st != WB_OK) return st;
-  } else if (opt->valid_rec) {
-    st = fit_record_split(opt, r, nwb, ctx);
-    if (st != WB_OK) return st;
-  } else if (fraction > 0.0) {
-    st = wb_dataset_split(r->data, fraction, (uint64_t)seed, r->flag, ctx);
-    if (st != WB_OK) return st;
-  }
-  st = fit_make_subsets(r, lists || opt->valid_rec || fraction > 0.0, ctx);
+  if (lists) st = fit_list_split(opt, r, nwb, ctx);
+  else if (opt->valid_rec) st = fit_record_split(opt, r, nwb, ctx);
+  else if (fraction > 0.0) st = wb_dataset_split(r->data, fraction, (uint64_t)seed, r->flag, ctx);
+  if (st == WB_OK) st = fit_make_subsets(r, lists || opt->valid_rec || fraction > 0.0, ctx);
+  /* under mpirun every rank trains on some samples (the fit's sums are
+   * collective from its start) */
+  if (st == WB_OK && mpi && wb_fit_problem_sample_count(fit_train(r)) == 0)
+    st = wb_fail(ctx, WB_ERR_DOMAIN, "the split leaves no training sample in this rank's "
+                                     "records (under mpirun each rank needs some)");
+  st = wb_cli_mpi_agree(st, ctx);
   if (st != WB_OK) return st;
   if (fraction > 0.0 && wb_fit_problem_sample_count(r->valid) == 0)
     return wb_fail(ctx, WB_ERR_DOMAIN, "--validate %g leaves no validation wingbeat of %d",
@@ -638,18 +646,21 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
   if (st == WB_OK && r->gall)
     st = wb_model_set_provenance(r->model, "target", "global force vector", ctx);
   if (st == WB_OK && opt->rank == 0) st = wb_model_write_coefficients(r->model, opt->out, ctx);
-  if (st == WB_OK && opt->json) {
-    cJSON *rep = fit_report_json(r, w, lambda, info, err, have_sanity ? &san : NULL);
+  if (st == WB_OK && opt->json) { /* every rank (the training RMSE is collective) */
+    cJSON *rep = fit_report_json(r, w, lambda, info, nrec, mpi ? data : NULL, err,
+                                 have_sanity ? &san : NULL);
     if (rep) {
       if (opt->prior) cJSON_AddStringToObject(rep, "prior", opt->prior);
       if (opt->freeze) cJSON_AddStringToObject(rep, "frozen", opt->freeze);
       cJSON_AddBoolToObject(rep, "records_balanced", opt->balance);
       cJSON_AddStringToObject(rep, "target", r->gall ? "global" : "fz");
-      cJSON_AddItemToObject(rep, "phase_error", fit_phase_json(pr));
+      /* under mpirun not known, as the pooled errors */
+      cJSON_AddItemToObject(rep, "phase_error", mpi ? cJSON_CreateNull() : fit_phase_json(pr));
       if (loo) cJSON_AddItemToObject(rep, "leave_one_out", loo);
       loo = NULL;
     }
-    st = wb_cli_write_json(opt->json, rep, ctx);
+    if (opt->rank == 0) st = wb_cli_write_json(opt->json, rep, ctx);
+    else cJSON_Delete(rep);
   }
   int rendered = 0, global = 0;
   if (st == WB_OK && opt->plot) st = fit_plots(opt->plot, r, x, pr, &rendered, &global, ctx);
@@ -773,6 +784,7 @@ int wb_cmd_fit(int argc, char **argv) {
    * writes for all */
   opt.ranks = wb_cli_mpi_begin();
   opt.rank = wb_cli_mpi_rank();
+  opt.ndata = ndata;
   if (opt.rank > 0 && !freopen("/dev/null", "w", stdout)) {
     wb_cli_mpi_end();
     free(rest);

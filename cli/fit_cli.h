@@ -23,6 +23,7 @@ typedef struct options {
   int block_rows;   /* from block_rows_text (0: the dense path) */
   int coarse;       /* from coarse_text (−1: the library's default) */
   int rank, ranks;  /* under mpirun: this process and their number (else 0, 1) */
+  int ndata;        /* records over every rank (record i on rank i mod ranks) */
 } options;
 
 typedef struct fit_run {
@@ -111,8 +112,10 @@ void fit_print_percent(double v);
 /* err: nrec records, then pooled; labels NULL: r's records (nrec = r->nrec). */
 void fit_print_errors(const fit_run *r, int nrec, const char *const *labels,
                       const fit_errors *err);
-cJSON *fit_report_json(const fit_run *r, const wb_fit *w, double lambda, int info,
-                       const fit_errors *err, const wb_fit_sanity *san);
+/* err and labels as fit_print_errors. */
+cJSON *fit_report_json(const fit_run *r, const wb_fit *w, double lambda, int info, int nrec,
+                       const char *const *labels, const fit_errors *err,
+                       const wb_fit_sanity *san);
 wb_status fit_score(const options *opt, fit_run *r, wb_context *ctx);
 
 #endif

@@ -321,6 +321,11 @@ void fit_print_percent(double v) {
   else printf(" %8.2f%%", 100 * v);
 }
 
+/* Record i's label: labels[i], else r's record i. */
+static const char *record_label(const fit_run *r, const char *const *labels, int i) {
+  return labels ? labels[i] : wb_record_label(wb_dataset_record(r->data, i));
+}
+
 void fit_print_errors(const fit_run *r, int nrec, const char *const *labels,
                       const fit_errors *err) {
   printf("normalized RMSE (RMSE / half the reference amplitude); F_z normal to the wing,\n"
@@ -329,9 +334,7 @@ void fit_print_errors(const fit_run *r, int nrec, const char *const *labels,
          "vert valid");
   for (int i = 0; i <= nrec; i++) {
     if (i == nrec && nrec == 1) break;
-    printf("  %-40s", i == nrec ? "all records (pooled)"
-                      : labels  ? labels[i]
-                                : wb_record_label(wb_dataset_record(r->data, i)));
+    printf("  %-40s", i == nrec ? "all records (pooled)" : record_label(r, labels, i));
     fit_print_percent(err[i].fz[0]);
     fit_print_percent(err[i].fz[1]);
     fit_print_percent(err[i].vertical[0]);
@@ -367,8 +370,9 @@ static cJSON *errors_json(const fit_errors *e) {
 
 /* The report as JSON: fit figures, errors per record and pooled, every
  * coefficient with its standard error and status, the sanity figures. */
-cJSON *fit_report_json(const fit_run *r, const wb_fit *w, double lambda, int info,
-                          const fit_errors *err, const wb_fit_sanity *san) {
+cJSON *fit_report_json(const fit_run *r, const wb_fit *w, double lambda, int info, int nrec,
+                       const char *const *labels, const fit_errors *err,
+                       const wb_fit_sanity *san) {
   const wb_model *m = r->model;
   const int nb = wb_model_beta_count(m), nx = nb + wb_model_gamma_count(m);
   cJSON *root = cJSON_CreateObject();
@@ -387,13 +391,13 @@ cJSON *fit_report_json(const fit_run *r, const wb_fit *w, double lambda, int inf
                           "RMSE / half the reference amplitude; fz: normal to the wing, "
                           "vertical: global vertical force of both wings summed");
   cJSON *recs = cJSON_AddArrayToObject(root, "records");
-  for (int i = 0; recs && i < r->nrec; i++) {
+  for (int i = 0; recs && i < nrec; i++) {
     cJSON *e = errors_json(&err[i]);
     if (!e) break;
-    cJSON_AddStringToObject(e, "record", wb_record_label(wb_dataset_record(r->data, i)));
+    cJSON_AddStringToObject(e, "record", record_label(r, labels, i));
     cJSON_AddItemToArray(recs, e);
   }
-  cJSON_AddItemToObject(root, "pooled", errors_json(&err[r->nrec]));
+  cJSON_AddItemToObject(root, "pooled", errors_json(&err[nrec]));
   const double *x = wb_fit_x(w);
   cJSON *coefs = cJSON_AddArrayToObject(root, "coefficients");
   for (int k = 0; coefs && k < nx; k++) {

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 
 #include "cli_common.h"
+#include "cli_mpi.h"
 #include "fit_cli.h"
 #include "wingbeat/fit.h"
 #include "wingbeat/record.h"
@@ -81,41 +82,46 @@ wb_status fit_list_split(const options *opt, fit_run *r, int nwb, wb_context *ct
     ntrain += r->flag[k] == 0;
     nvalid += r->flag[k] == 1;
   }
-  if (ntrain == 0)
-    return wb_fail(ctx, WB_ERR_DOMAIN, "--train-wingbeats %s matches none of the %d wingbeats",
-                   opt->train_wb, nwb);
-  if (nvalid == 0)
-    return wb_fail(ctx, WB_ERR_DOMAIN, "--validate-wingbeats %s matches none of the %d wingbeats",
-                   opt->valid_wb, nwb);
-  printf("wingbeats: %d training (%s), %d validation (%s), %d left out\n", ntrain,
-         opt->train_wb, nvalid, opt->valid_wb, nwb - ntrain - nvalid);
+  long n[3] = {ntrain, nvalid, nwb}; /* over the ranks (each holds some records) */
+  wb_cli_mpi_sum(n, 3);
+  if (n[0] == 0)
+    return wb_fail(ctx, WB_ERR_DOMAIN, "--train-wingbeats %s matches none of the %ld wingbeats",
+                   opt->train_wb, n[2]);
+  if (n[1] == 0)
+    return wb_fail(ctx, WB_ERR_DOMAIN, "--validate-wingbeats %s matches none of the %ld wingbeats",
+                   opt->valid_wb, n[2]);
+  printf("wingbeats: %ld training (%s), %ld validation (%s), %ld left out\n", n[0],
+         opt->train_wb, n[1], opt->valid_wb, n[2] - n[0] - n[1]);
   return WB_OK;
 }
 
 /* Flags every dataset wingbeat by its record: the records of
- * --validate-records (indices in --data order) validation, the rest
+ * --validate-records (indices in --data order; under mpirun this rank's
+ * record i is record rank + i ranks of them) validation, the rest
  * training. */
 wb_status fit_record_split(const options *opt, fit_run *r, int nwb, wb_context *ctx) {
   wb_list vl;
   wb_status st = parse_list("validate-records", opt->valid_rec, &vl, ctx);
   if (st != WB_OK) return st;
   for (int i = 0; i < vl.n; i++)
-    if (vl.hi[i] >= r->nrec)
+    if (vl.hi[i] >= opt->ndata)
       return wb_fail(ctx, WB_ERR_USAGE, "--validate-records: record %ld of %d (from 0)",
-                     vl.hi[i], r->nrec);
-  int nvalid = 0;
+                     vl.hi[i], opt->ndata);
+  long n[2] = {0, nwb}; /* validation and all wingbeats, over the ranks */
   for (int k = 0; k < nwb; k++) {
     int rec;
     size_t b, e;
     st = wb_dataset_wingbeat(r->data, k, &rec, &b, &e, ctx);
     if (st != WB_OK) return st;
-    r->flag[k] = in_list(&vl, rec) ? 1 : 0;
-    nvalid += r->flag[k];
+    r->flag[k] = in_list(&vl, opt->rank + (long)rec * opt->ranks) ? 1 : 0;
+    n[0] += r->flag[k];
   }
-  if (nvalid == nwb)
+  wb_cli_mpi_sum(n, 2);
+  if (n[0] == n[1])
     return wb_fail(ctx, WB_ERR_USAGE, "--validate-records %s holds out every record",
                    opt->valid_rec);
-  printf("records: %d validation (%s), %d training\n", vl.n, opt->valid_rec, r->nrec - vl.n);
+  printf("records: %d validation (%s), %d training\n", vl.n, opt->valid_rec,
+         opt->ndata - vl.n);
   return WB_OK;
 }
 

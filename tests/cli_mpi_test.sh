@@ -9,7 +9,9 @@
 # outputs) rather than hanging the run; `wingbeat fit --block-rows N` with
 # the records spread over the ranks: the serial block run's iterations,
 # cost, coefficients and standard errors, a bad record on a rank reported
-# by rank 0 (exit 1, no coefficient file). The sweep and the multistart
+# by rank 0 (exit 1, no coefficient file); splits by wingbeat index and by
+# record with --json, both methods, against the serial block run's report;
+# the serial-only options refused by name (exit 2). The sweep and the multistart
 # need the optimize library: without it the discovery and fit parts run.
 # Usage: cli_mpi_test.sh WINGBEAT MPIEXEC
 set -u
@@ -181,6 +183,76 @@ for n in 2 3; do
 done
 expect 2 mpi 2 "$wb" fit --data ref/*.csv --out dense.ini
 grep -q "under mpirun give --block-rows N" "$tmp/err" || fail "fit under mpirun without blocks"
-expect 2 mpi 2 "$wb" fit --data ref/*.csv "${fitn[@]}" --validate 0.25 --out split.ini
-grep -q "no validation split" "$tmp/err" || fail "fit under mpirun with a split"
+# splits by wingbeat index and by record under mpirun, plain LM and
+# VarPro, with --json: rank 0 writes the serial block run's report: its
+# cost (1e-9) and every record's training and validation errors (1e-7);
+# the iterations within one (the last step's cost decrease, at rounding
+# level, decides ftol) and so the coefficients within 1e-5 (plain LM's
+# extra step moved a γ whose standard error is 3e7 times it by 7e-7) and
+# the standard errors within 2e-5; the pooled and the phase errors not
+# known there (null)
+fits=(--block-rows 500 --prior literature --lambda 1e-8)
+splits=("--train-wingbeats 0-4 --validate-wingbeats 5-7" "--validate-records 3")
+for k in 0 1; do
+  for method in varpro lm; do
+    # shellcheck disable=SC2086
+    expect 0 "$wb" fit --data ref/*.csv "${fits[@]}" --method $method ${splits[$k]} \
+      --json s$k$method.json --out s$k$method.ini
+    for n in 2 3; do
+      # shellcheck disable=SC2086
+      expect 0 mpi "$n" "$wb" fit --data ref/*.csv "${fits[@]}" --method $method ${splits[$k]} \
+        --json m$k$method$n.json --out m$k$method$n.ini
+      [ "$k" -eq 0 ] || grep -q "^records: 1 validation (3), 4 training$" "$tmp/out" ||
+        fail "$n ranks: record split line"
+      [ "$k" -eq 1 ] || grep -q "^wingbeats: 25 training (0-4), 15 validation (5-7), 0 left out$" \
+        "$tmp/out" || fail "$n ranks: wingbeat split line"
+    done
+  done
+done
+json_check "the split fits on 2 and 3 ranks against the serial block runs" <<'PY'
+import json
+def rel(a, b):
+    return 0.0 if a == b else abs(a - b) / max(abs(a), abs(b))
+for k in (0, 1):
+    for method in ("varpro", "lm"):
+        s = json.load(open(f"s{k}{method}.json"))
+        assert any(r["fz_validation"] is not None for r in s["records"]), "validation errors"
+        for n in (2, 3):
+            m = json.load(open(f"m{k}{method}{n}.json"))
+            at = (k, method, n)
+            assert set(m) == set(s), (at, set(m) ^ set(s))
+            assert abs(m["iterations"] - s["iterations"]) <= 1, at
+            assert rel(m["cost"], s["cost"]) <= 1e-9, (at, m["cost"], s["cost"])
+            assert rel(m["training_rmse_N"], s["training_rmse_N"]) <= 1e-9, at
+            assert m["phase_error"] is None and s["phase_error"] is not None, at
+            assert all(v is None for v in m["pooled"].values()), at
+            assert [r["record"] for r in m["records"]] == [r["record"] for r in s["records"]], at
+            for rs, rm in zip(s["records"], m["records"]):
+                for key, v in rs.items():
+                    if key != "record":
+                        assert (v is None) == (rm[key] is None), (at, key)
+                        assert v is None or rel(v, rm[key]) <= 1e-7, (at, key, v, rm[key])
+            for cs, cm in zip(s["coefficients"], m["coefficients"]):
+                assert cs["name"] == cm["name"] and cs["status"] == cm["status"], at
+                assert rel(cs["value"], cm["value"]) <= 1e-5, (at, cs["name"])
+                if cs["sigma"] is not None:
+                    assert rel(cs["sigma"], cm["sigma"]) <= 2e-5, (at, cs["name"])
+PY
+# a rank whose records all validate: an error, not a hang (exit 1, nothing written)
+expect 1 mpi 2 "$wb" fit --data ref/*.csv "${fits[@]}" --validate-records 1,3 --out split.ini
+grep -q "rank 1: the split leaves no training sample in this rank's records" "$tmp/err" ||
+  { cat "$tmp/err" >&2; fail "a rank without training samples"; }
+[ ! -e split.ini ] || fail "a rank without training samples: coefficients written"
+# what stays serial: a usage error naming it (exit 2, nothing written)
+for opt in "--validate 0.25" "--leave-one-out" "--lambda auto --validate-records 1" \
+           "--plot" "--score literature"; do
+  # shellcheck disable=SC2086
+  expect 2 mpi 2 "$wb" fit --data ref/*.csv --block-rows 500 $opt --json split.json --out split.ini
+  first=${opt%% *}
+  [ "$first" = "--lambda" ] && first="--lambda auto"
+  grep -q "under mpirun the fit takes no $first (serial only" "$tmp/err" ||
+    { cat "$tmp/err" >&2; fail "fit under mpirun with $opt"; }
+  [ ! -e split.ini ] && [ ! -e split.json ] && [ ! -e fit-Fz.png ] ||
+    fail "fit under mpirun with $opt wrote outputs"
+done
 echo "cli_mpi_test: ok"
