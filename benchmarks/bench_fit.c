@@ -37,6 +37,7 @@
  *
  * Usage: bench_fit [repeats] [--wingbeats N] [--max-iterations K]
  *                  [--lm-max-iterations K] [--lambda X] [--coarse K]
+ *                  [--block-rows N] [--memory [--method lm]]
  * (VarPro capped at 5,000 iterations and run min(repeats, 3) times, the
  * median reported; plain LM and GSL from the literature start, which crawl
  * along the β-γ valley at this size, capped at 100 iterations and run once:
@@ -399,11 +400,12 @@ int main(int argc, char **argv) {
   const int warm_iter = quick ? 300 : 3000; /* GSL's budget from the planted start */
 #endif
   double lambda = 0.0;
-  int block_rows = 0, memory = 0, coarse = -1;
+  int block_rows = 0, memory = 0, coarse = -1, memory_lm = 0;
   for (int a = 1; a < argc; a++) {
     if (!strcmp(argv[a], "--wingbeats") && a + 1 < argc) beats = atoi(argv[++a]);
     else if (!strcmp(argv[a], "--block-rows") && a + 1 < argc) block_rows = atoi(argv[++a]);
     else if (!strcmp(argv[a], "--memory")) memory = 1;
+    else if (!strcmp(argv[a], "--method") && a + 1 < argc) memory_lm = !strcmp(argv[++a], "lm");
     else if (!strcmp(argv[a], "--coarse") && a + 1 < argc) coarse = atoi(argv[++a]);
     else if (!strcmp(argv[a], "--max-iterations") && a + 1 < argc) max_iter = atoi(argv[++a]);
     else if (!strcmp(argv[a], "--lm-max-iterations") && a + 1 < argc) lm_iter = atoi(argv[++a]);
@@ -411,8 +413,8 @@ int main(int argc, char **argv) {
     else if (argv[a][0] != '-') repeats = atoi(argv[a]);
     else {
       fprintf(stderr, "usage: bench_fit [repeats] [--wingbeats N] [--max-iterations K] "
-                      "[--lm-max-iterations K] [--lambda X] [--block-rows N] [--memory] "
-                      "[--coarse K]\n");
+                      "[--lm-max-iterations K] [--lambda X] [--block-rows N] [--memory "
+                      "[--method lm]] [--coarse K]\n");
       return 2;
     }
   }
@@ -480,15 +482,18 @@ int main(int argc, char **argv) {
   par.block_rows = block_rows;
   if (coarse >= 0) par.coarse = coarse;
   if (memory) {
-    /* one VarPro fit only: the peak resident memory (the process's, read
+    /* one VarPro fit only (--method lm: one plain LM fit, QR solver, of
+     * --lm-max-iterations): the peak resident memory (the process's, read
      * by getrusage) after the setup and after the fit; bytes per sample
      * from two sizes' difference (README) */
+    if (memory_lm) par.method = WB_FIT_LM;
+    const char *name = memory_lm ? "fit_lm" : "fit_varpro";
     const double rss0 = bench_peak_rss_bytes();
-    fit_result mv = run_ours(p, par, x_lit, max_iter, ctx);
+    fit_result mv = run_ours(p, par, x_lit, memory_lm ? lm_iter : max_iter, ctx);
     const double rss1 = bench_peak_rss_bytes();
     const int n = wb_fit_problem_sample_count(p);
-    report("fit_varpro", NULL, mv, 1, 0.0, mv.cost);
-    bench_report("fit_varpro_cost", mv.cost, "N^2", 1, 0.0);
+    report(name, NULL, mv, 1, 0.0, mv.cost);
+    bench_report(memory_lm ? "fit_lm_cost" : "fit_varpro_cost", mv.cost, "N^2", 1, 0.0);
     bench_report("fit_block_rows", block_rows, "rows", 1, 0.0);
     bench_report("fit_peak_rss_setup_bytes", rss0, "bytes", 1, 0.0);
     bench_report("fit_peak_rss_bytes", rss1, "bytes", 1, 0.0);
