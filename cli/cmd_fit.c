@@ -65,7 +65,7 @@ static const char FIT_DETAILS[] =
     "\n"
     "Under mpirun (with --block-rows N) rank r reads records r, r + P, ...\n"
     "of the P ranks, the block sums added across them; rank 0 reports and\n"
-    "writes (--json: pooled errors null). Splits there: the wingbeat lists,\n"
+    "writes (pooled errors: F_z's only). Splits there: the wingbeat lists,\n"
     "--validate-records; --validate F, --leave-one-out, --lambda auto,\n"
     "--score and --plot are serial only.\n"
     "\n"
@@ -300,6 +300,29 @@ static wb_status mpi_setup(const options *opt, int ndata, wb_fit_params *par, in
   par->rank = opt->rank;
   par->ranks = opt->ranks;
   return WB_OK;
+}
+
+/* Under mpirun: the pooled normalized RMSE of F_z on every rank's training
+ * [0] and validation [1] samples, wb_fit_problem_error_sums summed and
+ * maximized over the ranks; NaN for a split without samples. Collective. */
+static void pooled_fz(const fit_run *r, const double *x, double fz[2]) {
+  double s[2][4], add[4], ext[4];
+  for (int k = 0; k < 2; k++) {
+    const wb_fit_problem *p = k ? r->valid : r->train;
+    s[k][0] = s[k][1] = 0.0;
+    s[k][2] = s[k][3] = -HUGE_VAL;
+    if (p && wb_fit_problem_error_sums(p, x, -1, s[k], NULL) != WB_OK) s[k][0] = NAN;
+    add[2 * k] = s[k][0];
+    add[2 * k + 1] = s[k][1];
+    ext[2 * k] = s[k][2];
+    ext[2 * k + 1] = s[k][3];
+  }
+  wb_cli_mpi_combine(add, 4, 0);
+  wb_cli_mpi_combine(ext, 4, 1);
+  for (int k = 0; k < 2; k++) {
+    const double half = (ext[2 * k] + ext[2 * k + 1]) / 2.0;
+    fz[k] = add[2 * k + 1] > 0.0 && half > 0.0 ? sqrt(add[2 * k] / add[2 * k + 1]) / half : NAN;
+  }
 }
 
 /* One fit of r->train from x0: --starts K starts of the Reynolds exponents
@@ -574,7 +597,7 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
     printf("  after a coarse stage of %d iterations on every %d-th wingbeat\n",
            wb_fit_coarse_iterations(w), par.coarse);
   /* per record, then pooled; under mpirun each record's from its rank (the
-   * others' zero in the sum), the pooled ones not known */
+   * others' zero in the sum), of the pooled ones F_z's (pooled_fz) */
   const int nrec = mpi ? ndata : r->nrec;
   fit_errors *err = calloc((size_t)nrec + 1, sizeof *err);
   if (!err) st = wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
@@ -585,6 +608,7 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
     const size_t per = sizeof *err / sizeof(double);
     wb_cli_mpi_combine((double *)err, per * (size_t)nrec, 0);
     for (size_t k = 0; k < per; k++) ((double *)&err[nrec])[k] = NAN;
+    pooled_fz(r, x, err[nrec].fz);
   }
   if (st == WB_OK) fit_print_errors(r, nrec, mpi ? data : NULL, err);
   phase_report *pr = st == WB_OK ? malloc(sizeof *pr) : NULL;

@@ -26,7 +26,7 @@ const char *fit_coef_name(const wb_model *m, int k) {
 
 /* Provenance: every data file (its base name) with its FNV-1a hash, in one
  * value "a.csv (fnv1a64:…), b.csv (fnv1a64:…)"; stdout lists the paths.
- * nrmse NaN (not known: records spread over ranks) is left out. */
+ * nrmse NaN (not known) is left out. */
 wb_status fit_provenance(wb_model *m, int ndata, const char *const *data, double lambda,
                             const wb_fit *w, double nrmse, const char *method, int info,
                             wb_context *ctx) {

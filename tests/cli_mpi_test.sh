@@ -167,7 +167,8 @@ for kind, tol in (("n", 2e-5), ("l", 1e-5)):
         m = ini(f"{kind}{n}.ini")
         for key in ("cost", "rmse", "fitted"):
             assert s["coefficients"][key] == m["coefficients"][key], (kind, n, key)
-        assert "nrmse" not in m["coefficients"], (kind, n, "pooled error not known")
+        nrmse = [float(c["coefficients"]["nrmse"].split()[0]) for c in (s, m)]
+        assert rel(*nrmse) <= 1e-5, (kind, n, "pooled training error", nrmse)
         for sec, t in (("beta", 1e-12), ("gamma", 1e-12), ("beta_sigma", tol), ("gamma_sigma", tol)):
             if sec in s:
                 worst = max(rel(float(s[sec][k]), float(m[sec][k])) for k in s[sec])
@@ -189,8 +190,8 @@ grep -q "under mpirun give --block-rows N" "$tmp/err" || fail "fit under mpirun 
 # the iterations within one (the last step's cost decrease, at rounding
 # level, decides ftol) and so the coefficients within 1e-5 (plain LM's
 # extra step moved a γ whose standard error is 3e7 times it by 7e-7) and
-# the standard errors within 2e-5; the pooled and the phase errors not
-# known there (null)
+# the standard errors within 2e-5; of the pooled errors F_z's (1e-7), the
+# others and the phase errors not known there (null)
 fits=(--block-rows 500 --prior literature --lambda 1e-8)
 splits=("--train-wingbeats 0-4 --validate-wingbeats 5-7" "--validate-records 3")
 for k in 0 1; do
@@ -225,7 +226,11 @@ for k in (0, 1):
             assert rel(m["cost"], s["cost"]) <= 1e-9, (at, m["cost"], s["cost"])
             assert rel(m["training_rmse_N"], s["training_rmse_N"]) <= 1e-9, at
             assert m["phase_error"] is None and s["phase_error"] is not None, at
-            assert all(v is None for v in m["pooled"].values()), at
+            for key, v in m["pooled"].items():
+                if key.startswith("fz_"):
+                    assert rel(v, s["pooled"][key]) <= 1e-7, (at, key, v, s["pooled"][key])
+                else:
+                    assert v is None, (at, key)
             assert [r["record"] for r in m["records"]] == [r["record"] for r in s["records"]], at
             for rs, rm in zip(s["records"], m["records"]):
                 for key, v in rs.items():

@@ -1748,6 +1748,43 @@ static void test_block_ranks(void **state) {
   wb_context_destroy(ctx);
 }
 
+/* wb_fit_problem_error_sums over a problem split in three by wingbeat
+ * (the parts as processes): summed and maximized, the normalized RMSE of
+ * the whole problem to rounding; a part without samples adds nothing. */
+static void test_error_sums(void **state) {
+  (void)state;
+  for (int mi = 0; mi < 2; mi++) {
+    const fixture *fx = FX[mi];
+    const wb_fit_problem *p = fx->noisy;
+    const int nwb = wb_fit_problem_wingbeat_count(p);
+    unsigned char *flag = malloc((size_t)nwb);
+    assert_non_null(flag);
+    for (int k = 0; k < nwb; k++) flag[k] = (unsigned char)(k % 3);
+    double all[4] = {0.0, 0.0, -HUGE_VAL, -HUGE_VAL}, part[4], nrmse = 0.0;
+    for (int r = 0; r < 4; r++) { /* part 3: no wingbeat */
+      wb_fit_problem *sp = wb_fit_problem_subset(p, flag, nwb, (unsigned char)r, NULL);
+      assert_non_null(sp);
+      assert_int_equal(wb_fit_problem_error_sums(sp, fx->x_lit, -1, part, NULL), WB_OK);
+      if (r == 3) {
+        assert_true(part[0] == 0.0 && part[1] == 0.0 && part[2] == -HUGE_VAL);
+      }
+      all[0] += part[0];
+      all[1] += part[1];
+      all[2] = fmax(all[2], part[2]);
+      all[3] = fmax(all[3], part[3]);
+      wb_fit_problem_destroy(sp);
+    }
+    assert_int_equal(wb_fit_problem_error(p, fx->x_lit, -1, NULL, &nrmse, NULL), WB_OK);
+    assert_close(sqrt(all[0] / all[1]) / ((all[2] + all[3]) / 2.0), nrmse, 0.0, 1e-12);
+    free(flag);
+  }
+  double s4[4];
+  wb_context *ctx = wb_context_create(0);
+  assert_int_equal(wb_fit_problem_error_sums(FX[0]->noisy, NULL, -1, s4, ctx), WB_ERR_NULL);
+  assert_int_equal(wb_fit_problem_error_sums(NULL, FX[0]->x_lit, -1, s4, ctx), WB_ERR_NULL);
+  wb_context_destroy(ctx);
+}
+
 /* Nearly collinear features (φ_tc2 = φ_tc1 (1 + 3e-5 u), u uniform in
  * [−1, 1]: the scaled Gram's reciprocal condition below the normal
  * equations' 1e-8): the dense path solves the linear subproblem by
@@ -1849,6 +1886,7 @@ int main(void) {
       cmocka_unit_test(test_coarse),
       cmocka_unit_test(test_block_ranks),
       cmocka_unit_test(test_block_qr),
+      cmocka_unit_test(test_error_sums),
   };
   return cmocka_run_group_tests(tests, group_setup, group_teardown);
 }

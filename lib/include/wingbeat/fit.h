@@ -250,6 +250,16 @@ WB_EXPORT wb_status wb_fit_problem_predict(const wb_fit_problem *p, const double
 WB_EXPORT wb_status wb_fit_problem_error(const wb_fit_problem *p, const double *x, int record,
                                          double *mse, double *nrmse,
                                          wb_context *ctx) WB_MUST_CHECK;
+/* The sums behind wb_fit_problem_error's normalized RMSE of all samples
+ * (record < 0) or of one record label, for pooling over processes that
+ * hold other samples: s[0] = Σ w (F − y)², s[1] = Σ w, s[2] = max y and
+ * s[3] = −min y over the samples of positive weight (0, 0, −HUGE_VAL,
+ * −HUGE_VAL when there are none). With s[0], s[1] summed and s[2], s[3]
+ * maximized over the processes, √(s[0] / s[1]) / ((s[2] + s[3]) / 2) is
+ * the normalized RMSE of all their samples together. */
+WB_EXPORT wb_status wb_fit_problem_error_sums(const wb_fit_problem *p, const double *x,
+                                              int record, double s[4],
+                                              wb_context *ctx) WB_MUST_CHECK;
 /* The same normalized RMSE of F_z for every wingbeat label k on its own:
  * nrmse[k] for k < wingbeat_count, NaN for a label without samples of
  * positive weight or with a constant reference. */

@@ -432,6 +432,26 @@ wb_status wb_fit_problem_error(const wb_fit_problem *p, const double *x, int rec
   return st;
 }
 
+wb_status wb_fit_problem_error_sums(const wb_fit_problem *p, const double *x, int record,
+                                    double s[4], wb_context *ctx) {
+  if (!p || !x || !s) return wb_fail(ctx, WB_ERR_NULL, "wb_fit_problem_error_sums: NULL argument");
+  double *F = malloc(sizeof(double) * (size_t)(p->n + 1));
+  if (!F) return wb_fail(ctx, WB_ERR_NOMEM, "fit: out of memory");
+  wb_status st = wb_fit_problem_predict(p, x, F, ctx);
+  s[0] = s[1] = 0.0;
+  s[2] = s[3] = -HUGE_VAL;
+  for (int i = 0; st == WB_OK && i < p->n; i++) {
+    if ((record >= 0 && p->rec[i] != record) || !(p->w[i] > 0.0)) continue;
+    const double e = F[i] - p->y[i];
+    s[0] += p->w[i] * e * e;
+    s[1] += p->w[i];
+    s[2] = fmax(s[2], p->y[i]);
+    s[3] = fmax(s[3], -p->y[i]);
+  }
+  free(F);
+  return st;
+}
+
 wb_status wb_fit_problem_wingbeat_errors(const wb_fit_problem *p, const double *x,
                                          double *nrmse, wb_context *ctx) {
   if (!p || !x || !nrmse)
