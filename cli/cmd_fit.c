@@ -23,6 +23,9 @@
 #include "wingbeat/record.h"
 
 #define DEFAULT_MAX_ITER 500
+/* Rows per block when the memory limit picks the block path (README: the
+ * block size of the measurements). */
+#define AUTO_BLOCK_ROWS 4096
 
 static const char FIT_SUMMARY[] =
     "Fits the coefficients (beta, gamma) of a quasi-steady model to the\n"
@@ -522,6 +525,20 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
     return wb_fail(ctx, WB_ERR_DOMAIN, "--validate %g leaves no validation wingbeat of %d",
                    fraction, nwb);
   if (opt->score) return fit_score(opt, r, ctx);
+  /* the dense solver past the memory limit: the block path instead, where
+   * it needs less (under mpirun --block-rows is given) */
+  const double need = wb_fit_memory_bytes(fit_train(r), &par);
+  wb_fit_params blocks = par;
+  blocks.block_rows = AUTO_BLOCK_ROWS;
+  if (par.block_rows == 0 && need > opt->memory_limit &&
+      wb_fit_memory_bytes(fit_train(r), &blocks) < need) {
+    par.block_rows = AUTO_BLOCK_ROWS;
+    printf("memory: the dense solver would take %.4g MB, over the limit of %.4g MB (%s): "
+           "the block path, --block-rows %d\n",
+           need / 1e6, opt->memory_limit / 1e6,
+           opt->memory_limit_text ? "--memory-limit" : "half the physical memory",
+           AUTO_BLOCK_ROWS);
+  }
   const wb_model *pm = wb_fit_problem_model(r->all);
   const int nb = wb_model_beta_count(pm), nx = nb + wb_model_gamma_count(pm);
   double *x0 = malloc(sizeof(double) * (size_t)nx * 3), *sigma = x0 ? x0 + nx : NULL;
@@ -703,6 +720,31 @@ static wb_status run(const options *opt, int ndata, const char *const *data, fit
   return st;
 }
 
+/* --memory-limit BYTES (suffix K, M or G: 2^10, 2^20, 2^30), else half the
+ * physical memory (sysconf; unlimited when unknown). 1 on a usage error
+ * (reported). */
+static int parse_memory_limit(const wb_cli_command *cmd, const char *text, double *limit) {
+  if (!text) {
+    const long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGESIZE);
+    *limit = pages > 0 && size > 0 ? 0.5 * (double)pages * (double)size : HUGE_VAL;
+    return 0;
+  }
+  char *end = NULL;
+  double v = strtod(text, &end);
+  const char *units = "KMG", *u = end && *end ? strchr(units, *end) : NULL;
+  if (u) {
+    v *= pow(1024.0, (double)(u - units + 1));
+    end++;
+  }
+  if (end == text || *end || !(v > 0.0) || !isfinite(v)) {
+    wb_cli_usage_error(cmd, "--memory-limit: '%s' is not a positive number of bytes "
+                            "(optionally with K, M or G)", text);
+    return 1;
+  }
+  *limit = v;
+  return 0;
+}
+
 int wb_cmd_fit(int argc, char **argv) {
   /* --data FILE [FILE ...]: collect the files (and repeated --data), and
    * give the rest to the option parser; a bare --plot means fit-Fz.png */
@@ -749,6 +791,7 @@ int wb_cmd_fit(int argc, char **argv) {
       {"max-iter", "N", "iterations before failing (default 500)", &opt.max_iter, NULL},
       {"starts", "K", "fit from K starts of the Reynolds exponents, keep the lowest cost (1-4, default 1)", &opt.starts_text, NULL},
       {"block-rows", "N", "form the solver's sums over blocks of N rows (bounded memory; 0, default: dense)", &opt.block_rows_text, NULL},
+      {"memory-limit", "BYTES", "above it the dense solver gives way to --block-rows 4096 (K, M, G: 2^10, 2^20, 2^30; default: half the physical memory)", &opt.memory_limit_text, NULL},
       {"coarse", "K|off", "varpro: first fit every K-th wingbeat, then polish on all (default 8; off: one fit on all)", &opt.coarse_text, NULL},
       {"seed", "S", "seed of the validation split (default 1)", &opt.seed, NULL},
       {"out", "C.ini", "coefficient file to write (required unless --score)", &opt.out, NULL},
@@ -780,6 +823,10 @@ int wb_cmd_fit(int argc, char **argv) {
   }
   if (opt.block_rows_text &&
       wb_cli_int(&cmd, "block-rows", opt.block_rows_text, 0, 100000000, &opt.block_rows)) {
+    free(rest);
+    return WB_EXIT_USAGE;
+  }
+  if (parse_memory_limit(&cmd, opt.memory_limit_text, &opt.memory_limit)) {
     free(rest);
     return WB_EXIT_USAGE;
   }

@@ -15,12 +15,13 @@ typedef struct options {
   const char *model, *init, *validate, *lambda, *method, *out, *plot, *seed, *insect,
       *max_iter, *train_wb, *valid_wb, *json, *mode_name, *starts_text, *score, *valid_rec,
       *prior, *freeze, *phase_bins_text, *target, *block_rows_text,
-      *coarse_text;
+      *coarse_text, *memory_limit_text;
   int leave_one_out, balance; /* flags */
   int phase_bins;             /* from phase_bins_text */
   wb_qsm_mode mode; /* from mode_name */
   int starts;       /* from starts_text */
   int block_rows;   /* from block_rows_text (0: the dense path) */
+  double memory_limit; /* bytes, from memory_limit_text (else half the physical memory) */
   int coarse;       /* from coarse_text (−1: the library's default) */
   int rank, ranks;  /* under mpirun: this process and their number (else 0, 1) */
   int ndata;        /* records over every rank (record i on rank i mod ranks) */

@@ -296,6 +296,32 @@ expect 2 "$bin" fit --data "$tmp/fit-ref.csv" --train-wingbeats 0-x --validate-w
 expect 2 "$bin" fit --data "$tmp/fit-ref.csv" --train-wingbeats 0-2 --validate-wingbeats 2 --out "$tmp/x.ini"
 expect 1 "$bin" fit --data "$tmp/fit-ref.csv" --train-wingbeats 0 --validate-wingbeats 9 --out "$tmp/x.ini"
 contains "$tmp/err" "matches none" "fit --validate-wingbeats with no such wingbeat"
+# --memory-limit: a dense solver above it gives way to the block path, said
+# in the output, the same fit as --block-rows 4096 (12,000 samples: the
+# blocks need less); without the option (half the physical memory) the fit
+# stays dense, and so it does above the limit where the blocks would need
+# more (the 128 samples of fit-ref.csv); a bad limit is a usage error
+expect 0 "$bin" dataset reference --insect fruitfly --steps 100 --wingbeats 60 --out "$tmp/fit-big.csv"
+for m in lm varpro; do
+  expect 0 "$bin" fit --data "$tmp/fit-big.csv" --method $m --lambda 1e-6 --memory-limit 1M \
+    --out "$tmp/fit-auto-$m.ini"
+  contains "$tmp/out" "the block path, --block-rows 4096" "fit --memory-limit picks the block path"
+  contains "$tmp/out" "over the limit of 1.049 MB (--memory-limit)" "fit --memory-limit names the limit"
+  expect 0 "$bin" fit --data "$tmp/fit-big.csv" --method $m --lambda 1e-6 --block-rows 4096 \
+    --out "$tmp/fit-blocks-$m.ini"
+  [ "$(grep '^cost' "$tmp/fit-auto-$m.ini")" = "$(grep '^cost' "$tmp/fit-blocks-$m.ini")" ] ||
+    fail "fit --memory-limit $m: not the --block-rows 4096 fit"
+  expect 0 "$bin" fit --data "$tmp/fit-big.csv" --method $m --lambda 1e-6 --out "$tmp/fit-dense-$m.ini"
+  grep -q "^memory:" "$tmp/out" && fail "fit without --memory-limit left the dense solver"
+  expect 0 "$bin" fit --data "$tmp/fit-ref.csv" --method $m --lambda 1e-6 --memory-limit 1K \
+    --out "$tmp/fit-small-$m.ini"
+  grep -q "^memory:" "$tmp/out" && fail "fit --memory-limit took blocks that need more"
+done
+for bad in 0 -5 12X K 1e400; do
+  expect 2 "$bin" fit --data "$tmp/fit-ref.csv" --memory-limit "$bad" --out "$tmp/x.ini"
+  contains "$tmp/err" "--memory-limit: '$bad' is not a positive number of bytes" "fit --memory-limit $bad"
+done
+[ ! -e "$tmp/x.ini" ] || fail "fit with a bad --memory-limit wrote coefficients"
 # a fit of six records with long names writes a coefficient file that eval
 # --coefficients and fit --init read back: the data provenance lists every
 # data file with its hash, in order, on one line

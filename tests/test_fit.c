@@ -1785,6 +1785,32 @@ static void test_error_sums(void **state) {
   wb_context_destroy(ctx);
 }
 
+/* wb_fit_memory_bytes: for both methods at least the dense Jacobian's
+ * 8 N p bytes (and VarPro's A beside its reduced one), the block path's
+ * below a tenth of that here (1,440 samples in blocks of 64), growing with
+ * the block; NULL: 0. */
+static void test_memory_bytes(void **state) {
+  (void)state;
+  const fixture *fx = FX[1];
+  const double N = wb_fit_problem_sample_count(fx->noisy), nx = fx->nx, nb = fx->nb;
+  for (int lm = 0; lm < 2; lm++) {
+    wb_fit_params par;
+    wb_fit_params_default(&par);
+    par.method = lm ? WB_FIT_LM : WB_FIT_VARPRO;
+    const double dense = wb_fit_memory_bytes(fx->noisy, &par);
+    assert_true(dense >= 8.0 * N * (lm ? 2 * nx : nx + nb));
+    par.block_rows = 64;
+    const double b64 = wb_fit_memory_bytes(fx->noisy, &par);
+    par.block_rows = 128;
+    const double b128 = wb_fit_memory_bytes(fx->noisy, &par);
+    printf("# memory estimate, %s, %.0f samples: dense %.0f, blocks of 64 %.0f bytes\n",
+           lm ? "lm" : "varpro", N, dense, b64);
+    assert_true(b64 < 0.1 * dense);
+    assert_true(b128 > b64);
+  }
+  assert_true(wb_fit_memory_bytes(NULL, NULL) == 0.0);
+}
+
 /* Nearly collinear features (φ_tc2 = φ_tc1 (1 + 3e-5 u), u uniform in
  * [−1, 1]: the scaled Gram's reciprocal condition below the normal
  * equations' 1e-8): the dense path solves the linear subproblem by
@@ -1887,6 +1913,7 @@ int main(void) {
       cmocka_unit_test(test_block_ranks),
       cmocka_unit_test(test_block_qr),
       cmocka_unit_test(test_error_sums),
+      cmocka_unit_test(test_memory_bytes),
   };
   return cmocka_run_group_tests(tests, group_setup, group_teardown);
 }

@@ -391,6 +391,15 @@ typedef struct wb_fit wb_fit;
 WB_EXPORT wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params,
                                wb_context *ctx);
 WB_EXPORT void wb_fit_free(wb_fit *w);
+/* The bytes that wb_fit_alloc would allocate for p and params (NULL: the
+ * defaults), counting every coefficient as free (an upper bound): on the
+ * dense path they grow with the samples times the columns (the Jacobian;
+ * for VarPro the matrix A beside it), on the block path (block_rows > 0)
+ * with block_rows times the columns, beside a few values per sample (the
+ * weights and residuals). Not counted: the problem itself and LAPACK's
+ * workspace. 0 for NULL p. For choosing the block path (`wingbeat fit
+ * --memory-limit`). */
+WB_EXPORT double wb_fit_memory_bytes(const wb_fit_problem *p, const wb_fit_params *params);
 /* Starts at x0 (nb + ng; NULL: the problem model's coefficients): held and
  * excluded coefficients keep these values; γ are clamped into the
  * bounds; VarPro solves β at once. WB_ERR_NONFINITE if the cost at x0 is

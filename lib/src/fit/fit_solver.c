@@ -319,6 +319,32 @@ fail:
   return NULL;
 }
 
+double wb_fit_memory_bytes(const wb_fit_problem *p, const wb_fit_params *params) {
+  if (!p) return 0.0;
+  wb_fit_params def;
+  if (!params) {
+    wb_fit_params_default(&def);
+    params = &def;
+  }
+  /* the sizes of wb_fit_alloc, fit_varpro_alloc and fit_lm_alloc with
+   * every coefficient free: nf columns, nbf of them β, ngf γ */
+  const double N = p->n, nf = p->nb + p->ng, nbf = p->nb, ngf = p->ng, ngr = p->ngr;
+  const double B = params->block_rows, m = N + nf, ld = B > 0 ? B : N;
+  const int lm = params->method == WB_FIT_LM;
+  double v = N + (B > 0 ? B : N * ngr) + 5 * ld * ngr + m; /* s, ln Re, f d1 d2 G F, r */
+  v += B > 0 ? nf : m * nf; /* Jbuf */
+  const double p_lm = lm ? nf : ngf; /* the engine's parameters */
+  v += 2 * m + (B > 0 ? 0.0 : m * p_lm + m); /* r, rt; J, qtr */
+  if (B > 0) {
+    const double q = (lm ? nf : nbf) + 1; /* the TSQR of [J r] or [A b] */
+    v += B * nf + (q + B) * q + q;        /* Jb, Sq */
+    if (!lm) v += B * nbf + B;            /* Ab, bb */
+  } else if (!lm) {
+    v += (N + nbf) * nbf + (N + nbf); /* A, bA */
+  }
+  return 8.0 * v;
+}
+
 /* The engine's point → w->x (for VarPro β = β*(γ), re-solved unless the
  * last solve was at this γ). */
 static wb_status sync_x(wb_fit *w, wb_context *ctx) {
