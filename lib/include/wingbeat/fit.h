@@ -356,7 +356,8 @@ typedef struct wb_fit_params {
    * wb_fit_problem, the same parameters otherwise): every sum and extreme
    * over the samples that the solver forms -- the weights' total, the
    * Reynolds range, the Gram and Jacobian sums, the cost, the standard
-   * errors' R factors -- is passed to reduce, which replaces v[0 .. n)
+   * errors' R factors (and plain LM's R factors of [J r], stacked as those)
+   * -- is passed to reduce, which replaces v[0 .. n)
    * by its elementwise sum (max nonzero: maximum) over the processes and
    * returns 0 (nonzero: WB_ERR_NUMERIC). Each process then takes the same
    * steps: wb_fit_alloc, wb_fit_init, wb_fit_iterate, wb_fit_run,

@@ -1,8 +1,8 @@
 /* Private header of the fit module. Its files, one job each:
  *   fit_problem.c   the problem and its samples;
  *   fit_residual.c  the residual and Jacobian shared by both methods, the
- *                   engine coordinates, the γ bounds and the reductions
- *                   over processes;
+ *                   engine coordinates, the γ bounds, the reductions
+ *                   over processes and the blocks' TSQR;
  *   fit_lm.c        the Levenberg–Marquardt engine (below) that both run;
  *   fit_varpro.c    variable projection: LM on γ of the reduced problem;
  *   fit_solver.c    the solver object (LM on (β, γ) or VarPro), multistart;
