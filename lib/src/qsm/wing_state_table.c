@@ -605,8 +605,13 @@ static void wing_points(struct wb_wing_state_table *w, int steps,
   }
 }
 
-static wb_status build_wing(struct wb_wing_state_table *w, const wst_source *src, wb_side side,
-                            const double h[3], int steps, int shift,
+/* The tables of nsides wings (w[k] of side side0 + k) step by step: at
+ * each time the right wing, then the left, through one joint memo at t and
+ * one at t_eq, so that a joint angle the wings share (the stroke plane, a
+ * body at rest, equal waveforms) has its sine and cosine computed once;
+ * the numbers are each wing's own (the same angle to the bit). */
+static wb_status build_wing(struct wb_wing_state_table *const *w, int nsides, wb_side side0,
+                            const wst_source *src, const double h[3], int steps, int shift,
                             const unsigned need[QSM_PT_COUNT], const wst_geometry *g,
                             wst_tangents *d, wb_context *ctx) {
   const int kin = src->kind == WST_SOURCE_KINEMATICS;
@@ -618,24 +623,27 @@ static wb_status build_wing(struct wb_wing_state_table *w, const wst_source *src
   wb_joint_memo_init(&memo[1]);
   double bp[WB_POSE_N];
   const double *body = body_template(src, bp);
-  w->shift = shift;
+  for (int k = 0; k < nsides; k++) w[k]->shift = shift;
   for (int i = 0; i < steps; i++) {
     double t = rec_t ? rec_t[i] : t0 + i * T / steps;
-    double *pose = w->pose + (size_t)WB_POSE_N * (size_t)i;
-    w->t[i] = t;
-    wb_status st = source_pose(src, side, i, t, T, 0, body, pose, d, ctx);
-    if (st == WB_OK) st = state_at(w, side, i, t, h, pose, &memo[0], ctx);
-    if (st != WB_OK) return st;
-    if (d) step_tangents(w, d, side, i, t, pose, 0, &memo[0]);
-    if (!shift) {
-      double pe[WB_POSE_N];
-      st = source_pose(src, side, i, t, T, 1, body, pe, d, ctx);
-      if (st == WB_OK) st = state_eq_at(w, side, i, t - 0.125 * T, h, pe, &memo[1], ctx);
+    for (int k = 0; k < nsides; k++) {
+      const wb_side side = (wb_side)(side0 + k);
+      double *pose = w[k]->pose + (size_t)WB_POSE_N * (size_t)i;
+      w[k]->t[i] = t;
+      wb_status st = source_pose(src, side, i, t, T, 0, body, pose, d, ctx);
+      if (st == WB_OK) st = state_at(w[k], side, i, t, h, pose, &memo[0], ctx);
       if (st != WB_OK) return st;
-      if (d) step_tangents(w, d, side, i, t - 0.125 * T, pe, 1, &memo[1]);
+      if (d) step_tangents(w[k], d, side, i, t, pose, 0, &memo[0]);
+      if (!shift) {
+        double pe[WB_POSE_N];
+        st = source_pose(src, side, i, t, T, 1, body, pe, d, ctx);
+        if (st == WB_OK) st = state_eq_at(w[k], side, i, t - 0.125 * T, h, pe, &memo[1], ctx);
+        if (st != WB_OK) return st;
+        if (d) step_tangents(w[k], d, side, i, t - 0.125 * T, pe, 1, &memo[1]);
+      }
     }
   }
-  wing_points(w, steps, need, g);
+  for (int k = 0; k < nsides; k++) wing_points(w[k], steps, need, g);
   return WB_OK;
 }
 
@@ -763,11 +771,9 @@ wb_status wst_build(wst_table *tb, const wst_source *src, const double hinge[3],
     wb_status st = build_wings(tb, src, mirror ? 1 : 2, h, steps, shift, need, g, ctx);
     if (st != WB_OK) return st;
   } else {
-    for (int side = 0; side < (mirror ? 1 : 2); side++) {
-      wb_status st =
-          build_wing(&tb->wing[side], src, (wb_side)side, h, steps, shift, need, g, d, ctx);
-      if (st != WB_OK) return st;
-    }
+    struct wb_wing_state_table *const w[2] = {&tb->wing[WB_RIGHT], &tb->wing[WB_LEFT]};
+    wb_status st = build_wing(w, mirror ? 1 : 2, WB_RIGHT, src, h, steps, shift, need, g, d, ctx);
+    if (st != WB_OK) return st;
   }
   if (mirror) {
     mirror_left(tb, steps, d);
@@ -872,7 +878,8 @@ wb_status wb_wing_state_table_build(wb_wing_state_table *t, const wb_kinematics 
   wst_source src = wst_source_kinematics(k, t0);
   src.times = times;
   const unsigned none[QSM_PT_COUNT] = {0};
-  wb_status st = build_wing(t, &src, side, h, steps, source_shift(&src, steps), none, NULL,
+  struct wb_wing_state_table *const w[1] = {t};
+  wb_status st = build_wing(w, 1, side, &src, h, steps, source_shift(&src, steps), none, NULL,
                             NULL, ctx);
   if (st != WB_OK) return st;
   t->mirrored = 0;
