@@ -491,11 +491,15 @@ static void velocity_channel(const wb_signal *sig, int c, double t,
 }
 
 /* Wing angle jet (θ, θ̇, θ̈) = (g, 2πf g', (2πf)² g'') at phase s = 2πf t into
- * jet[0..2]; g receives g, g', g'', g‴ and dg is as for wb_waveform_eval. */
-static void angle_channel(const wb_waveform *w, double omega, double s,
+ * jet[0..2]; g receives g, g', g'', g‴ and dg is as for wb_waveform_eval.
+ * sc: sin s, cos s shared by a wing's angles (wing_phase_harmonic), or NULL. */
+static void angle_channel(const wb_waveform *w, double omega, double s, const double *sc,
                           double jet[3], double g[4], double *dg) {
   const double scale[3] = {1.0, omega, omega * omega};
-  wb_waveform_eval(w, s, g, dg);
+  if (sc)
+    wb_waveform_eval_sc(w, s, sc[0], sc[1], g, dg);
+  else
+    wb_waveform_eval(w, s, g, dg);
   for (int r = 0; r < 3; r++) jet[r] = scale[r] * g[r];
 }
 
@@ -516,7 +520,7 @@ static void angle_value(const wb_kinematics *k, int wing, int a, double s, const
                         int paper, double sn, double cs, double pose[WB_POSE_N]) {
   double g[4];
   if (paper)
-    wb_waveform_eval_sc(k->angle[wing][a], s, sn, cs, g);
+    wb_waveform_eval_sc(k->angle[wing][a], s, sn, cs, g, NULL);
   else
     wb_waveform_eval(k->angle[wing][a], s, g, NULL);
   for (int r = 0; r < 3; r++) pose[3 * a + r] = scale[r] * g[r];
@@ -594,6 +598,9 @@ void wb_kinematics_pose(const wb_kinematics *k, wb_side side, double t,
   int first[MAX_BLOCKS];
   const int nb = block_count(k), np = block_list(k, blocks, first);
   const double omega = WB_TWO_PI * k->frequency, s = omega * t;
+  /* one sin s, cos s for the wing's angles, as pose_values */
+  const int paper = wing_phase_harmonic(k, wing);
+  const double sc[2] = {paper ? sin(s) : 0.0, paper ? cos(s) : 0.0};
 
   /* Body velocity channels first: they use rows 0..2 of dpose as workspace,
    * which the angle channels then overwrite in place. */
@@ -612,7 +619,7 @@ void wb_kinematics_pose(const wb_kinematics *k, wb_side side, double t,
       const int slot = 3 * bl->which;
       double *rows = dpose + (size_t)slot * np, g[4];
       const double scale[3] = {1.0, omega, omega * omega};
-      angle_channel(bl->w, omega, s, pose + slot, g, rows);
+      angle_channel(bl->w, omega, s, paper ? sc : NULL, pose + slot, g, rows);
       spread_rows(rows, bl->count, 3, scale, rows, np, np, first[b]);
       /* ∂/∂f through ω = 2πf and s = 2πf t */
       rows[0] = g[1] * WB_TWO_PI * t;
@@ -711,6 +718,9 @@ void wb_kinematics_pose_columns(const wb_kinematics *k, wb_side side, double t,
   const int nb = block_count(k);
   block_list(k, blocks, first);
   const double omega = WB_TWO_PI * k->frequency, s = omega * t;
+  /* one sin s, cos s for the wing's angles, as pose_values */
+  const int paper = wing_phase_harmonic(k, wing);
+  const double sc[2] = {paper ? sin(s) : 0.0, paper ? cos(s) : 0.0};
   int pmin = nd > 0 ? params[0] : 0, pmax = -1;
   for (int j = 0; j < nd; j++) {
     pmin = params[j] < pmin ? params[j] : pmin;
@@ -725,7 +735,7 @@ void wb_kinematics_pose_columns(const wb_kinematics *k, wb_side side, double t,
       const int slot = 3 * bl->which;
       const double scale[3] = {1.0, omega, omega * omega};
       double g[4];
-      angle_channel(bl->w, omega, s, pose + slot, g, dw);
+      angle_channel(bl->w, omega, s, paper ? sc : NULL, pose + slot, g, dw);
       block_rows(dw, bl->count, 3, scale, params, nd, first[b], dpose + slot * nd, 1,
                  live + slot);
       if (freq) { /* ∂/∂f through ω = 2πf and s = 2πf t (wb_kinematics_pose) */

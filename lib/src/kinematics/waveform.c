@@ -520,11 +520,13 @@ static void feathering_harmonics(double sin_x, double cos_x, double s1[4], doubl
   harmonic_jet(3.0, c3, sn3, 0.0, 1.0, 4, s3);
 }
 
-/* Paper App. C: θ_fea = A K(φ) (φ sin(s + δ) + (1 − φ) sin 3(s + δ)). */
-static void eval_paper_feathering(const wb_waveform *w, double s, double g[4], double *dg) {
-  double A = w->p[1], phi = w->p[2], x = s + w->p[3], s1[4], s3[4];
+/* Paper App. C: θ_fea = A K(φ) (φ sin x + (1 − φ) sin 3x), x = s + δ, given
+ * sin x and cos x. */
+static void paper_feathering(const wb_waveform *w, double sin_x, double cos_x, double g[4],
+                             double *dg) {
+  double A = w->p[1], phi = w->p[2], s1[4], s3[4];
   const double K = w->shape_c[0], dK = w->shape_c[1]; /* feathering_gain(φ) */
-  feathering_harmonics(sin(x), cos(x), s1, s3);
+  feathering_harmonics(sin_x, cos_x, s1, s3);
   double b[4];
   for (int k = 0; k < 4; k++) {
     b[k] = phi * s1[k] + (1.0 - phi) * s3[k];
@@ -543,16 +545,9 @@ static void eval_paper_feathering(const wb_waveform *w, double s, double g[4], d
   add_offset(w, g, dg);
 }
 
-/* eval_paper_feathering's value at x = s + δ given sin x, cos x. */
-static void feathering_value(const wb_waveform *w, double sin_x, double cos_x, double g[4]) {
-  double A = w->p[1], phi = w->p[2], s1[4], s3[4];
-  const double K = w->shape_c[0];
-  feathering_harmonics(sin_x, cos_x, s1, s3);
-  for (int k = 0; k < 4; k++) {
-    double b = phi * s1[k] + (1.0 - phi) * s3[k];
-    g[k] = A * K * b;
-  }
-  add_offset(w, g, NULL);
+static void eval_paper_feathering(const wb_waveform *w, double s, double g[4], double *dg) {
+  double x = s + w->p[3];
+  paper_feathering(w, sin(x), cos(x), g, dg);
 }
 
 /* g = a0 + Σ_k a_k cos(k s) + b_k sin(k s); parameters a0, a1, b1, ... */
@@ -612,33 +607,33 @@ int wb_waveform_same(const wb_waveform *a, const wb_waveform *b) {
  * cos s, exactly what they would compute: cos(1.0 · s) = cos s, and
  * s + δ = s for δ = 0 (s ≠ 0; −0 + 0 = +0). */
 void wb_waveform_eval_sc(const wb_waveform *w, double s, double sin_s, double cos_s,
-                         double g[4]) {
+                         double g[4], double *dg) {
   if (!w || !g || !isfinite(s)) {
-    wb_waveform_eval(w, s, g, NULL);
+    wb_waveform_eval(w, s, g, dg);
     return;
   }
   switch (w->family) {
   case WB_WAVEFORM_PAPER_POSITIONAL:
-    saturated_waveform(w, cos_s, -sin_s, 0, -1, g, NULL);
+    saturated_waveform(w, cos_s, -sin_s, 0, -1, g, dg);
     return;
   case WB_WAVEFORM_PAPER_ELEVATION:
     if (w->mode == 0) {
       double e[4];
       harmonic_jet(1.0, cos_s, sin_s, 0.0, 1.0, 4, e);
       e[0] -= 0.0;
-      amplitude_waveform(w, e, g, NULL);
+      amplitude_waveform(w, e, g, dg);
       return;
     }
     break;
   case WB_WAVEFORM_PAPER_FEATHERING:
     if (w->p[3] == 0.0 && s != 0.0) {
-      feathering_value(w, sin_s, cos_s, g);
+      paper_feathering(w, sin_s, cos_s, g, dg);
       return;
     }
     break;
   default: break;
   }
-  EVALUATORS[w->family](w, s, g, NULL);
+  EVALUATORS[w->family](w, s, g, dg);
 }
 
 void wb_waveform_eval(const wb_waveform *w, double s, double g[4], double *dg) {
