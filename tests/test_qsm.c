@@ -2388,9 +2388,9 @@ static void test_derivative_api(void **state) {
   wb_context_destroy(r);
 }
 
-/* wb_waveform_eval_sc (wb_kinematics_pose and the parameter columns, which
- * share one sin s, cos s among a wing's angles) gives wb_waveform_eval's
- * values and parameter derivatives bit for bit, for every family and
+/* wb_waveform_eval_sc and _sc_d (wb_kinematics_pose and the parameter
+ * columns, which share one sin s, cos s among a wing's angles) give
+ * wb_waveform_eval's values and parameter derivatives bit for bit, for every family and
  * shape, including a nonzero phase. */
 static void test_waveform_shared_sincos(void **state) {
   (void)state;
@@ -2418,10 +2418,10 @@ static void test_waveform_shared_sincos(void **state) {
       double g[4], gs[4], dg[3 * 16], dgs[3 * 16];
       assert_true(np <= 16);
       wb_waveform_eval(w, s, g, NULL);
-      wb_waveform_eval_sc(w, s, sin(s), cos(s), gs, NULL);
+      wb_waveform_eval_sc(w, s, sin(s), cos(s), gs);
       for (int k = 0; k < 4; k++) assert_true(memcmp(&g[k], &gs[k], sizeof g[k]) == 0);
       wb_waveform_eval(w, s, g, dg);
-      wb_waveform_eval_sc(w, s, sin(s), cos(s), gs, dgs);
+      wb_waveform_eval_sc_d(w, s, sin(s), cos(s), gs, dgs);
       for (int k = 0; k < 4; k++) assert_true(memcmp(&g[k], &gs[k], sizeof g[k]) == 0);
       for (int j = 0; j < 3 * np; j++) assert_true(memcmp(&dg[j], &dgs[j], sizeof dg[j]) == 0);
     }

@@ -497,7 +497,7 @@ static void angle_channel(const wb_waveform *w, double omega, double s, const do
                           double jet[3], double g[4], double *dg) {
   const double scale[3] = {1.0, omega, omega * omega};
   if (sc)
-    wb_waveform_eval_sc(w, s, sc[0], sc[1], g, dg);
+    wb_waveform_eval_sc_d(w, s, sc[0], sc[1], g, dg);
   else
     wb_waveform_eval(w, s, g, dg);
   for (int r = 0; r < 3; r++) jet[r] = scale[r] * g[r];
@@ -520,7 +520,7 @@ static void angle_value(const wb_kinematics *k, int wing, int a, double s, const
                         int paper, double sn, double cs, double pose[WB_POSE_N]) {
   double g[4];
   if (paper)
-    wb_waveform_eval_sc(k->angle[wing][a], s, sn, cs, g, NULL);
+    wb_waveform_eval_sc(k->angle[wing][a], s, sn, cs, g);
   else
     wb_waveform_eval(k->angle[wing][a], s, g, NULL);
   for (int r = 0; r < 3; r++) pose[3 * a + r] = scale[r] * g[r];

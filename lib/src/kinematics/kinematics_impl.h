@@ -68,11 +68,13 @@ void wb_joint_memo_set(wb_joint_memo *m, const double phi[7], const double sn[7]
 wb_status wb_wing_state_memo(const double pose[WB_POSE_N], wb_side side, const double hinge[3],
                              int rates_only, wb_joint_memo *memo, wb_wing_state *state);
 
-/* wb_waveform_eval given sin s and cos s, its numbers bit for bit
- * (waveform.c; kinematics.c shares one sincos among a wing's angles); dg
- * as there (NULL: the value alone). */
+/* wb_waveform_eval without parameter derivatives, given sin s and cos s,
+ * its numbers bit for bit (waveform.c; kinematics.c shares one sincos among
+ * a wing's angles); _d with the parameter derivatives dg as there. */
 void wb_waveform_eval_sc(const wb_waveform *w, double s, double sin_s, double cos_s,
-                         double g[4], double *dg);
+                         double g[4]);
+void wb_waveform_eval_sc_d(const wb_waveform *w, double s, double sin_s, double cos_s,
+                           double g[4], double *dg);
 
 /* 1 when a and b evaluate to the same numbers at every phase: one family,
  * mode and size, the same parameters bit for bit (and knots) (waveform.c). */

@@ -606,8 +606,16 @@ int wb_waveform_same(const wb_waveform *a, const wb_waveform *b) {
 /* The families whose harmonics are of s itself take the caller's sin s and
  * cos s, exactly what they would compute: cos(1.0 · s) = cos s, and
  * s + δ = s for δ = 0 (s ≠ 0; −0 + 0 = +0). */
-void wb_waveform_eval_sc(const wb_waveform *w, double s, double sin_s, double cos_s,
-                         double g[4], double *dg) {
+#if defined(__GNUC__)
+#define SC_INLINE __attribute__((always_inline)) inline
+#else
+#define SC_INLINE inline
+#endif
+
+/* Forced inline into the two entry points below, so that the value one
+ * is compiled with dg = NULL as before the derivatives shared it. */
+static SC_INLINE void eval_sc(const wb_waveform *w, double s, double sin_s, double cos_s,
+                              double g[4], double *dg) {
   if (!w || !g || !isfinite(s)) {
     wb_waveform_eval(w, s, g, dg);
     return;
@@ -634,6 +642,16 @@ void wb_waveform_eval_sc(const wb_waveform *w, double s, double sin_s, double co
   default: break;
   }
   EVALUATORS[w->family](w, s, g, dg);
+}
+
+void wb_waveform_eval_sc(const wb_waveform *w, double s, double sin_s, double cos_s,
+                         double g[4]) {
+  eval_sc(w, s, sin_s, cos_s, g, NULL);
+}
+
+void wb_waveform_eval_sc_d(const wb_waveform *w, double s, double sin_s, double cos_s,
+                           double g[4], double *dg) {
+  eval_sc(w, s, sin_s, cos_s, g, dg);
 }
 
 void wb_waveform_eval(const wb_waveform *w, double s, double g[4], double *dg) {
