@@ -91,9 +91,161 @@ static void test_record_matches_parametric(void **state) {
   wb_context_destroy(ctx);
 }
 
+/* A record of `rows` rows of k, wingbeat `per_beat` rows, with a moving
+ * body and no rate columns (every derivative from the record's splines). */
+static wb_record *moving_record(const wb_kinematics *k, size_t rows, int per_beat, int periodic,
+                                wb_context *ctx) {
+  static const char *const cols[] = {WB_COL_T,     WB_COL_RIGHT_POS, WB_COL_RIGHT_ELE,
+                                     WB_COL_RIGHT_FEA, WB_COL_SP,   WB_COL_ROLL,
+                                     WB_COL_PITCH, WB_COL_YAW,       WB_COL_V_FWD,
+                                     WB_COL_V_LAT, WB_COL_V_VERT};
+  const double f = wb_kinematics_frequency(k), w = 2.0 * M_PI * f;
+  wb_record *r = wb_record_create(rows, ctx);
+  assert_non_null(r);
+  char fbuf[32];
+  snprintf(fbuf, sizeof fbuf, "%.17g", f);
+  assert_int_equal(wb_record_set_meta(r, WB_META_FREQUENCY, fbuf, ctx), WB_OK);
+  if (periodic) assert_int_equal(wb_record_set_meta(r, WB_META_PERIODIC, "1", ctx), WB_OK);
+  for (int j = 0; j < 11; j++)
+    assert_int_equal(wb_record_add_column(r, cols[j], NULL, NULL, ctx), WB_OK);
+  for (size_t i = 0; i < rows; i++) {
+    double t = (double)i / (per_beat * f), p[WB_POSE_N];
+    wb_kinematics_pose(k, WB_RIGHT, t, p, NULL);
+    const double v[11] = {t, p[WB_POSE_POS], p[WB_POSE_ELE], p[WB_POSE_FEA], p[WB_POSE_SP],
+                          0.03 * sin(w * t / 3), 0.3 + 0.02 * cos(w * t), -0.01 * t,
+                          1.0 + 0.1 * t, 0.2 * sin(w * t / 5), 0.05 * sin(2 * w * t)};
+    for (int j = 0; j < 11; j++) wb_record_column_data(r, j)[i] = v[j];
+  }
+  return r;
+}
+
+/* Everything an evaluation leaves, per wing: the outputs, the features and
+ * the wing-state table. */
+typedef struct eval_copy {
+  double *v;
+  size_t n;
+} eval_copy;
+
+static void push(eval_copy *c, const void *src, size_t bytes) {
+  c->v = realloc(c->v, c->n + bytes);
+  assert_non_null(c->v);
+  memcpy((char *)c->v + c->n, src, bytes);
+  c->n += bytes;
+}
+
+static eval_copy snapshot(const wb_qsm *q, int steps) {
+  eval_copy c = {NULL, 0};
+  const int nt = wb_model_term_count(wb_qsm_model_const(q));
+  const int nb = wb_model_beta_count(wb_qsm_model_const(q));
+  const int ng = wb_model_group_count(wb_qsm_model_const(q));
+  const size_t n = (size_t)steps, d = sizeof(double);
+  for (int side = 0; side < 2; side++) {
+    const wb_qsm_wing_output *o = wb_qsm_output(q, (wb_side)side);
+    push(&c, o->t, n * d);
+    push(&c, o->Fz, n * d);
+    push(&c, o->F_global, 3 * n * d);
+    push(&c, o->M_hinge, 3 * n * d);
+    push(&c, o->power, n * d);
+    push(&c, o->term, (size_t)nt * n * d);
+    push(&c, o->inertial_power, n * d);
+    const double *phi = NULL, *re = NULL;
+    int ns = 0;
+    assert_int_equal(wb_qsm_features(q, (wb_side)side, &phi, &re, &ns), WB_OK);
+    assert_int_equal(ns, steps);
+    push(&c, phi, (size_t)nb * n * d);
+    push(&c, re, (size_t)ng * n * d);
+    const wb_wing_state_table *T = wb_qsm_state_table(q, (wb_side)side);
+    for (int i = 0; i < steps; i++) {
+      push(&c, wb_wing_state_table_pose(T, i), WB_POSE_N * d);
+      push(&c, wb_wing_state_table_state(T, i), sizeof(wb_wing_state));
+      push(&c, wb_wing_state_table_state_eq(T, i), sizeof(wb_wing_state));
+      push(&c, wb_wing_state_table_pivot(T, i), 3 * d);
+    }
+  }
+  return c;
+}
+
+/* The wing states a record keeps (qsm/wst_record.c) give every output of
+ * the per-row path to the last bit: each model, with the Wagner terms on,
+ * periodic or not, over rows that start and end inside the memo's blocks;
+ * the per-row path is the one a record takes for a hinge beyond the ones
+ * it keeps (WST_RECORD_HINGES = 2). */
+static void test_record_memo_bits(void **state) {
+  (void)state;
+  wb_context *ctx = wb_context_create(5);
+  wb_insect *insect = NULL;
+  wb_kinematics *k = NULL;
+  assert_int_equal(wb_insect_read("embedded:hawkmoth/insect.ini", &insect, ctx), WB_OK);
+  assert_int_equal(wb_kinematics_read(insect->kinematics, &k, ctx), WB_OK);
+  static const char *const models[2][2] = {
+      {"embedded:models/conventional.ini", "embedded:coefficients/conventional-literature.ini"},
+      {"embedded:models/data_driven.ini", "embedded:coefficients/data-driven-literature.ini"}};
+  const int per_beat = 120, steps = 150;
+  const size_t rows = 3 * (size_t)per_beat, row0 = 37;
+  const double hinges[3][3] = {{0.0, 0.0, 0.0}, {-0.002, 0.004, 0.001}, {0.001, 0.003, -0.002}};
+  for (int mk = 0; mk < 2; mk++)
+    for (int periodic = 0; periodic < 2; periodic++) {
+      wb_model *m = NULL;
+      assert_int_equal(wb_model_read(models[mk][0], &m, ctx), WB_OK);
+      assert_int_equal(wb_model_read_coefficients(m, models[mk][1], ctx), WB_OK);
+      if (mk == 1) { /* the Wagner terms on: the t − T/8 states matter */
+        double beta[64];
+        const int nb = wb_model_beta_count(m);
+        assert_true(nb <= 64);
+        memcpy(beta, wb_model_beta(m), sizeof(double) * (size_t)nb);
+        const char *wagner[] = {"tc_ch_Wg1", "tc_ch_Wg2", "td_ch_Wg", "rc_ch_Wg"};
+        for (int i = 0; i < 4; i++) beta[wb_model_beta_index(m, wagner[i])] = 0.3 + 0.1 * i;
+        assert_int_equal(wb_model_set_beta(m, beta, ctx), WB_OK);
+      }
+      /* one evaluator per path, so that no path reads what another left */
+      wb_qsm *q = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, steps, ctx);
+      wb_qsm *qm = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, steps, ctx);
+      assert_non_null(q);
+      assert_non_null(qm);
+      wb_record *r = moving_record(k, rows, per_beat, periodic, ctx);
+      wb_qsm_summary s_row, s_memo, s_again;
+      /* the per-row path: two hinges kept, the third one not */
+      for (int h = 0; h < 2; h++)
+        assert_int_equal(wb_qsm_eval_record(q, r, row0, steps, hinges[h], NULL, ctx), WB_OK);
+      assert_int_equal(wb_qsm_eval_record(q, r, row0, steps, hinges[2], &s_row, ctx), WB_OK);
+      eval_copy a = snapshot(q, steps);
+      /* the memo: built by the first evaluation of a copy, read by the next */
+      wb_record *c = wb_record_copy(r, ctx);
+      assert_non_null(c);
+      assert_int_equal(wb_qsm_eval_record(qm, c, row0, steps, hinges[2], &s_memo, ctx), WB_OK);
+      eval_copy b = snapshot(qm, steps);
+      /* other rows in between (the table then holds other numbers) */
+      assert_int_equal(wb_qsm_eval_record(qm, c, rows - steps, steps, hinges[2], NULL, ctx), WB_OK);
+      assert_int_equal(wb_qsm_eval_record(qm, c, row0, steps, hinges[2], &s_again, ctx), WB_OK);
+      eval_copy e = snapshot(qm, steps);
+      assert_int_equal(a.n, b.n);
+      assert_int_equal(a.n, e.n);
+      assert_memory_equal(a.v, b.v, a.n);
+      assert_memory_equal(a.v, e.v, a.n);
+      assert_memory_equal(&s_row, &s_memo, sizeof s_row);
+      assert_memory_equal(&s_row, &s_again, sizeof s_row);
+      /* a changed column drops the memo: the next evaluation sees it */
+      wb_record_column_data(c, 1)[row0 + 5] += 0.01;
+      assert_int_equal(wb_qsm_eval_record(qm, c, row0, steps, hinges[2], &s_again, ctx), WB_OK);
+      assert_true(s_again.lift != s_row.lift);
+      free(a.v);
+      free(b.v);
+      free(e.v);
+      wb_record_destroy(c);
+      wb_record_destroy(r);
+      wb_qsm_destroy(q);
+      wb_qsm_destroy(qm);
+      wb_model_destroy(m);
+    }
+  wb_kinematics_destroy(k);
+  wb_insect_destroy(insect);
+  wb_context_destroy(ctx);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_record_matches_parametric),
+      cmocka_unit_test(test_record_memo_bits),
   };
   return cmocka_run_group_tests_name("qsm_record", tests, NULL, NULL);
 }

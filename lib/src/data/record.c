@@ -71,12 +71,34 @@ wb_record *wb_record_create(size_t rows, wb_context *ctx) {
   }
   r->rows = rows;
   atomic_init(&r->jets, NULL);
+  atomic_init(&r->memos, NULL);
   return r;
+}
+
+const wb_record_memo *wb_record_memos(const wb_record *r) {
+  return atomic_load_explicit(&((wb_record *)r)->memos, memory_order_acquire);
+}
+
+int wb_record_memo_push(const wb_record *r, const wb_record_memo *head, wb_record_memo *m) {
+  wb_record_memo *expected = (wb_record_memo *)head;
+  m->next = expected;
+  return atomic_compare_exchange_strong_explicit(&((wb_record *)r)->memos, &expected, m,
+                                                 memory_order_acq_rel, memory_order_acquire);
+}
+
+void wb_record_memos_drop(wb_record *r) {
+  wb_record_memo *m = atomic_exchange_explicit(&r->memos, NULL, memory_order_acq_rel);
+  while (m) {
+    wb_record_memo *next = m->next;
+    m->destroy(m);
+    m = next;
+  }
 }
 
 void wb_record_destroy(wb_record *r) {
   if (!r) return;
   wb_record_jets_drop(r);
+  wb_record_memos_drop(r);
   for (int j = 0; j < r->ncol; j++) {
     free(r->names[j]);
     free(r->cols[j]);
@@ -137,6 +159,7 @@ const double *wb_record_column(const wb_record *r, int j) {
 double *wb_record_column_data(wb_record *r, int j) {
   if (!r || j < 0 || j >= r->ncol) return NULL;
   wb_record_jets_drop(r); /* the caller may write: poses rebuild their splines */
+  wb_record_memos_drop(r);
   return r->cols[j];
 }
 
@@ -148,6 +171,7 @@ wb_status wb_record_add_column(wb_record *r, const char *name, const double *val
                                int *index, wb_context *ctx) {
   if (!r || !name) return wb_fail(ctx, WB_ERR_NULL, "wb_record_add_column: NULL argument");
   wb_record_jets_drop(r); /* a new column may change where derivatives come from */
+  wb_record_memos_drop(r);
   if (!*name) return wb_fail(ctx, WB_ERR_DOMAIN, "%s: empty column name", wb_record_label(r));
   if (wb_record_find_column(r, name) >= 0)
     return wb_fail(ctx, WB_ERR_DOMAIN, "%s:%s: duplicate column", wb_record_label(r), name);
@@ -197,6 +221,7 @@ static int valid_key(const char *k, size_t n) {
 /* Sets key=value, remembering the file line (0 for in-memory records). */
 static wb_status set_meta_line(wb_record *r, const char *key, const char *value, int line,
                                wb_context *ctx) {
+  wb_record_memos_drop(r); /* the memos may read the frequency, wingbeats, hinge */
   if (!valid_key(key, strlen(key)))
     return wb_fail(ctx, WB_ERR_DOMAIN, "%s: invalid metadata key '%s'", wb_record_label(r), key);
   if (strpbrk(value, "\r\n"))

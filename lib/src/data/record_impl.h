@@ -11,6 +11,15 @@
 /* The spline-derived jets of a record's channels (record_pose.c). */
 typedef struct wb_record_jets wb_record_jets;
 
+/* A memo a layer above keeps with a record (the QSM's wing states of its
+ * rows, qsm/wst_record.c), in a list: pushed once complete, never changed
+ * after, freed by its destroy when the record drops its memos. */
+typedef struct wb_record_memo wb_record_memo;
+struct wb_record_memo {
+  wb_record_memo *next;
+  void (*destroy)(wb_record_memo *m);
+};
+
 struct wb_record {
   size_t rows;
   int ncol, cap_col;
@@ -28,12 +37,28 @@ struct wb_record {
    * on one copy; dropped (wb_record_jets_drop) by every call that may
    * change columns. NULL until then. */
   _Atomic(wb_record_jets *) jets;
+  /* The memos of the layers above (wb_record_memo), newest first; dropped
+   * (wb_record_memos_drop) with the jets and by wb_record_set_meta, since
+   * they may read the metadata (frequency, wingbeats, hinge). */
+  _Atomic(wb_record_memo *) memos;
 };
 
 /* Frees the record's memo of spline jets (the next pose call rebuilds it).
  * Called by wb_record_destroy, wb_record_add_column and
  * wb_record_column_data; not thread-safe (as those are not). */
 void wb_record_jets_drop(wb_record *r);
+
+/* The newest memo of the layers above (NULL: none); walk on with next. */
+const wb_record_memo *wb_record_memos(const wb_record *r);
+
+/* Pushes m in front of `head` if that is still the newest memo (1), else
+ * leaves the list and m alone (0: another thread pushed first; look again).
+ * The record is const to its readers: a memo changes no result. */
+int wb_record_memo_push(const wb_record *r, const wb_record_memo *head, wb_record_memo *m);
+
+/* Frees every memo of the list. Called where wb_record_jets_drop is and by
+ * wb_record_set_meta; not thread-safe (as those are not). */
+void wb_record_memos_drop(wb_record *r);
 
 /* A kinematic channel of the pose: its value column and the columns of its
  * time derivatives (name[1], and name[2] when orders == 2). */

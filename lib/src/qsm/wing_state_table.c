@@ -639,6 +639,13 @@ static wb_status build_wing(struct wb_wing_state_table *w, const wst_source *src
   return WB_OK;
 }
 
+wb_status wst_build_states(struct wb_wing_state_table *w, const wb_record *r, size_t row0,
+                           wb_side side, const double h[3], int steps, wb_context *ctx) {
+  const wst_source src = wst_source_record(r, row0);
+  const unsigned none[QSM_PT_COUNT] = {0};
+  return build_wing(w, &src, side, h, steps, 0, none, NULL, NULL, ctx);
+}
+
 /* Steps per chunk of build_wings. */
 enum { POSE_CHUNK = 8 };
 
@@ -762,6 +769,8 @@ wb_status wst_build(wst_table *tb, const wst_source *src, const double hinge[3],
   if (kin && !d && !src->times) {
     wb_status st = build_wings(tb, src, mirror ? 1 : 2, h, steps, shift, need, g, ctx);
     if (st != WB_OK) return st;
+  } else if (!kin && wst_record_fill(tb, src->r, src->row0, h, steps)) {
+    for (int side = 0; side < 2; side++) wing_points(&tb->wing[side], steps, need, g);
   } else {
     for (int side = 0; side < (mirror ? 1 : 2); side++) {
       wb_status st =

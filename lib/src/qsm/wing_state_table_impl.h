@@ -296,4 +296,27 @@ wb_status wst_build(wst_table *tb, const wst_source *src, const double hinge[3],
                     const unsigned need[QSM_PT_COUNT], const wst_geometry *g,
                     wst_tangents *d, wb_context *ctx);
 
+/* The poses, states, t_eq states and pivots of rows row0 .. row0 + steps − 1
+ * of record r into w (a table of its own), as wst_build computes them for
+ * a record (no point quantities): what the record's memo keeps. */
+wb_status wst_build_states(struct wb_wing_state_table *w, const wb_record *r, size_t row0,
+                           wb_side side, const double h[3], int steps, wb_context *ctx);
+
+/* ---- a record's wing states, kept with the record (wst_record.c) ---------- */
+
+/* Rows per block of the memo, and the hinges a record keeps memos for. */
+enum { WST_RECORD_BLOCK = 128, WST_RECORD_HINGES = 2 };
+
+/* Both wings' poses, states, t_eq states and pivots of rows row0 ..
+ * row0 + steps − 1 of r with hinge h into tb's wings (steps ≤ their
+ * capacity), the same to the last bit as wst_build_states gives them, from
+ * the record's memo (wingbeat/record.h is const to its readers: the memo
+ * is built block by block by the first evaluation that needs a block, and
+ * installed with a compare-and-swap, so that threads evaluating one record
+ * share it). 0 when it cannot (a block's rows failed, out of memory, or the
+ * record already keeps WST_RECORD_HINGES other hinges): then build the rows
+ * with wst_build_states, which reports any error. */
+int wst_record_fill(wst_table *tb, const wb_record *r, size_t row0, const double h[3],
+                    int steps);
+
 #endif
