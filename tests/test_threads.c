@@ -275,6 +275,100 @@ static void test_concurrent_equals_serial(void **state) {
   free(r);
 }
 
+/* ---- one record evaluated by several threads -------------------------------- */
+
+enum { REC_ROWS = 600, REC_STEPS = 200, REC_EVALS = 6 };
+
+typedef struct record_job {
+  const wb_record *r;
+  wb_status st;
+  double Fz[REC_EVALS][2][REC_STEPS], lift[REC_EVALS];
+} record_job;
+
+/* Rows that begin and end inside the memo's blocks, three hinges (one more
+ * than a record keeps memos for), each twice. */
+static void record_work(record_job *j) {
+  wb_context *ctx = wb_context_create(3);
+  wb_insect *ins = NULL;
+  wb_model *m = NULL;
+  wb_qsm *q = NULL;
+  j->st = wb_insect_read("embedded:hawkmoth/insect.ini", &ins, ctx);
+  if (j->st == WB_OK) j->st = wb_model_read("embedded:models/data_driven.ini", &m, ctx);
+  if (j->st == WB_OK)
+    j->st = wb_model_read_coefficients(m, "embedded:coefficients/data-driven-literature.ini", ctx);
+  if (j->st == WB_OK && !(q = wb_qsm_create(m, ins->wing, ins->density, ins->viscosity,
+                                            REC_STEPS, ctx)))
+    j->st = WB_ERR_NOMEM;
+  const double hinge[3][3] = {{0, 0, 0}, {-0.002, 0.004, 0.001}, {0.001, 0.0, -0.002}};
+  for (int e = 0; e < REC_EVALS && j->st == WB_OK; e++) {
+    wb_qsm_summary sum;
+    j->st = wb_qsm_eval_record(q, j->r, 50 + 70 * (size_t)(e % 3), REC_STEPS, hinge[e / 2],
+                               &sum, ctx);
+    for (int side = 0; j->st == WB_OK && side < 2; side++)
+      memcpy(j->Fz[e][side], wb_qsm_output(q, (wb_side)side)->Fz, sizeof j->Fz[e][side]);
+    j->lift[e] = sum.lift;
+  }
+  wb_qsm_destroy(q);
+  wb_model_destroy(m);
+  wb_insect_destroy(ins);
+  wb_context_destroy(ctx);
+}
+
+static void *record_thread(void *arg) {
+  record_work(arg);
+  return NULL;
+}
+
+/* Threads evaluating one const record at once share the wing states it
+ * keeps (qsm/wst_record.c: built by whichever thread needs a block first):
+ * the serial results on a copy of it, to the last bit. */
+static void test_shared_record_equals_serial(void **state) {
+  (void)state;
+  wb_context *ctx = wb_context_create(3);
+  wb_kinematics *k = NULL;
+  assert_int_equal(wb_kinematics_read("embedded:hawkmoth/hover.ini", &k, ctx), WB_OK);
+  wb_record *r = wb_record_create(REC_ROWS, ctx);
+  assert_non_null(r);
+  const double f = wb_kinematics_frequency(k);
+  char fbuf[32];
+  snprintf(fbuf, sizeof fbuf, "%.17g", f);
+  assert_int_equal(wb_record_set_meta(r, WB_META_FREQUENCY, fbuf, ctx), WB_OK);
+  static const char *const cols[] = {WB_COL_T, WB_COL_RIGHT_POS, WB_COL_RIGHT_ELE,
+                                     WB_COL_RIGHT_FEA, WB_COL_PITCH};
+  for (int c = 0; c < 5; c++) assert_int_equal(wb_record_add_column(r, cols[c], NULL, NULL, ctx), WB_OK);
+  for (size_t i = 0; i < REC_ROWS; i++) {
+    double t = (double)i / (200.0 * f), p[WB_POSE_N];
+    wb_kinematics_pose(k, WB_RIGHT, t, p, NULL);
+    const double v[5] = {t, p[WB_POSE_POS], p[WB_POSE_ELE], p[WB_POSE_FEA], 0.2 + 0.1 * t};
+    for (int c = 0; c < 5; c++) wb_record_column_data(r, c)[i] = v[c];
+  }
+  wb_record *copy = wb_record_copy(r, ctx);
+  assert_non_null(copy);
+  record_job *ref = calloc(1, sizeof *ref), *jobs = calloc(THREADS, sizeof *jobs);
+  assert_true(ref && jobs);
+  ref->r = copy;
+  record_work(ref);
+  assert_int_equal(ref->st, WB_OK);
+  assert_true(ref->lift[0] > 0.0);
+  pthread_t th[THREADS];
+  for (int i = 0; i < THREADS; i++) {
+    jobs[i].r = r;
+    assert_int_equal(pthread_create(&th[i], NULL, record_thread, &jobs[i]), 0);
+  }
+  for (int i = 0; i < THREADS; i++) assert_int_equal(pthread_join(th[i], NULL), 0);
+  for (int i = 0; i < THREADS; i++) {
+    assert_int_equal(jobs[i].st, WB_OK);
+    assert_memory_equal(jobs[i].Fz, ref->Fz, sizeof ref->Fz);
+    assert_memory_equal(jobs[i].lift, ref->lift, sizeof ref->lift);
+  }
+  free(ref);
+  free(jobs);
+  wb_record_destroy(copy);
+  wb_record_destroy(r);
+  wb_kinematics_destroy(k);
+  wb_context_destroy(ctx);
+}
+
 /* wb_fit_* and wb_discover_* leave OpenBLAS's process-wide thread count
  * alone by default and change it only when asked. */
 static void test_blas_threads_left_alone(void **state) {
@@ -397,6 +491,7 @@ static void test_sweep_threads_equal_serial(void **state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_concurrent_equals_serial),
+      cmocka_unit_test(test_shared_record_equals_serial),
       cmocka_unit_test(test_sweep_threads_equal_serial),
       cmocka_unit_test(test_blas_threads_left_alone),
   };
