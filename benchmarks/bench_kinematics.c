@@ -5,21 +5,27 @@
  * beforehand: the hover itself (body at rest) and the same wing motion on a
  * tilted, turning body (the full seven-joint chain and a hinge offset).
  * The record_pose figures time the record→pose bridge (wingbeat/record.h)
- * on a flight record of the same hover without rate columns (2000 rows,
+ * on a flight record of the same wing motion on a moving body (the
+ * parametric kinematics below, sampled) without rate columns (2000 rows,
  * ten channels whose derivatives come from splines): a pose per row, a
  * lagged pose per row (Wagner's T/8, two poses and an interpolation), and
  * the first pose of a fresh copy (which builds the record's splines).
- * The qsm_ figures time the QSM on that record against the QSM on
- * parametric kinematics, per step of one wingbeat (1000 steps, both wings
- * computed on both sides: the conventional model with literature
- * coefficients and the hawkmoth's wing; the parametric side is the hover
- * as asymmetric kinematics, which the evaluator does not mirror, as it
- * does not mirror a record): qsm_record_us_per_step (wb_qsm_eval_record of
- * the record's second wingbeat, on a fresh copy each repeat, so that it
- * includes building the record's splines once), qsm_kinematics_us_per_step
- * (wb_qsm_eval), their ratio qsm_record_over_kinematics, and
- * qsm_record_again_us_per_step (the same record evaluated again: splines
- * built).
+ * The qsm_ figures time the QSM on that record against the QSM on the
+ * parametric kinematics it was sampled from, per step of one wingbeat
+ * (1000 steps, both wings computed on both sides: the conventional model
+ * with literature coefficients and the hawkmoth's wing). The two sides do
+ * the same work: the parametric side is the hover's wing motion as
+ * asymmetric kinematics (which the evaluator does not mirror, as it does
+ * not mirror a record) on the record's moving body (roll, pitch, forward
+ * and vertical speed as sinusoids), so that, as for a record, the states
+ * at t − T/8 are computed and not a shift of the table (the level hover
+ * would have them as a shift: half the states). qsm_record_us_per_step
+ * (wb_qsm_eval_record of the record's second wingbeat, on a fresh copy
+ * each repeat, so that it includes building the record's splines and its
+ * wing states once), qsm_kinematics_us_per_step (wb_qsm_eval), their ratio
+ * qsm_record_over_kinematics, qsm_record_again_us_per_step (the same
+ * record evaluated again: splines and wing states built) and its ratio
+ * qsm_record_again_over_kinematics.
  * Usage: bench_kinematics [repeats] */
 #include <math.h>
 #include <stdlib.h>
@@ -30,14 +36,12 @@
 #define TWO_PI 6.28318530717958647692
 
 /* The qsm_ figures (above) on the record r of one wingbeat per `per_beat`
- * rows. */
-static int qsm_figures(const wb_kinematics *k, const wb_record *r, int per_beat, int repeats,
+ * rows, sampled from ka. */
+static int qsm_figures(const wb_kinematics *ka, const wb_record *r, int per_beat, int repeats,
                        wb_context *ctx) {
   wb_insect *ins = NULL;
   wb_model *m = NULL;
-  wb_kinematics *ka = wb_kinematics_copy(k);
-  if (!ka || wb_kinematics_set_symmetric(ka, 0, ctx) != WB_OK ||
-      wb_insect_read("embedded:hawkmoth/insect.ini", &ins, ctx) != WB_OK ||
+  if (wb_insect_read("embedded:hawkmoth/insect.ini", &ins, ctx) != WB_OK ||
       wb_model_read("embedded:models/conventional.ini", &m, ctx) != WB_OK ||
       wb_model_read_coefficients(m, "embedded:coefficients/conventional-literature.ini", ctx) !=
           WB_OK)
@@ -48,6 +52,7 @@ static int qsm_figures(const wb_kinematics *k, const wb_record *r, int per_beat,
   double *t_kin = malloc(sizeof(double) * (size_t)repeats);
   double *ratio = malloc(sizeof(double) * (size_t)repeats);
   double *t_memo = malloc(sizeof(double) * (size_t)repeats);
+  double *ratio_memo = malloc(sizeof(double) * (size_t)repeats);
   const double hinge[3] = {0.0, 0.0, 0.0};
   for (int rep = 0; rep < repeats; rep++) {
     wb_record *fresh = wb_record_copy(r, ctx);
@@ -56,7 +61,7 @@ static int qsm_figures(const wb_kinematics *k, const wb_record *r, int per_beat,
     if (wb_qsm_eval_record(q, fresh, (size_t)per_beat, per_beat, hinge, NULL, ctx) != WB_OK)
       return 1;
     double t1 = bench_now();
-    if (wb_qsm_eval(q, ka, hinge, 1.0 / wb_kinematics_frequency(k), per_beat, NULL, ctx) != WB_OK)
+    if (wb_qsm_eval(q, ka, hinge, 1.0 / wb_kinematics_frequency(ka), per_beat, NULL, ctx) != WB_OK)
       return 1;
     double t2 = bench_now();
     if (wb_qsm_eval_record(q, fresh, (size_t)per_beat, per_beat, hinge, NULL, ctx) != WB_OK)
@@ -67,6 +72,7 @@ static int qsm_figures(const wb_kinematics *k, const wb_record *r, int per_beat,
     t_kin[rep] = (t2 - t1) / per_beat;
     t_memo[rep] = (t3 - t2) / per_beat;
     ratio[rep] = t_rec[rep] / t_kin[rep];
+    ratio_memo[rep] = t_memo[rep] / t_kin[rep];
   }
   bench_report_us("kinematics.qsm_record_us_per_step", t_rec, repeats);
   bench_report_us("kinematics.qsm_kinematics_us_per_step", t_kin, repeats);
@@ -74,6 +80,9 @@ static int qsm_figures(const wb_kinematics *k, const wb_record *r, int per_beat,
   double med, spread;
   bench_stats(ratio, repeats, &med, &spread);
   bench_report("kinematics.qsm_record_over_kinematics", med, "ratio", repeats, spread);
+  bench_stats(ratio_memo, repeats, &med, &spread);
+  bench_report("kinematics.qsm_record_again_over_kinematics", med, "ratio", repeats, spread);
+  free(ratio_memo);
   free(t_rec);
   free(t_kin);
   free(ratio);
@@ -81,8 +90,32 @@ static int qsm_figures(const wb_kinematics *k, const wb_record *r, int per_beat,
   wb_qsm_destroy(q);
   wb_model_destroy(m);
   wb_insect_destroy(ins);
-  wb_kinematics_destroy(ka);
   return 0;
+}
+
+/* The hover's wing motion, both wings computed, on a moving body: what the
+ * record of record_figures holds. NULL on failure (message in ctx). */
+static wb_kinematics *moving_body(const wb_kinematics *k, wb_context *ctx) {
+  const double f = wb_kinematics_frequency(k);
+  /* channel, mean, amplitude, frequency, phase */
+  const struct { wb_body_channel c; double mean, amp, freq, phase; } body[] = {
+      {WB_BODY_ROLL, 0.0, 0.01, f, 0.0},
+      {WB_BODY_PITCH, 0.3, 0.02, f, 0.25 * TWO_PI},
+      {WB_BODY_FORWARD, 1.0, 0.1, f / 9.0, 0.0},
+      {WB_BODY_VERTICAL, 0.0, 0.05, 2.0 * f, 0.0}};
+  wb_kinematics *ka = wb_kinematics_copy(k);
+  wb_status st = ka ? wb_kinematics_set_symmetric(ka, 0, ctx) : WB_ERR_NOMEM;
+  for (size_t j = 0; st == WB_OK && j < sizeof body / sizeof body[0]; j++) {
+    wb_signal *s = wb_signal_create_sinusoid(body[j].mean, body[j].amp, body[j].freq,
+                                             body[j].phase, ctx);
+    st = s ? wb_kinematics_set_body(ka, body[j].c, s, ctx) : WB_ERR_NOMEM;
+    wb_signal_destroy(s);
+  }
+  if (st != WB_OK) {
+    wb_kinematics_destroy(ka);
+    return NULL;
+  }
+  return ka;
 }
 
 /* kinematics.record_pose_us, record_pose_lagged_us, record_pose_first_us
@@ -94,6 +127,8 @@ static int record_figures(const wb_kinematics *k, int repeats, wb_context *ctx) 
   const int ncol = (int)(sizeof cols / sizeof cols[0]);
   const size_t rows = 2000, per_beat = 1000;
   const double f = wb_kinematics_frequency(k);
+  wb_kinematics *ka = moving_body(k, ctx);
+  if (!ka) return 1;
   wb_record *r = wb_record_create(rows, ctx);
   char freq[32];
   snprintf(freq, sizeof freq, "%.17g", f);
@@ -104,18 +139,18 @@ static int record_figures(const wb_kinematics *k, int repeats, wb_context *ctx) 
   for (int j = 0; j < ncol; j++) c[j] = wb_record_column_data(r, j);
   for (size_t i = 0; i < rows; i++) {
     double t = (double)i / ((double)per_beat * f), p[WB_POSE_N];
-    wb_kinematics_pose(k, WB_RIGHT, t, p, NULL);
+    wb_kinematics_pose(ka, WB_RIGHT, t, p, NULL);
     c[0][i] = t;
     c[1][i] = p[WB_POSE_POS];
     c[2][i] = p[WB_POSE_ELE];
     c[3][i] = p[WB_POSE_FEA];
     c[4][i] = p[WB_POSE_SP];
-    c[5][i] = 0.01 * sin(TWO_PI * f * t); /* a small body motion */
-    c[6][i] = 0.3 + 0.02 * cos(TWO_PI * f * t);
-    c[7][i] = 0.0;
-    c[8][i] = 1.0 + 0.1 * t;
-    c[9][i] = 0.0;
-    c[10][i] = 0.05 * sin(2 * TWO_PI * f * t);
+    c[5][i] = p[WB_POSE_ROLL];
+    c[6][i] = p[WB_POSE_PITCH];
+    c[7][i] = p[WB_POSE_YAW];
+    c[8][i] = -p[WB_POSE_VEL]; /* v_g,x = −v_fwd */
+    c[9][i] = p[WB_POSE_VEL + 1];
+    c[10][i] = p[WB_POSE_VEL + 2];
   }
   double *t_row = malloc(sizeof(double) * (size_t)repeats);
   double *t_lag = malloc(sizeof(double) * (size_t)repeats);
@@ -148,7 +183,8 @@ static int record_figures(const wb_kinematics *k, int repeats, wb_context *ctx) 
   bench_report_us("kinematics.record_pose_lagged_us", t_lag, repeats);
   bench_report_us("kinematics.record_pose_first_us", t_first, repeats);
   if (sink == 12345.678) puts("");
-  if (qsm_figures(k, r, (int)per_beat, repeats, ctx) != 0) return 1;
+  if (qsm_figures(ka, r, (int)per_beat, repeats, ctx) != 0) return 1;
+  wb_kinematics_destroy(ka);
   free(t_row);
   free(t_lag);
   free(t_first);
