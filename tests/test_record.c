@@ -286,6 +286,41 @@ static void test_pose_blocks(void **state) {
   wb_context_destroy(ctx);
 }
 
+/* Without left-wing angle columns the left wing's poses are the right
+ * wing's, bit for bit, on the memo's path and on the per-row one (a record
+ * with a non-finite value far away has no memo of poses); a left column
+ * makes the left poses the record's own again. */
+static void test_pose_left_shared(void **state) {
+  (void)state;
+  const size_t n = 300;
+  wb_record *r = make_record(n, 0.007, 3.0);
+  wb_context *ctx = wb_context_create(1);
+  wb_record *bad = wb_record_copy(r, ctx);
+  assert_non_null(bad);
+  wb_record_column_data(bad, wb_record_find_column(bad, WB_COL_V_LAT))[n - 1] = NAN;
+  double p[WB_POSE_N], q[WB_POSE_N], b[WB_POSE_N];
+  for (size_t i = 0; i < 100; i++) {
+    assert_int_equal(wb_record_pose(r, WB_RIGHT, i, p, ctx), WB_OK);
+    assert_int_equal(wb_record_pose(r, WB_LEFT, i, q, ctx), WB_OK);
+    assert_int_equal(wb_record_pose(bad, WB_LEFT, i, b, ctx), WB_OK);
+    assert_memory_equal(p, q, sizeof p);
+    assert_memory_equal(q, b, sizeof q);
+  }
+  assert_int_not_equal(wb_record_pose(bad, WB_LEFT, n - 1, b, ctx), WB_OK);
+  double *lp = malloc(sizeof *lp * n);
+  assert_non_null(lp);
+  for (size_t i = 0; i < n; i++) lp[i] = 0.5 * sin(0.01 * (double)i);
+  assert_int_equal(wb_record_add_column(r, WB_COL_LEFT_POS, lp, NULL, ctx), WB_OK);
+  assert_int_equal(wb_record_pose(r, WB_RIGHT, 50, p, ctx), WB_OK);
+  assert_int_equal(wb_record_pose(r, WB_LEFT, 50, q, ctx), WB_OK);
+  assert_true(q[WB_POSE_POS] == lp[50] && p[WB_POSE_POS] != q[WB_POSE_POS]);
+  assert_memory_equal(p + WB_POSE_ELE, q + WB_POSE_ELE, sizeof(double) * (WB_POSE_N - WB_POSE_ELE));
+  free(lp);
+  wb_record_destroy(bad);
+  wb_record_destroy(r);
+  wb_context_destroy(ctx);
+}
+
 /* pose_at: rows reproduced, Hermite = the spline between rows, the first
  * state held before the start. */
 static void test_pose_at(void **state) {
@@ -544,7 +579,7 @@ int main(void) {
       cmocka_unit_test(test_bom),
       cmocka_unit_test(test_malformed),    cmocka_unit_test(test_pose_spline),
       cmocka_unit_test(test_pose_at),      cmocka_unit_test(test_pose_lagged),
-      cmocka_unit_test(test_pose_blocks),
+      cmocka_unit_test(test_pose_blocks),  cmocka_unit_test(test_pose_left_shared),
       cmocka_unit_test(test_dataset_split), cmocka_unit_test(test_metric),
       cmocka_unit_test(test_read_speed),   cmocka_unit_test(test_record_insect),
   };

@@ -60,6 +60,12 @@ int wb_record_memo_push(const wb_record *r, const wb_record_memo *head, wb_recor
  * wb_record_set_meta; not thread-safe (as those are not). */
 void wb_record_memos_drop(wb_record *r);
 
+/* The pose of every row of `side` (WB_POSE_N per row), as wb_record_pose
+ * gives them, from the record's memo (built here if need be); NULL when
+ * the memo has none (a row's pose failed, out of memory). The record must
+ * have rows and its time column. */
+const double *wb_record_poses(const wb_record *r, wb_side side);
+
 /* A kinematic channel of the pose: its value column and the columns of its
  * time derivatives (name[1], and name[2] when orders == 2). */
 typedef struct wb_record_channel {

@@ -104,7 +104,8 @@ static wb_status channel_jets(const wb_record *r, const wb_record_channel *ch, s
  * every row of each side, pose[side][WB_POSE_N * row], from those jets and
  * the columns as a single-row call assembles them (row_pose), so that a
  * pose costs a copy; NULL when a row failed or memory was short (the
- * row's call then assembles it). */
+ * row's call then assembles it); pose[1] == pose[0] without left-wing
+ * angle columns (poses_build). */
 struct wb_record_jets {
   double *jets[WB_RECORD_CHANNELS];
   unsigned char *ok[WB_RECORD_CHANNELS];
@@ -117,17 +118,27 @@ static void jets_free(wb_record_jets *J) {
     free(J->jets[c]);
     free(J->ok[c]);
   }
+  if (J->pose[1] != J->pose[0]) free(J->pose[1]);
   free(J->pose[0]);
-  free(J->pose[1]);
   free(J);
 }
 
 static wb_status row_pose(const wb_record *r, const wb_record_jets *J, wb_side side, size_t row,
                           double pose[WB_POSE_N], wb_context *ctx);
 
-/* J->pose of both sides (struct wb_record_jets). */
+static const wb_record_channel *angle_channel(const wb_record *r, wb_side side, int angle);
+
+/* J->pose of both sides (struct wb_record_jets). Without a column of the
+ * left wing's angles the left wing's poses are the right wing's (the same
+ * channels feed every slot, angle_channel): one array serves both. */
 static void poses_build(const wb_record *r, wb_record_jets *J, wb_context *local) {
+  int own_left = 0;
+  for (int a = 0; a < 3; a++) own_left |= angle_channel(r, WB_LEFT, a) != &wb_record_channels[a];
   for (int side = 0; side < 2; side++) {
+    if (side == WB_LEFT && !own_left) {
+      J->pose[side] = J->pose[WB_RIGHT];
+      break;
+    }
     double *P = malloc(sizeof(double) * WB_POSE_N * (r->rows ? r->rows : 1));
     for (size_t i = 0; P && i < r->rows; i++)
       if (row_pose(r, J, (wb_side)side, i, P + (size_t)WB_POSE_N * i, local) != WB_OK) {
@@ -254,6 +265,11 @@ static wb_status check_row(const wb_record *r, wb_side side, size_t row, const d
     return wb_fail(ctx, WB_ERR_DOMAIN, "%s: row %zu out of range (%zu rows)",
                    wb_record_label(r), row, r->rows);
   return WB_OK;
+}
+
+const double *wb_record_poses(const wb_record *r, wb_side side) {
+  const wb_record_jets *J = record_jets(r);
+  return J ? J->pose[side] : NULL;
 }
 
 wb_status wb_record_pose(const wb_record *r, wb_side side, size_t row,

@@ -1,7 +1,7 @@
 /* A record's wing states kept with the record (wst_record_fill,
  * wing_state_table_impl.h). A record does not change while it is evaluated,
  * and the fit and the discovery evaluate the same rows many times, so each
- * row's pose, wing state, pivot and rates at t_eq = t − T/8 (the Wagner
+ * row's wing state, pivot and rates at t_eq = t − T/8 (the Wagner
  * terms, App. B and D: a lagged pose interpolated from the record,
  * wb_record_pose_lagged) are computed once, by wst_build_states over
  * WST_RECORD_BLOCK rows, and later evaluations copy them: what parametric
@@ -9,8 +9,9 @@
  * forces.
  *
  * Memory, per row of the blocks evaluated and per hinge (at most
- * WST_RECORD_HINGES): for each wing the pose (27 doubles), the state (27),
- * the pivot (3) and the t_eq rates (12), 552 B, so 1104 B per row. */
+ * WST_RECORD_HINGES): for each wing the state (27 doubles), the pivot (3)
+ * and the t_eq rates (12), 336 B, so 672 B per row; the poses are the
+ * record's own memo (wb_record_poses). */
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
@@ -23,7 +24,7 @@
 enum { EQ_OMEGAS = 9, EQ_N = EQ_OMEGAS + 3 };
 
 typedef struct rec_block {
-  double *pose[2], *pivot[2], *eq[2];
+  double *pivot[2], *eq[2];
   wb_wing_state *state[2];
 } rec_block;
 
@@ -78,15 +79,14 @@ static rec_block *block_build(const wb_record *r, const double h[3], size_t b,
                               wb_wing_state_table *tmp, wb_context *local) {
   const size_t b0 = b * WST_RECORD_BLOCK;
   const size_t n = r->rows - b0 < WST_RECORD_BLOCK ? r->rows - b0 : WST_RECORD_BLOCK;
-  const size_t doubles = (size_t)WB_POSE_N + 3 + EQ_N;
+  const size_t doubles = 3 + EQ_N;
   rec_block *blk = malloc(sizeof *blk + 2 * n * (doubles * sizeof(double) + sizeof(wb_wing_state)));
   if (!blk) return &FAILED;
   double *d = (double *)(blk + 1);
   wb_wing_state *s = (wb_wing_state *)(d + 2 * n * doubles);
   for (int side = 0; side < 2; side++) {
-    blk->pose[side] = d;
-    blk->pivot[side] = d + WB_POSE_N * n;
-    blk->eq[side] = blk->pivot[side] + 3 * n;
+    blk->pivot[side] = d;
+    blk->eq[side] = d + 3 * n;
     blk->state[side] = s;
     d += doubles * n;
     s += n;
@@ -94,7 +94,6 @@ static rec_block *block_build(const wb_record *r, const double h[3], size_t b,
       free(blk);
       return &FAILED;
     }
-    memcpy(blk->pose[side], tmp->pose, sizeof(double) * WB_POSE_N * n);
     memcpy(blk->pivot[side], tmp->r_hinge, sizeof(double) * 3 * n);
     memcpy(blk->state[side], tmp->state, sizeof(wb_wing_state) * n);
     for (size_t i = 0; i < n; i++) {
@@ -105,16 +104,16 @@ static rec_block *block_build(const wb_record *r, const double h[3], size_t b,
   return blk;
 }
 
-/* Copies rows [lo, hi) of block blk (first row b0) into the tables' steps
- * from lo − row0: what build_wing writes for a record. */
-static void block_copy(wst_table *tb, const rec_block *blk, const double *t, size_t b0,
-                       size_t row0, size_t lo, size_t hi) {
+/* Copies rows [lo, hi) of block blk (first row b0) and of the record's
+ * times t and poses P into the tables' steps from lo − row0: what
+ * build_wing writes for a record. */
+static void block_copy(wst_table *tb, const rec_block *blk, const double *t,
+                       const double *const P[2], size_t b0, size_t row0, size_t lo, size_t hi) {
   const size_t n = hi - lo, i0 = lo - row0, k0 = lo - b0;
   for (int side = 0; side < 2; side++) {
     struct wb_wing_state_table *w = &tb->wing[side];
     memcpy(w->t + i0, t + lo, sizeof(double) * n);
-    memcpy(w->pose + WB_POSE_N * i0, blk->pose[side] + WB_POSE_N * k0,
-           sizeof(double) * WB_POSE_N * n);
+    memcpy(w->pose + WB_POSE_N * i0, P[side] + WB_POSE_N * lo, sizeof(double) * WB_POSE_N * n);
     memcpy(w->r_hinge + 3 * i0, blk->pivot[side] + 3 * k0, sizeof(double) * 3 * n);
     memcpy(w->state + i0, blk->state[side] + k0, sizeof(wb_wing_state) * n);
     for (size_t i = 0; i < n; i++) {
@@ -129,6 +128,8 @@ int wst_record_fill(wst_table *tb, const wb_record *r, size_t row0, const double
                     int steps) {
   const double *t = wb_record_column_by_name(r, WB_COL_T);
   if (!t || steps < 1 || row0 + (size_t)steps > r->rows) return 0;
+  const double *const P[2] = {wb_record_poses(r, WB_RIGHT), wb_record_poses(r, WB_LEFT)};
+  if (!P[0] || !P[1]) return 0;
   rec_memo *m = memo_of(r, h);
   if (!m) return 0;
   wb_wing_state_table *tmp = NULL;
@@ -153,7 +154,7 @@ int wst_record_fill(wst_table *tb, const wb_record *r, size_t row0, const double
       break;
     }
     const size_t b0 = b * WST_RECORD_BLOCK, b1 = b0 + WST_RECORD_BLOCK;
-    block_copy(tb, blk, t, b0, row0, row0 > b0 ? row0 : b0, end < b1 ? end : b1);
+    block_copy(tb, blk, t, P, b0, row0, row0 > b0 ? row0 : b0, end < b1 ? end : b1);
   }
   wb_wing_state_table_destroy(tmp);
   wb_context_destroy(local);
