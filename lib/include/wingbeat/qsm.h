@@ -486,7 +486,7 @@ WB_EXPORT const wb_wing_state_table *wb_qsm_state_table(const wb_qsm *q, wb_side
  * wb_qsm_eval (wb_qsm_output, wb_qsm_features, wb_qsm_jacobian); the summary
  * averages over the rows. Kinematic-parameter derivatives do not apply.
  * The record keeps each row's wing states (at t and at t_eq, and the pivot)
- * once an evaluation has computed them, per block of 128 rows and hinge
+ * once an evaluation has computed them, per block of 32 rows and hinge
  * (for up to 2 hinges; 672 B per row and hinge; dropped where the record's
  * poses are, and by wb_record_set_meta), so that evaluating those rows
  * again costs what parametric kinematics cost without their kinematics

@@ -305,7 +305,7 @@ wb_status wst_build_states(struct wb_wing_state_table *w, const wb_record *r, si
 /* ---- a record's wing states, kept with the record (wst_record.c) ---------- */
 
 /* Rows per block of the memo, and the hinges a record keeps memos for. */
-enum { WST_RECORD_BLOCK = 128, WST_RECORD_HINGES = 2 };
+enum { WST_RECORD_BLOCK = 32, WST_RECORD_HINGES = 2 };
 
 /* Both wings' poses, states, t_eq states and pivots of rows row0 ..
  * row0 + steps − 1 of r with hinge h into tb's wings (steps ≤ their
