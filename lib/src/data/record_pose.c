@@ -13,46 +13,69 @@ enum { FIRST_LEFT = 3, FIRST_BODY = 6 };
 
 /* ---- spline derivatives over blocks ------------------------------------------- */
 
+enum { WINDOW = WB_RECORD_SPLINE_BLOCK + 2 * WB_RECORD_SPLINE_MARGIN };
+
+/* Rows [*w0, *w1) of the window of the spline block that holds row r0: the
+ * block's WB_RECORD_SPLINE_BLOCK rows plus WB_RECORD_SPLINE_MARGIN rows on
+ * each side, cut at the record's n rows. */
+static void spline_window(size_t n, size_t r0, size_t *w0, size_t *w1) {
+  size_t b0 = r0 / WB_RECORD_SPLINE_BLOCK * WB_RECORD_SPLINE_BLOCK;
+  size_t b1 = b0 + WB_RECORD_SPLINE_BLOCK < n ? b0 + WB_RECORD_SPLINE_BLOCK : n;
+  *w0 = b0 > WB_RECORD_SPLINE_MARGIN ? b0 - WB_RECORD_SPLINE_MARGIN : 0;
+  *w1 = b1 + WB_RECORD_SPLINE_MARGIN < n ? b1 + WB_RECORD_SPLINE_MARGIN : n;
+}
+
+/* The not-a-knot spline of a window's times, factored, without its sample
+ * sensitivities (what wb_signal_create_table would also compute, in
+ * O(window²)): the same factorization, solve and evaluation. The
+ * factorization depends on the times alone, so the channels of one block
+ * share it (jets_build). */
+typedef struct window_spline {
+  wb_cubic_spline sp;
+  double mem[7 * WINDOW];
+} window_spline;
+
+static void window_factor(window_spline *ws, const double *t, size_t w0, size_t w1) {
+  ws->sp = wb_cubic_spline_init(WB_CUBIC_SPLINE_NOT_A_KNOT, (int)(w1 - w0), 0.0);
+  wb_cubic_spline_attach(&ws->sp, ws->mem);
+  memcpy(ws->sp.x, t + w0, (w1 - w0) * sizeof(double));
+  wb_cubic_spline_factor_knots(&ws->sp);
+}
+
 /* First and second derivatives (d1, d2; either NULL) at rows [r0, r1) of
- * the not-a-knot spline through (t, y), built on the block of
- * WB_RECORD_SPLINE_BLOCK rows that holds them plus WB_RECORD_SPLINE_MARGIN
- * rows on each side. [r0, r1) must lie in one block. Results go to
- * d1[i − r0], d2[i − r0]. The blocks are fixed by the row index alone, so
- * a single-row call and a whole-record pass give identical numbers. */
+ * the not-a-knot spline through (t, y), built on the window of the block
+ * that holds them (spline_window). [r0, r1) must lie in one block. Results
+ * go to d1[i − r0], d2[i − r0]. The blocks are fixed by the row index
+ * alone, so a single-row call and a whole-record pass give identical
+ * numbers. ws: NULL, or that window's spline already factored, its times
+ * checked (finite, increasing). */
 static wb_status block_spline(const wb_record *r, const double *y, size_t r0, size_t r1,
-                              double *d1, double *d2, wb_context *ctx) {
+                              double *d1, double *d2, window_spline *ws, wb_context *ctx) {
   const double *t = wb_record_column_by_name(r, WB_COL_T);
-  size_t n = r->rows;
+  size_t n = r->rows, w0, w1;
   if (n < 2)
     return wb_fail(ctx, WB_ERR_DOMAIN, "%s: spline derivatives need at least 2 rows",
                    wb_record_label(r));
-  size_t b0 = r0 / WB_RECORD_SPLINE_BLOCK * WB_RECORD_SPLINE_BLOCK;
-  size_t b1 = b0 + WB_RECORD_SPLINE_BLOCK < n ? b0 + WB_RECORD_SPLINE_BLOCK : n;
-  size_t w0 = b0 > WB_RECORD_SPLINE_MARGIN ? b0 - WB_RECORD_SPLINE_MARGIN : 0;
-  size_t w1 = b1 + WB_RECORD_SPLINE_MARGIN < n ? b1 + WB_RECORD_SPLINE_MARGIN : n;
+  spline_window(n, r0, &w0, &w1);
   for (size_t i = w0; i < w1; i++) {
-    if (!isfinite(t[i]) || !isfinite(y[i]))
+    if (!isfinite(y[i]) || (!ws && !isfinite(t[i])))
       return wb_fail(ctx, WB_ERR_NONFINITE, "%s: row %zu: %s not finite", wb_record_label(r),
                      i, isfinite(t[i]) ? "a value" : "the time");
-    if (i > w0 && !(t[i] > t[i - 1]))
+    if (!ws && i > w0 && !(t[i] > t[i - 1]))
       return wb_fail(ctx, WB_ERR_DOMAIN, "%s: times not strictly increasing at row %zu",
                      wb_record_label(r), i);
   }
-  /* the not-a-knot spline of the block's window, without its sample
-   * sensitivities (what wb_signal_create_table would also compute, in
-   * O(window²)): the same factorization, solve and evaluation */
-  enum { WINDOW = WB_RECORD_SPLINE_BLOCK + 2 * WB_RECORD_SPLINE_MARGIN };
-  double mem[7 * WINDOW];
-  wb_cubic_spline sp = wb_cubic_spline_init(WB_CUBIC_SPLINE_NOT_A_KNOT, (int)(w1 - w0), 0.0);
-  if (wb_cubic_spline_value_doubles(sp.n) > sizeof mem / sizeof mem[0])
-    return wb_fail(ctx, WB_ERR_DOMAIN, "record spline: window of %d rows", sp.n);
-  wb_cubic_spline_attach(&sp, mem);
-  memcpy(sp.x, t + w0, (w1 - w0) * sizeof(double));
-  wb_cubic_spline_factor_knots(&sp);
-  wb_cubic_spline_update(&sp, y + w0);
+  window_spline own;
+  if (!ws) {
+    if (w1 - w0 > WINDOW)
+      return wb_fail(ctx, WB_ERR_DOMAIN, "record spline: window of %zu rows", w1 - w0);
+    window_factor(&own, t, w0, w1);
+    ws = &own;
+  }
+  wb_cubic_spline_update(&ws->sp, y + w0);
   for (size_t i = r0; i < r1; i++) {
     double v[4];
-    wb_cubic_spline_eval(&sp, y + w0, t[i], v, NULL, 0);
+    wb_cubic_spline_eval(&ws->sp, y + w0, t[i], v, NULL, 0);
     if (d1) d1[i - r0] = v[1];
     if (d2) d2[i - r0] = v[2];
   }
@@ -67,9 +90,10 @@ static const double *channel_column(const wb_record *r, const wb_record_channel 
 /* Derivatives of orders 1..ch->orders at rows [r0, r1) (one spline block)
  * into out[(i − r0) * 3 + k]; the value goes to k = 0. Rule (record.h):
  * a column when present; an acceleration without its column from the rate
- * column's spline when that exists; otherwise the value's spline. */
+ * column's spline when that exists; otherwise the value's spline. ws as
+ * for block_spline. */
 static wb_status channel_jets(const wb_record *r, const wb_record_channel *ch, size_t r0,
-                              size_t r1, double *out, wb_context *ctx) {
+                              size_t r1, double *out, window_spline *ws, wb_context *ctx) {
   const double *y = channel_column(r, ch, 0);
   size_t m = r1 - r0;
   if (!y) { /* optional channel, constantly zero */
@@ -80,8 +104,8 @@ static wb_status channel_jets(const wb_record *r, const wb_record_channel *ch, s
   const double *acc = ch->orders == 2 ? channel_column(r, ch, 2) : NULL;
   double d1[WB_RECORD_SPLINE_BLOCK], d2[WB_RECORD_SPLINE_BLOCK];
   wb_status st = WB_OK;
-  if (!rate) st = block_spline(r, y, r0, r1, d1, d2, ctx);
-  else if (ch->orders == 2 && !acc) st = block_spline(r, rate, r0, r1, d2, NULL, ctx);
+  if (!rate) st = block_spline(r, y, r0, r1, d1, d2, ws, ctx);
+  else if (ch->orders == 2 && !acc) st = block_spline(r, rate, r0, r1, d2, NULL, ws, ctx);
   if (st != WB_OK) return st;
   for (size_t i = 0; i < m; i++) {
     double *o = out + 3 * i;
@@ -176,10 +200,26 @@ static wb_record_jets *jets_build(const wb_record *r) {
       J->ok[c] = NULL;
       continue;
     }
-    for (size_t b = 0; b < n; b += WB_RECORD_SPLINE_BLOCK) {
-      size_t e = b + WB_RECORD_SPLINE_BLOCK < n ? b + WB_RECORD_SPLINE_BLOCK : n;
+  }
+  /* block by block, the window's factorization shared by its channels */
+  const double *t = wb_record_column_by_name(r, WB_COL_T);
+  window_spline ws;
+  for (size_t b = 0; b < n; b += WB_RECORD_SPLINE_BLOCK) {
+    const size_t e = b + WB_RECORD_SPLINE_BLOCK < n ? b + WB_RECORD_SPLINE_BLOCK : n;
+    int factored = -1; /* not yet; 0: the window's times are bad */
+    for (int c = 0; c < WB_RECORD_CHANNELS; c++) {
+      if (!J->jets[c]) continue;
+      if (factored < 0) {
+        size_t w0, w1;
+        spline_window(n, b, &w0, &w1);
+        factored = n >= 2 && w1 - w0 <= WINDOW;
+        for (size_t i = w0; i < w1 && factored; i++)
+          factored = isfinite(t[i]) && (i == w0 || t[i] > t[i - 1]);
+        if (factored) window_factor(&ws, t, w0, w1);
+      }
       J->ok[c][b / WB_RECORD_SPLINE_BLOCK] =
-          channel_jets(r, ch, b, e, J->jets[c] + 3 * b, local) == WB_OK;
+          factored && channel_jets(r, &wb_record_channels[c], b, e, J->jets[c] + 3 * b, &ws,
+                                   local) == WB_OK;
     }
   }
   poses_build(r, J, local);
@@ -245,7 +285,7 @@ static wb_status row_pose(const wb_record *r, const wb_record_jets *J, wb_side s
     if (J && J->jets[ci] && J->ok[ci][row / WB_RECORD_SPLINE_BLOCK])
       jet = J->jets[ci] + 3 * row;
     else
-      st = channel_jets(r, ch, row, row + 1, own, ctx);
+      st = channel_jets(r, ch, row, row + 1, own, NULL, ctx);
     if (ch->orders == 2) {
       for (int k = 0; k < 3; k++) pose[ch->slot + k] = ch->sign * jet[k];
     } else {
@@ -305,7 +345,7 @@ wb_status wb_record_derive_rates(wb_record *r, wb_context *ctx) {
         st = wb_fail(ctx, WB_ERR_NOMEM, "record: out of memory");
     for (size_t b = 0; b < r->rows && st == WB_OK; b += WB_RECORD_SPLINE_BLOCK) {
       size_t e = b + WB_RECORD_SPLINE_BLOCK < r->rows ? b + WB_RECORD_SPLINE_BLOCK : r->rows;
-      st = channel_jets(r, ch, b, e, jets, ctx);
+      st = channel_jets(r, ch, b, e, jets, NULL, ctx);
       for (size_t i = b; i < e && st == WB_OK; i++)
         for (int k = 1; k <= ch->orders; k++)
           if (filled[k]) filled[k][i] = jets[3 * (i - b) + k];
