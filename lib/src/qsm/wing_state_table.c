@@ -651,7 +651,8 @@ wb_status wst_build_states(struct wb_wing_state_table *w, const wb_record *r, si
                            wb_side side, const double h[3], int steps, wb_context *ctx) {
   const wst_source src = wst_source_record(r, row0);
   const unsigned none[QSM_PT_COUNT] = {0};
-  return build_wing(w, &src, side, h, steps, 0, none, NULL, NULL, ctx);
+  struct wb_wing_state_table *const one[1] = {w};
+  return build_wing(one, 1, side, &src, h, steps, 0, none, NULL, NULL, ctx);
 }
 
 /* Steps per chunk of build_wings. */
