@@ -3,11 +3,14 @@
  * each asks for a point, runs it and sends its row back with the next
  * request -- and a second thread on rank 0 runs points too, so that every
  * rank computes. A rank keeps IN_FLIGHT requests open (one point running,
- * the next one's number already on its way), so it never waits for rank
- * 0's answer between points. Rows reach the writer in any order; it puts them in point
- * order. The main thread polls (MPI_Iprobe, then a 0.1 ms sleep) rather than
- * blocking in MPI_Recv, which in Open MPI spins and would take a core from
- * the points. */
+ * the next ones' numbers already on their way), so it does not wait for
+ * rank 0's answer between points. Rows reach the writer in any order; it
+ * puts them in point order. The main thread polls (MPI_Iprobe, then a
+ * sleep) rather than blocking in MPI_Recv, which in Open MPI spins and
+ * would take a core from the points. Its sleep follows the points' mean
+ * time (poll_pause), since every wake-up takes the core from rank 0's
+ * worker; a rank's queued points cover the longer wait. */
+#include <math.h>
 #include <mpi.h>
 #include <pthread.h>
 #include <stdlib.h>
@@ -18,7 +21,7 @@
 
 enum { TAG_READY = 1, TAG_RESULT = 2, TAG_WORK = 3, TAG_STOP = 4, TAG_FATAL = 5 };
 enum { HEAD = 5 };      /* doubles before a result's row: the outcome */
-enum { IN_FLIGHT = 2 }; /* open requests per rank: each is answered by a point or a stop */
+enum { IN_FLIGHT = 3 }; /* open requests per rank: each is answered by a point or a stop */
 
 typedef struct master {
   const wb_sweep *sweep;
@@ -27,6 +30,8 @@ typedef struct master {
   void *user;
   pthread_mutex_t lock;
   long next;            /* points below it have been handed out */
+  double time_sum;      /* the rows' point times (outcome.time), s */
+  long rows;            /* rows taken */
   wb_status status;     /* first failure that left no row */
   wb_context *failure;
 } master;
@@ -43,6 +48,8 @@ static long hand_out(master *m) {
 static void take_row(master *m, const wb_sweep_outcome *o, const char *row, wb_context *ctx) {
   pthread_mutex_lock(&m->lock);
   wb_status st = m->status == WB_OK ? wb_sweep_writer_add(m->writer, o, row, ctx) : WB_OK;
+  m->time_sum += o->time;
+  m->rows++;
   if (st != WB_OK && m->status == WB_OK) {
     m->status = st;
     wb_context_forward(m->failure, ctx);
@@ -94,11 +101,18 @@ static void *local_worker(void *arg) {
   return NULL;
 }
 
-/* A rank waiting for its next point waits up to this long: 0.1 ms, a few
- * per cent of a short optimization (3 ms), while the polling costs rank 0
- * about as much of a core. */
-static void wait_a_little(void) {
-  const struct timespec pause = {0, 100000};
+/* The main thread's sleep between polls, s: a quarter of the mean point
+ * time so far, within 0.1 ms ... 20 ms. A rank whose request waits that
+ * long still has IN_FLIGHT − 1 points queued, 8 times the pause. */
+static double poll_pause(master *m) {
+  pthread_mutex_lock(&m->lock);
+  const double mean = m->rows > 0 ? m->time_sum / (double)m->rows : 0.0;
+  pthread_mutex_unlock(&m->lock);
+  return fmin(fmax(0.25 * mean, 1e-4), 2e-2);
+}
+
+static void wait_a_little(double seconds) {
+  const struct timespec pause = {0, (long)(seconds * 1e9)};
   nanosleep(&pause, NULL);
 }
 
@@ -122,7 +136,7 @@ static wb_status run_master(master *m, int ranks, wb_context *ctx) {
     MPI_Status status;
     MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &status);
     if (!flag) {
-      wait_a_little();
+      wait_a_little(poll_pause(m));
       continue;
     }
     int len = 0;
@@ -212,7 +226,7 @@ wb_status wb_cli_mpi_sweep(const wb_sweep *s, wb_sweep_writer *w, wb_sweep_progr
     st = worker ? run_worker(s, worker, ctx) : wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
     wb_sweep_worker_destroy(worker);
   } else {
-    master m = {s, w, progress, user, PTHREAD_MUTEX_INITIALIZER, 0, WB_OK, wb_context_create(0)};
+    master m = {s, w, progress, user, PTHREAD_MUTEX_INITIALIZER, 0, 0.0, 0, WB_OK, wb_context_create(0)};
     st = m.failure ? run_master(&m, ranks, ctx) : WB_ERR_NOMEM;
     wb_context_destroy(m.failure);
     pthread_mutex_destroy(&m.lock);
