@@ -38,7 +38,15 @@
  *                                   dropped (seed 1), and how many seeds kept
  *                                   it; the stability of seed 1's survivors;
  *                                   the overlap of the signed and magnitude
- *                                   survivors; time per seed
+ *                                   survivors; time per seed. Per seed, the
+ *                                   rank or drop point of each ("# ... per
+ *                                   seed:" lines). BENCH_LAGGED=1 adds every
+ *                                   lagged candidate (wingbeat discover
+ *                                   --lagged) and follows the rotational
+ *                                   Wagner effect's lagged half;
+ *                                   BENCH_IMPORTANCE=magnitude (or signed)
+ *                                   runs that rule only; CANDIDATES at or
+ *                                   above the library's size: all of it
  *   bench_discover --stability CANDIDATES KEEP SEEDS GROUPS SPLIT_ROWS N_AVE RECORD...
  *                                   seed stability of one variant (README
  *                                   "Seed stability"), the --families
@@ -325,6 +333,28 @@ static long rank_of(const wb_discover_result *r, int j) {
   return -r->eliminated_at[j];
 }
 
+/* The rotational Wagner effect's lagged half (Sec. III, App. D), in the
+ * truth of `dataset reference`: followed with BENCH_LAGGED=1. */
+#define LAGGED_MECHANISM "omega_w,y(t-T/8)*sign(a_w,x)sqrt(|a_w,x|)"
+
+/* BENCH_LAGGED=1: the library with its lagged candidates (all kept). */
+static int families_lagged(void) {
+  const char *v = getenv("BENCH_LAGGED");
+  return v && strcmp(v, "0") != 0;
+}
+
+/* "# HOW per seed: NAME: r1 r2 ...", each seed's rank of candidate j, or
+ * "d" and the remaining count at which it was dropped. */
+static void print_per_seed(const char *how, const char *name, int j,
+                           const wb_discover_result *res, int seeds) {
+  printf("# %-8s per seed: %s:", how, name);
+  for (int s = 0; s < seeds; s++) {
+    long rk = rank_of(&res[s], j);
+    printf(rk > 0 ? " %ld" : " d%ld", rk > 0 ? rk : -rk);
+  }
+  printf("\n");
+}
+
 /* The records' discovery rows (right wing) and the candidates: an evenly
  * spread subset of ncand (as wingbeat discover --max-candidates) plus
  * Table 4's functions. */
@@ -362,19 +392,26 @@ static int families_open(families *f, int ncand, int nrec, char **recs) {
     return fail(ctx);
   wb_record_destroy(r0);
   f->q = wb_qsm_create(f->m, f->ins->wing, f->ins->density, f->ins->viscosity, 4096, ctx);
-  f->all = wb_candidates_create(WB_CAND_DEFAULT, ctx);
+  const int lagged = families_lagged();
+  f->all = wb_candidates_create(WB_CAND_DEFAULT | (lagged ? WB_CAND_LAGGED : 0u), ctx);
   if (!f->q || !f->all) return fail(ctx);
   const int total = wb_candidates_count(f->all);
   unsigned char *in = calloc((size_t)total, 1);
   int *idx = malloc(sizeof *idx * (size_t)(total));
   if (!in || !idx) return 1;
-  if (ncand > 0) {
-    wb_candidates *spread = wb_candidates_spread(f->all, ncand < total ? ncand : total, ctx);
+  if (ncand > 0) { /* spread over the present library (its ids are the same) */
+    wb_candidates *present = lagged ? wb_candidates_create(WB_CAND_DEFAULT, ctx) : NULL;
+    const wb_candidates *from = lagged ? present : f->all;
+    const int np = from ? wb_candidates_count(from) : 0;
+    wb_candidates *spread = from ? wb_candidates_spread(from, ncand < np ? ncand : np, ctx) : NULL;
     if (!spread) return fail(ctx);
     for (int i = 0; i < wb_candidates_count(spread); i++)
       in[wb_candidates_find_id(f->all, wb_candidates_id(spread, i))] = 1;
     wb_candidates_destroy(spread);
+    wb_candidates_destroy(present);
   }
+  for (int j = 0; j < total; j++) /* every lagged candidate, as wingbeat discover --lagged */
+    if (wb_candidates_lagged(f->all, j)) in[j] = 1;
   for (int t = 0; t < TABLE4_N; t++) {
     int j = wb_candidates_find(f->all, TABLE4[t].name);
     if (j < 0) {
@@ -411,18 +448,25 @@ static int run_families(int ncand, int keep, int seeds, int nrec, char **recs) {
   const wb_candidates *c = f.c;
   const wb_discover_data *d = f.d;
   const int n = f.n;
-  printf("# %ld rows, %d candidates (%d spread + Table 4), keep %d, %d seeds\n",
-         wb_discover_data_rows(d), n, ncand, keep, seeds);
-  wb_discover_result *res[2];
-  for (int mag = 0; mag < 2; mag++) {
+  const int lagged = families_lagged();
+  printf("# %ld rows, %d candidates (%d spread + Table 4%s), keep %d, %d seeds\n",
+         wb_discover_data_rows(d), n, ncand, lagged ? " + every lagged one" : "", keep, seeds);
+  /* BENCH_IMPORTANCE=signed or magnitude: that rule only (default both) */
+  const char *only = getenv("BENCH_IMPORTANCE");
+  const int mag_from = only && strcmp(only, "magnitude") == 0,
+            mag_to = only && strcmp(only, "signed") == 0 ? 0 : 1;
+  wb_discover_result *res[2] = {NULL, NULL};
+  for (int mag = mag_from; mag <= mag_to; mag++) {
     wb_discover_options o;
     wb_discover_options_default(&o);
     o.blas_threads = -1; /* as wingbeat discover */
     o.keep = keep;
     o.magnitude = mag;
     o.progress = getenv("BENCH_PROGRESS") ? stderr : NULL;
+    const double tg = bench_now();
     wb_discover *w = wb_discover_create(c, d, &o, ctx);
     if (!w) return fail(ctx);
+    bench_report("families_gram_pass_time", bench_now() - tg, "s", 1, 0.0);
     res[mag] = calloc((size_t)seeds, sizeof *res[mag]);
     int *kept = calloc((size_t)n, sizeof *kept);
     double t0 = bench_now();
@@ -446,6 +490,16 @@ static int run_families(int ncand, int keep, int seeds, int nrec, char **recs) {
       printf("# %-8s paper #%-3d %-40s seed 1: %s %ld, kept by %d/%d seeds\n", how,
              TABLE4[t].paper_rank, TABLE4[t].name, rk > 0 ? "rank" : "dropped at", rk > 0 ? rk : -rk,
              kept[j], seeds);
+      print_per_seed(how, TABLE4[t].name, j, res[mag], seeds);
+    }
+    const int jl = lagged ? wb_candidates_find(c, LAGGED_MECHANISM) : -1;
+    if (jl >= 0) {
+      long rk = rank_of(r1, jl);
+      snprintf(fig, sizeof fig, "lagged_mechanism_%s_%s", rk > 0 ? "rank" : "dropped_at", how);
+      bench_report(fig, (double)(rk > 0 ? rk : -rk), rk > 0 ? "rank" : "remaining", 1, 0.0);
+      snprintf(fig, sizeof fig, "lagged_mechanism_kept_%s", how);
+      bench_report(fig, kept[jl], "seeds", seeds, 0.0);
+      print_per_seed(how, LAGGED_MECHANISM, jl, res[mag], seeds);
     }
     int all_kept = 0, hist[11] = {0};
     double mean = 0.0;
@@ -469,16 +523,20 @@ static int run_families(int ncand, int keep, int seeds, int nrec, char **recs) {
     free(kept);
     wb_discover_destroy(w);
   }
-  int common = 0;
-  for (int i = 0; i < res[0][0].count; i++)
-    for (int k = 0; k < res[1][0].count; k++) common += res[0][0].survivor[i] == res[1][0].survivor[k];
-  bench_report("survivor_overlap_signed_magnitude", (double)common / res[0][0].count, "fraction",
-               1, 0.0);
+  if (res[0] && res[1]) {
+    int common = 0;
+    for (int i = 0; i < res[0][0].count; i++)
+      for (int k = 0; k < res[1][0].count; k++)
+        common += res[0][0].survivor[i] == res[1][0].survivor[k];
+    bench_report("survivor_overlap_signed_magnitude", (double)common / res[0][0].count,
+                 "fraction", 1, 0.0);
+  }
   for (int mag = 0; mag < 2; mag++) {
-    for (int s = 0; s < seeds; s++) wb_discover_result_free(&res[mag][s]);
+    for (int s = 0; res[mag] && s < seeds; s++) wb_discover_result_free(&res[mag][s]);
     free(res[mag]);
   }
   families_close(&f);
+  bench_report("peak_rss", bench_peak_rss_mb(), "MB", 1, 0.0);
   return 0;
 }
 
