@@ -95,10 +95,16 @@ void wb_record_memos_drop(wb_record *r) {
   }
 }
 
-void wb_record_destroy(wb_record *r) {
-  if (!r) return;
+/* What the record derives from its columns, the spline jets and the
+ * memos above them: dropped by every call that may change columns. */
+static void drop_derived(wb_record *r) {
   wb_record_jets_drop(r);
   wb_record_memos_drop(r);
+}
+
+void wb_record_destroy(wb_record *r) {
+  if (!r) return;
+  drop_derived(r);
   for (int j = 0; j < r->ncol; j++) {
     free(r->names[j]);
     free(r->cols[j]);
@@ -158,8 +164,7 @@ const double *wb_record_column(const wb_record *r, int j) {
 
 double *wb_record_column_data(wb_record *r, int j) {
   if (!r || j < 0 || j >= r->ncol) return NULL;
-  wb_record_jets_drop(r); /* the caller may write: poses rebuild their splines */
-  wb_record_memos_drop(r);
+  drop_derived(r); /* the caller may write: poses rebuild their splines */
   return r->cols[j];
 }
 
@@ -170,8 +175,7 @@ const double *wb_record_column_by_name(const wb_record *r, const char *name) {
 wb_status wb_record_add_column(wb_record *r, const char *name, const double *values,
                                int *index, wb_context *ctx) {
   if (!r || !name) return wb_fail(ctx, WB_ERR_NULL, "wb_record_add_column: NULL argument");
-  wb_record_jets_drop(r); /* a new column may change where derivatives come from */
-  wb_record_memos_drop(r);
+  drop_derived(r); /* a new column may change where derivatives come from */
   if (!*name) return wb_fail(ctx, WB_ERR_DOMAIN, "%s: empty column name", wb_record_label(r));
   if (wb_record_find_column(r, name) >= 0)
     return wb_fail(ctx, WB_ERR_DOMAIN, "%s:%s: duplicate column", wb_record_label(r), name);
