@@ -115,6 +115,15 @@ struct wb_fit_problem {
 
 enum { FIT_EXCLUDED = 0, FIT_FREE = 1, FIT_FIXED = 2 };
 
+/* R of a tall matrix given by blocks of at most B rows (a TSQR over the
+ * blocks): S ((q + B) × q, ld = q + B) holds the R so far in its first q
+ * rows and the next block under it; τ follows S. */
+typedef struct fit_tsqr {
+  double *S, *work;
+  lapack_int lwork;
+  int q, ld;
+} fit_tsqr;
+
 struct wb_fit {
   const wb_fit_problem *p;
   wb_fit_params par;
@@ -166,10 +175,8 @@ struct wb_fit {
   int B;
   double *Ab, *bb, *Jb;   /* B × nbf, B, B × max(ngf, nfree) */
   double *T;              /* nbf × ngf: Aᵀ ∂r/∂γ summed over the blocks */
-  double *Sq, *workq;     /* TSQR over the blocks (fit_tsqr_alloc): (q + B) × q, τ; VarPro's
-                             [A_s b] (q = nbf + 1), plain LM's [J r] (q = nfree + 1) */
-  lapack_int lwq;
-  int q;
+  fit_tsqr tsqr;          /* over the blocks: VarPro's [A_s b] (q = nbf + 1), plain LM's
+                             [J r] (q = nfree + 1) */
 };
 
 /* ---- fit_residual.c -------------------------------------------------------------- */
@@ -185,15 +192,16 @@ int fit_reduce(const wb_fit *w, double *v, size_t n, int max, wb_context *ctx);
 lapack_int fit_stack_r(const wb_fit *w, int p, const double *R, int ldr, lapack_int info,
                        double **out, int *ldo, wb_context *ctx);
 
-/* The blocks' TSQR: w->Sq, τ and the workspace for q columns and blocks
- * of B rows. fit_tsqr_step stacks the n rows that the caller wrote at
- * rows q .. q + n of Sq's columns under the R so far (the first q rows;
- * all zero before the first block) and factors them again: the R of
- * every block so far in Sq's upper triangle. Returns dgeqrf's info. */
-wb_status fit_tsqr_alloc(wb_fit *w, int q, wb_context *ctx);
-lapack_int fit_tsqr_step(wb_fit *w, int n);
-/* Sq (ld q + B) zeroed before the first block. */
-void fit_tsqr_clear(wb_fit *w);
+/* The blocks' TSQR (fit_tsqr, above) for q columns and blocks of at most
+ * B rows. fit_tsqr_step stacks the n rows that the caller wrote at rows
+ * q .. q + n of S's columns under the R so far (the first q rows; all zero
+ * before the first block) and factors them again: the R of every block so
+ * far in S's upper triangle. Returns dgeqrf's info. */
+wb_status fit_tsqr_alloc(fit_tsqr *t, int q, int B, wb_context *ctx);
+lapack_int fit_tsqr_step(fit_tsqr *t, int n);
+/* S zeroed before the first block. */
+void fit_tsqr_clear(fit_tsqr *t);
+void fit_tsqr_free(fit_tsqr *t);
 
 /* γ1 of a group (γ2 is the next index). */
 static inline int fit_is_gamma1(const wb_fit *w, int idx) {

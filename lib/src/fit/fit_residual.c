@@ -56,31 +56,38 @@ lapack_int fit_stack_r(const wb_fit *w, int p, const double *R, int ldr, lapack_
 
 /* ---- the blocks' TSQR (fit_impl.h) ----------------------------------------------- */
 
-wb_status fit_tsqr_alloc(wb_fit *w, int q, wb_context *ctx) {
-  const int ld = q + w->B;
+wb_status fit_tsqr_alloc(fit_tsqr *t, int q, int B, wb_context *ctx) {
+  const int ld = q + B;
   double lq = 0.0;
-  w->q = q;
-  w->Sq = malloc(sizeof(double) * ((size_t)ld * q + (size_t)q));
-  w->lwq = 1;
-  if (w->Sq && LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, ld, q, w->Sq, ld, w->Sq, &lq, -1) == 0)
-    w->lwq = (lapack_int)fmax(lq, 1.0);
-  w->workq = malloc(sizeof(double) * (size_t)w->lwq);
-  if (!w->Sq || !w->workq)
-    return wb_fail(ctx, WB_ERR_NOMEM, "fit: out of memory for blocks of %d rows", w->B);
+  t->q = q;
+  t->ld = ld;
+  t->S = malloc(sizeof(double) * ((size_t)ld * q + (size_t)q));
+  t->lwork = 1;
+  if (t->S && LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, ld, q, t->S, ld, t->S, &lq, -1) == 0)
+    t->lwork = (lapack_int)fmax(lq, 1.0);
+  t->work = malloc(sizeof(double) * (size_t)t->lwork);
+  if (!t->S || !t->work)
+    return wb_fail(ctx, WB_ERR_NOMEM, "fit: out of memory for blocks of %d rows", B);
   return WB_OK;
 }
 
-void fit_tsqr_clear(wb_fit *w) {
-  for (size_t k = 0; k < (size_t)(w->q + w->B) * w->q; k++) w->Sq[k] = 0.0;
+void fit_tsqr_free(fit_tsqr *t) {
+  free(t->S);
+  free(t->work);
+  t->S = t->work = NULL;
 }
 
-lapack_int fit_tsqr_step(wb_fit *w, int n) {
-  const int q = w->q, ld = q + w->B;
-  double *S = w->Sq;
+void fit_tsqr_clear(fit_tsqr *t) {
+  for (size_t k = 0; k < (size_t)t->ld * t->q; k++) t->S[k] = 0.0;
+}
+
+lapack_int fit_tsqr_step(fit_tsqr *t, int n) {
+  const int q = t->q, ld = t->ld;
+  double *S = t->S;
   for (int c = 0; c < q; c++)
     for (int r = c + 1; r < q; r++) S[(size_t)c * ld + r] = 0.0; /* below R's diagonal */
-  return LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, q + n, q, S, ld, S + (size_t)ld * q, w->workq,
-                             w->lwq);
+  return LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, q + n, q, S, ld, S + (size_t)ld * q, t->work,
+                             t->lwork);
 }
 
 /* ---- factors, forces, residual, Jacobian (fit_impl.h) ---------------------------- */
@@ -336,11 +343,11 @@ int fit_full_rf(const double *x, const double *r, double *R, double *qtr, void *
                 wb_context *ctx) {
   wb_fit *w = user;
   const int p = w->nfree, q = p + 1, m = w->m, B = w->B, ld = q + B;
-  double *S = w->Sq, *Jb = w->Jb, *St = NULL, *Rq = S;
+  double *S = w->tsqr.S, *Jb = w->Jb, *St = NULL, *Rq = S;
   int ldr = ld;
   lapack_int info = 0;
   fit_engine_unpack(w, x, 0, p);
-  fit_tsqr_clear(w);
+  fit_tsqr_clear(&w->tsqr);
   for (int i0 = 0; i0 < m && info == 0; i0 += B) {
     const int n = m - i0 < B ? m - i0 : B;
     fit_block_prepare(w, i0, n);
@@ -349,7 +356,7 @@ int fit_full_rf(const double *x, const double *r, double *R, double *qtr, void *
     for (int c = 0; c < q; c++)
       memcpy(S + (size_t)c * ld + q, c < p ? Jb + (size_t)c * n : r + i0,
              sizeof(double) * (size_t)n);
-    info = fit_tsqr_step(w, n);
+    info = fit_tsqr_step(&w->tsqr, n);
   }
   if (w->par.reduce) {
     info = fit_stack_r(w, q, S, ld, info, &St, &ldr, ctx);

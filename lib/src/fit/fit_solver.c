@@ -278,7 +278,7 @@ wb_fit *wb_fit_alloc(const wb_fit_problem *p, const wb_fit_params *params, wb_co
     /* a block of J and the QR of [J r] over the blocks (fit_full_rf) */
     w->Jb = malloc(sizeof(double) * (size_t)w->B * (size_t)w->nfree);
     if (!w->Jb) goto nomem;
-    if (fit_tsqr_alloc(w, w->nfree + 1, ctx) != WB_OK) goto fail;
+    if (fit_tsqr_alloc(&w->tsqr, w->nfree + 1, w->B, ctx) != WB_OK) goto fail;
     w->lm = fit_lm_alloc_r(w->m, w->nfree, fit_full_f, fit_full_rf, fit_full_bounds, w,
                            params->mu0, params->max_trials, ctx);
     if (!w->lm) goto fail;
@@ -337,7 +337,7 @@ double wb_fit_memory_bytes(const wb_fit_problem *p, const wb_fit_params *params)
   v += 2 * m + (B > 0 ? 0.0 : m * p_lm + m); /* r, rt; J, qtr */
   if (B > 0) {
     const double q = (lm ? nf : nbf) + 1; /* the TSQR of [J r] or [A b] */
-    v += B * nf + (q + B) * q + q;        /* Jb, Sq */
+    v += B * nf + (q + B) * q + q;        /* Jb, the TSQR's S */
     if (!lm) v += B * nbf + B;            /* Ab, bb */
   } else if (!lm) {
     v += (N + nbf) * nbf + (N + nbf); /* A, bA */

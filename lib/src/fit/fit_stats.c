@@ -25,46 +25,37 @@ static wb_status finish(const wb_fit *w, const double *R, int ldr, lapack_int in
  * the blocks), each block's Jacobian rows formed anew. */
 static wb_status block_r(wb_fit *w, double *scale, double *Cmat, double *work3, lapack_int *iw,
                          double s2, double *sigma, double *cov, wb_context *ctx) {
-  const int N = w->N, p = w->nfree, B = w->B, ld = p + B;
+  const int N = w->N, p = w->nfree, B = w->B;
   int *cols = malloc(sizeof(int) * (size_t)p);
-  double *S = malloc(sizeof(double) * ((size_t)ld * p + (size_t)p));
-  double *tau = S ? S + (size_t)ld * p : NULL, q = 0.0;
-  double *work = NULL;
-  lapack_int info = 0, lw = 0;
+  fit_tsqr t = {0};
+  lapack_int info = 0;
   wb_status st = WB_OK;
-  if (!cols || !S) st = wb_fail(ctx, WB_ERR_NOMEM, "fit: out of memory");
+  if (!cols) st = wb_fail(ctx, WB_ERR_NOMEM, "fit: out of memory");
+  if (st == WB_OK) st = fit_tsqr_alloc(&t, p, B, ctx);
+  double *Jb = w->Jb, *S = t.S;
+  const int ld = t.ld;
   if (st == WB_OK) {
     for (int c = 0; c < p; c++) cols[c] = c;
-    info = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, ld, p, S, ld, tau, &q, -1);
-    lw = (lapack_int)fmax(q, 1.0);
-    work = info == 0 ? malloc(sizeof(double) * (size_t)lw) : NULL;
-    if (!work) st = wb_fail(ctx, WB_ERR_NOMEM, "fit: out of memory");
-  }
-  double *Jb = w->Jb;
-  if (st == WB_OK) {
     for (int c = 0; c < p; c++) scale[c] = 0.0;
     for (int i0 = 0; i0 < N; i0 += B) {
       const int n = N - i0 < B ? N - i0 : B;
       fit_block_prepare(w, i0, n);
       fit_jacobian_rows(w, cols, p, i0, n, Jb);
       for (int c = 0; c < p; c++) {
-        const double t = fit_norm2(n, Jb + (size_t)c * n);
-        scale[c] += t * t;
+        const double v = fit_norm2(n, Jb + (size_t)c * n);
+        scale[c] += v * v;
       }
     }
     if (fit_reduce(w, scale, (size_t)p, 0, ctx) != 0) st = wb_context_status(ctx);
     for (int c = 0; c < p; c++) scale[c] = scale[c] > 0.0 ? sqrt(scale[c]) : 1.0;
-    for (size_t k = 0; k < (size_t)ld * p; k++) S[k] = 0.0;
+    fit_tsqr_clear(&t);
     for (int i0 = 0; i0 < N && info == 0; i0 += B) {
       const int n = N - i0 < B ? N - i0 : B;
       fit_block_prepare(w, i0, n);
       fit_jacobian_rows(w, cols, p, i0, n, Jb);
-      for (int c = 0; c < p; c++) {
-        double *col = S + (size_t)c * ld;
-        for (int r = c + 1; r < p; r++) col[r] = 0.0; /* below R's diagonal */
-        for (int i = 0; i < n; i++) col[p + i] = Jb[(size_t)c * n + i] / scale[c];
-      }
-      info = LAPACKE_dgeqrf_work(LAPACK_COL_MAJOR, p + n, p, S, ld, tau, work, lw);
+      for (int c = 0; c < p; c++)
+        for (int i = 0; i < n; i++) S[(size_t)c * ld + p + i] = Jb[(size_t)c * n + i] / scale[c];
+      info = fit_tsqr_step(&t, n);
     }
   }
   double rcond = 0.0, *R = S, *St = NULL;
@@ -78,8 +69,7 @@ static wb_status block_r(wb_fit *w, double *scale, double *Cmat, double *work3, 
     info = LAPACKE_dtrcon_work(LAPACK_COL_MAJOR, '1', 'U', 'N', p, R, ldr, &rcond, work3, iw);
   if (st == WB_OK) st = finish(w, R, ldr, info, rcond, st, s2, scale, Cmat, sigma, cov, ctx);
   free(St);
-  free(work);
-  free(S);
+  fit_tsqr_free(&t);
   free(cols);
   return st;
 }

@@ -65,7 +65,7 @@ wb_status fit_varpro_alloc(wb_fit *w, wb_context *ctx) {
     if (!w->Ab || !w->bb || !w->Jb || !w->T)
       return wb_fail(ctx, WB_ERR_NOMEM, "varpro: out of memory for blocks of %d rows", w->B);
     /* the QR fallback's [R; block] of [A_s b] */
-    wb_status st = fit_tsqr_alloc(w, nbf + 1, ctx);
+    wb_status st = fit_tsqr_alloc(&w->tsqr, nbf + 1, w->B, ctx);
     if (st != WB_OK) return st;
   } else {
     w->A = malloc(sizeof(double) * mA * nb1);
@@ -104,9 +104,8 @@ void fit_varpro_free(wb_fit *w) {
   free(w->bb);
   free(w->Jb);
   free(w->T);
-  free(w->Sq);
-  free(w->workq);
-  w->Ab = w->bb = w->Jb = w->T = w->Sq = w->workq = NULL;
+  fit_tsqr_free(&w->tsqr);
+  w->Ab = w->bb = w->Jb = w->T = NULL;
   w->A = w->cs = w->bA = w->trw = w->H = w->X = w->cache_g = w->cache_x = NULL;
   w->qrA = NULL;
   w->iw = NULL;
@@ -220,10 +219,10 @@ static void block_Jg(wb_fit *w, int i0, int n, double *Jb) {
  * status. */
 static int solve_blocks_qr(wb_fit *w, int held, wb_context *ctx) {
   const int nbf = w->nbf, q = nbf + 1, mA = w->mA, B = w->B, ld = q + B;
-  double *S = w->Sq, *St = NULL, *R = S, rcond = 0.0;
+  double *S = w->tsqr.S, *St = NULL, *R = S, rcond = 0.0;
   int ldr = ld;
   lapack_int info = 0;
-  fit_tsqr_clear(w);
+  fit_tsqr_clear(&w->tsqr);
   for (int i0 = 0; i0 < mA && info == 0; i0 += B) {
     const int n = mA - i0 < B ? mA - i0 : B, nd = fit_block_data_rows(w, i0, n);
     fit_factors_rows(w, i0, nd);
@@ -236,7 +235,7 @@ static int solve_blocks_qr(wb_fit *w, int held, wb_context *ctx) {
       const double sc = c < nbf ? 1.0 / w->cs[c] : 1.0;
       for (int i = 0; i < n; i++) col[q + i] = src[i] * sc;
     }
-    info = fit_tsqr_step(w, n);
+    info = fit_tsqr_step(&w->tsqr, n);
   }
   if (w->par.reduce) {
     info = fit_stack_r(w, q, S, ld, info, &St, &ldr, ctx);
