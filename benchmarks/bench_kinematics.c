@@ -25,7 +25,14 @@
  * wing states once), qsm_kinematics_us_per_step (wb_qsm_eval), their ratio
  * qsm_record_over_kinematics, qsm_record_again_us_per_step (the same
  * record evaluated again: splines and wing states built) and its ratio
- * qsm_record_again_over_kinematics.
+ * qsm_record_again_over_kinematics. Since the first evaluation builds the
+ * splines and poses of every row of the record (two wingbeats) and the
+ * wing states of the rows it evaluates, qsm_record_us_per_step charges the
+ * other wingbeat's splines to this one's steps; qsm_record_whole_us_per_step
+ * is the first evaluation of every row of a fresh copy (both wingbeats, one
+ * wb_qsm_eval_record each, as discovery and `dataset reference` evaluate a
+ * record) per row, and qsm_record_whole_over_kinematics its ratio to
+ * qsm_kinematics_us_per_step.
  * Usage: bench_kinematics [repeats] */
 #include <math.h>
 #include <stdlib.h>
@@ -53,6 +60,9 @@ static int qsm_figures(const wb_kinematics *ka, const wb_record *r, int per_beat
   double *ratio = malloc(sizeof(double) * (size_t)repeats);
   double *t_memo = malloc(sizeof(double) * (size_t)repeats);
   double *ratio_memo = malloc(sizeof(double) * (size_t)repeats);
+  double *t_whole = malloc(sizeof(double) * (size_t)repeats);
+  double *ratio_whole = malloc(sizeof(double) * (size_t)repeats);
+  const size_t rows = wb_record_rows(r);
   const double hinge[3] = {0.0, 0.0, 0.0};
   for (int rep = 0; rep < repeats; rep++) {
     wb_record *fresh = wb_record_copy(r, ctx);
@@ -68,11 +78,21 @@ static int qsm_figures(const wb_kinematics *ka, const wb_record *r, int per_beat
       return 1;
     double t3 = bench_now();
     wb_record_destroy(fresh);
+    if (!(fresh = wb_record_copy(r, ctx))) return 1;
+    double t4 = bench_now();
+    for (size_t row0 = 0; row0 < rows; row0 += (size_t)per_beat) {
+      const int n = rows - row0 < (size_t)per_beat ? (int)(rows - row0) : per_beat;
+      if (wb_qsm_eval_record(q, fresh, row0, n, hinge, NULL, ctx) != WB_OK) return 1;
+    }
+    double t5 = bench_now();
+    wb_record_destroy(fresh);
     t_rec[rep] = (t1 - t0) / per_beat;
     t_kin[rep] = (t2 - t1) / per_beat;
     t_memo[rep] = (t3 - t2) / per_beat;
+    t_whole[rep] = (t5 - t4) / (double)rows;
     ratio[rep] = t_rec[rep] / t_kin[rep];
     ratio_memo[rep] = t_memo[rep] / t_kin[rep];
+    ratio_whole[rep] = t_whole[rep] / t_kin[rep];
   }
   bench_report_us("kinematics.qsm_record_us_per_step", t_rec, repeats);
   bench_report_us("kinematics.qsm_kinematics_us_per_step", t_kin, repeats);
@@ -82,7 +102,12 @@ static int qsm_figures(const wb_kinematics *ka, const wb_record *r, int per_beat
   bench_report("kinematics.qsm_record_over_kinematics", med, "ratio", repeats, spread);
   bench_stats(ratio_memo, repeats, &med, &spread);
   bench_report("kinematics.qsm_record_again_over_kinematics", med, "ratio", repeats, spread);
+  bench_report_us("kinematics.qsm_record_whole_us_per_step", t_whole, repeats);
+  bench_stats(ratio_whole, repeats, &med, &spread);
+  bench_report("kinematics.qsm_record_whole_over_kinematics", med, "ratio", repeats, spread);
   free(ratio_memo);
+  free(t_whole);
+  free(ratio_whole);
   free(t_rec);
   free(t_kin);
   free(ratio);
