@@ -323,16 +323,17 @@ wb_status wb_record_meta_double(const wb_record *r, const char *key, int require
                                 double *out, wb_context *ctx) {
   if (!r || !key || !out) return wb_fail(ctx, WB_ERR_NULL, "wb_record_meta_double: NULL argument");
   int i = meta_index(r, key);
-  char where[512];
-  meta_where(r, i, key, where, sizeof where);
   if (i < 0)
     return required ? wb_fail(ctx, WB_ERR_MISSING_KEY, "%s: missing metadata '# %s=...'",
                               wb_record_label(r), key)
                     : WB_OK;
   const char *v = r->values[i];
   double x;
-  if (!parse_number(v, v + strlen(v), &x) || !isfinite(x))
+  if (!parse_number(v, v + strlen(v), &x) || !isfinite(x)) {
+    char where[512]; /* formatted on failure only: frequency_hz is read often */
+    meta_where(r, i, key, where, sizeof where);
     return wb_fail(ctx, WB_ERR_PARSE, "%s: not a finite number '%s'", where, v);
+  }
   *out = x;
   return WB_OK;
 }
