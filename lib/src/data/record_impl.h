@@ -8,7 +8,8 @@
 
 #include "wingbeat/record.h"
 
-/* The spline-derived jets of a record's channels (record_pose.c). */
+/* The poses of a record's rows, with their spline-derived jets
+ * (record_pose.c). */
 typedef struct wb_record_jets wb_record_jets;
 
 /* A memo a layer above keeps with a record (the QSM's wing states of its
@@ -31,11 +32,12 @@ struct wb_record {
   int header_line; /* 0 for records built in memory */
   int *row_line;   /* file line of each row, NULL for records built in memory */
   char *label;     /* file path for messages, NULL: "record" */
-  /* A memo, not data: the jets of every channel whose derivatives come from
-   * splines, built by the first pose call (record_pose.c) and installed
-   * with a compare-and-swap, so that threads posing one const record agree
-   * on one copy; dropped (wb_record_jets_drop) by every call that may
-   * change columns. NULL until then. */
+  /* A memo, not data: the pose of every row (derivatives from splines
+   * where the record has no rate columns), built by the first pose call
+   * (record_pose.c) and installed with a compare-and-swap, so that threads
+   * posing one const record agree on one copy; dropped
+   * (wb_record_jets_drop) by every call that may change columns. NULL
+   * until then. */
   _Atomic(wb_record_jets *) jets;
   /* The memos of the layers above (wb_record_memo), newest first; dropped
    * (wb_record_memos_drop) with the jets and by wb_record_set_meta, since
@@ -43,7 +45,7 @@ struct wb_record {
   _Atomic(wb_record_memo *) memos;
 };
 
-/* Frees the record's memo of spline jets (the next pose call rebuilds it).
+/* Frees the record's memo of poses (the next pose call rebuilds it).
  * Called by wb_record_destroy, wb_record_add_column and
  * wb_record_column_data; not thread-safe (as those are not). */
 void wb_record_jets_drop(wb_record *r);
@@ -65,6 +67,14 @@ void wb_record_memos_drop(wb_record *r);
  * the memo has none (a row's pose failed, out of memory). The record must
  * have rows and its time column. */
 const double *wb_record_poses(const wb_record *r, wb_side side);
+
+/* wb_record_pose_lagged of the rows row0 .. row0 + n − 1 into
+ * poses[WB_POSE_N * i], the same numbers to the bit, with the record's
+ * columns, metadata and (periodic) wingbeat looked up once rather than per
+ * row. Stops at the first failing row (its error, as that row's call
+ * gives it). */
+wb_status wb_record_poses_lagged(const wb_record *r, wb_side side, size_t row0, size_t n,
+                                 double lag, double *poses, wb_context *ctx);
 
 /* A kinematic channel of the pose: its value column and the columns of its
  * time derivatives (name[1], and name[2] when orders == 2). */

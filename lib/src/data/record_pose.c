@@ -11,6 +11,37 @@
 
 enum { FIRST_LEFT = 3, FIRST_BODY = 6 };
 
+/* ---- the channels' columns ------------------------------------------------------ */
+
+/* The time column and the value, rate and acceleration columns of every
+ * channel (NULL: absent), looked up once by a call that reads many rows. */
+typedef struct record_cols {
+  const double *t;
+  const double *col[WB_RECORD_CHANNELS][3];
+} record_cols;
+
+static void cols_find(const wb_record *r, record_cols *rc) {
+  rc->t = wb_record_column_by_name(r, WB_COL_T);
+  for (int c = 0; c < WB_RECORD_CHANNELS; c++)
+    for (int k = 0; k < 3; k++) {
+      const char *name = wb_record_channels[c].name[k];
+      rc->col[c][k] = name ? wb_record_column_by_name(r, name) : NULL;
+    }
+}
+
+/* The channel that feeds the angle slots of `side`: the left wing's own
+ * columns when present, else the right wing's. */
+static int angle_channel(const record_cols *rc, wb_side side, int angle) {
+  return side == WB_LEFT && rc->col[FIRST_LEFT + angle][0] ? FIRST_LEFT + angle : angle;
+}
+
+/* 1 when the left wing has a column of its own angles. */
+static int own_left(const record_cols *rc) {
+  int own = 0;
+  for (int a = 0; a < 3; a++) own |= angle_channel(rc, WB_LEFT, a) != a;
+  return own;
+}
+
 /* ---- spline derivatives over blocks ------------------------------------------- */
 
 enum { WINDOW = WB_RECORD_SPLINE_BLOCK + 2 * WB_RECORD_SPLINE_MARGIN };
@@ -29,7 +60,7 @@ static void spline_window(size_t n, size_t r0, size_t *w0, size_t *w1) {
  * sensitivities (what wb_signal_create_table would also compute, in
  * O(window²)): the same factorization, solve and evaluation. The
  * factorization depends on the times alone, so the channels of one block
- * share it (jets_build). */
+ * share it (jets_build, wb_record_derive_rates). */
 typedef struct window_spline {
   wb_cubic_spline sp;
   double mem[7 * WINDOW];
@@ -42,16 +73,29 @@ static void window_factor(window_spline *ws, const double *t, size_t w0, size_t 
   wb_cubic_spline_factor_knots(&ws->sp);
 }
 
+/* The window of the block at row b factored into ws when the record has at
+ * least 2 rows and the window's times are finite and increasing (1); 0
+ * otherwise (block_spline, given no window, then reports why). */
+static int block_factor(const double *t, size_t n, size_t b, window_spline *ws) {
+  size_t w0, w1;
+  spline_window(n, b, &w0, &w1);
+  int ok = n >= 2 && w1 - w0 <= WINDOW;
+  for (size_t i = w0; i < w1 && ok; i++) ok = isfinite(t[i]) && (i == w0 || t[i] > t[i - 1]);
+  if (ok) window_factor(ws, t, w0, w1);
+  return ok;
+}
+
 /* First and second derivatives (d1, d2; either NULL) at rows [r0, r1) of
  * the not-a-knot spline through (t, y), built on the window of the block
  * that holds them (spline_window). [r0, r1) must lie in one block. Results
  * go to d1[i − r0], d2[i − r0]. The blocks are fixed by the row index
  * alone, so a single-row call and a whole-record pass give identical
  * numbers. ws: NULL, or that window's spline already factored, its times
- * checked (finite, increasing). */
-static wb_status block_spline(const wb_record *r, const double *y, size_t r0, size_t r1,
-                              double *d1, double *d2, window_spline *ws, wb_context *ctx) {
-  const double *t = wb_record_column_by_name(r, WB_COL_T);
+ * checked (finite, increasing). The rows are knots of the window:
+ * wb_cubic_spline_eval_knot. */
+static wb_status block_spline(const wb_record *r, const double *t, const double *y, size_t r0,
+                              size_t r1, double *d1, double *d2, window_spline *ws,
+                              wb_context *ctx) {
   size_t n = r->rows, w0, w1;
   if (n < 2)
     return wb_fail(ctx, WB_ERR_DOMAIN, "%s: spline derivatives need at least 2 rows",
@@ -75,159 +119,132 @@ static wb_status block_spline(const wb_record *r, const double *y, size_t r0, si
   wb_cubic_spline_update(&ws->sp, y + w0);
   for (size_t i = r0; i < r1; i++) {
     double v[4];
-    wb_cubic_spline_eval(&ws->sp, y + w0, t[i], v, NULL, 0);
+    wb_cubic_spline_eval_knot(&ws->sp, y + w0, (int)(i - w0), v);
     if (d1) d1[i - r0] = v[1];
     if (d2) d2[i - r0] = v[2];
   }
   return WB_OK;
 }
 
-/* Column data of a channel's derivative order k, NULL if absent. */
-static const double *channel_column(const wb_record *r, const wb_record_channel *ch, int k) {
-  return ch->name[k] ? wb_record_column_by_name(r, ch->name[k]) : NULL;
+/* 1 when channel c has a value column and a derivative taken from a
+ * spline (no rate column, or an acceleration from the rate's spline). */
+static int needs_spline(const record_cols *rc, int c) {
+  const double *const *col = rc->col[c];
+  return col[0] && (!col[1] || (wb_record_channels[c].orders == 2 && !col[2]));
 }
 
-/* Derivatives of orders 1..ch->orders at rows [r0, r1) (one spline block)
- * into out[(i − r0) * 3 + k]; the value goes to k = 0. Rule (record.h):
- * a column when present; an acceleration without its column from the rate
- * column's spline when that exists; otherwise the value's spline. ws as
- * for block_spline. */
-static wb_status channel_jets(const wb_record *r, const wb_record_channel *ch, size_t r0,
+/* Derivatives of orders 1..orders of channel c at rows [r0, r1) (one
+ * spline block) into out[(i − r0) * 3 + k]; the value goes to k = 0. Rule
+ * (record.h): a column when present; an acceleration without its column
+ * from the rate column's spline when that exists; otherwise the value's
+ * spline. ws as for block_spline. */
+static wb_status channel_jets(const wb_record *r, const record_cols *rc, int c, size_t r0,
                               size_t r1, double *out, window_spline *ws, wb_context *ctx) {
-  const double *y = channel_column(r, ch, 0);
+  const int orders = wb_record_channels[c].orders;
+  const double *y = rc->col[c][0];
   size_t m = r1 - r0;
   if (!y) { /* optional channel, constantly zero */
     memset(out, 0, 3 * m * sizeof *out);
     return WB_OK;
   }
-  const double *rate = channel_column(r, ch, 1);
-  const double *acc = ch->orders == 2 ? channel_column(r, ch, 2) : NULL;
+  const double *rate = rc->col[c][1];
+  const double *acc = orders == 2 ? rc->col[c][2] : NULL;
   double d1[WB_RECORD_SPLINE_BLOCK], d2[WB_RECORD_SPLINE_BLOCK];
   wb_status st = WB_OK;
-  if (!rate) st = block_spline(r, y, r0, r1, d1, d2, ws, ctx);
-  else if (ch->orders == 2 && !acc) st = block_spline(r, rate, r0, r1, d2, NULL, ws, ctx);
+  if (!rate) st = block_spline(r, rc->t, y, r0, r1, d1, d2, ws, ctx);
+  else if (orders == 2 && !acc) st = block_spline(r, rc->t, rate, r0, r1, d2, NULL, ws, ctx);
   if (st != WB_OK) return st;
   for (size_t i = 0; i < m; i++) {
     double *o = out + 3 * i;
     o[0] = y[r0 + i];
     o[1] = rate ? rate[r0 + i] : d1[i];
-    o[2] = ch->orders < 2 ? 0.0 : acc ? acc[r0 + i] : d2[i];
+    o[2] = orders < 2 ? 0.0 : acc ? acc[r0 + i] : d2[i];
   }
   return WB_OK;
 }
 
-/* ---- the record's jets, built once --------------------------------------------- */
+/* ---- the record's poses, built once ---------------------------------------------- */
 
-/* For each channel whose derivatives come from a spline (no rate column, or
- * an acceleration from the rate's spline): channel_jets of every row,
- * jets[3 * row + k], computed block by block exactly as a single-row call
- * computes them (the blocks depend on the row index alone), so the numbers
- * are the same bit for bit; ok[block] is 0 where that block failed (a
- * single-row call then repeats the failure into the caller's context).
- * A channel read from its columns alone has jets NULL. Then the poses of
- * every row of each side, pose[side][WB_POSE_N * row], from those jets and
- * the columns as a single-row call assembles them (row_pose), so that a
- * pose costs a copy; NULL when a row failed or memory was short (the
- * row's call then assembles it); pose[1] == pose[0] without left-wing
- * angle columns (poses_build). */
+/* The pose of a row of `side` from the jets of its channels, jet[c][k]
+ * (the channels that feed the side: angle_channel and the body's). */
+static void pose_assemble(const record_cols *rc, wb_side side,
+                          const double *const jet[WB_RECORD_CHANNELS], double pose[WB_POSE_N]) {
+  for (int i = 0; i < WB_POSE_N; i++) pose[i] = 0.0;
+  for (int c = 0; c < WB_RECORD_CHANNELS; c++) {
+    if (c >= FIRST_LEFT && c < FIRST_BODY) continue;
+    const int src = c < FIRST_LEFT ? angle_channel(rc, side, c) : c;
+    const wb_record_channel *ch = &wb_record_channels[src];
+    const double *j = jet[src];
+    if (ch->orders == 2) {
+      for (int k = 0; k < 3; k++) pose[ch->slot + k] = ch->sign * j[k];
+    } else {
+      pose[ch->slot] = ch->sign * j[0];
+      pose[ch->slot - WB_POSE_VEL + WB_POSE_ACC] = ch->sign * j[1];
+    }
+  }
+}
+
+/* The pose of every row of each side, pose[side][WB_POSE_N * row], computed
+ * block by block (the window's factorization shared by the block's
+ * channels) exactly as a single row's call computes them (row_pose: the
+ * blocks depend on the row index alone), so the numbers are the same bit
+ * for bit, and a pose costs a copy. pose[1] == pose[0] without left-wing
+ * angle columns (the same channels feed every slot, angle_channel). Both
+ * NULL when a row failed or memory was short: each row's call then
+ * assembles its pose and reports any failure. */
 struct wb_record_jets {
-  double *jets[WB_RECORD_CHANNELS];
-  unsigned char *ok[WB_RECORD_CHANNELS];
   double *pose[2];
 };
 
 static void jets_free(wb_record_jets *J) {
   if (!J) return;
-  for (int c = 0; c < WB_RECORD_CHANNELS; c++) {
-    free(J->jets[c]);
-    free(J->ok[c]);
-  }
   if (J->pose[1] != J->pose[0]) free(J->pose[1]);
   free(J->pose[0]);
   free(J);
-}
-
-static wb_status row_pose(const wb_record *r, const wb_record_jets *J, wb_side side, size_t row,
-                          double pose[WB_POSE_N], wb_context *ctx);
-
-static const wb_record_channel *angle_channel(const wb_record *r, wb_side side, int angle);
-
-/* J->pose of both sides (struct wb_record_jets). Without a column of the
- * left wing's angles the left wing's poses are the right wing's (the same
- * channels feed every slot, angle_channel): one array serves both. */
-static void poses_build(const wb_record *r, wb_record_jets *J, wb_context *local) {
-  int own_left = 0;
-  for (int a = 0; a < 3; a++) own_left |= angle_channel(r, WB_LEFT, a) != &wb_record_channels[a];
-  for (int side = 0; side < 2; side++) {
-    if (side == WB_LEFT && !own_left) {
-      J->pose[side] = J->pose[WB_RIGHT];
-      break;
-    }
-    double *P = malloc(sizeof(double) * WB_POSE_N * (r->rows ? r->rows : 1));
-    for (size_t i = 0; P && i < r->rows; i++)
-      if (row_pose(r, J, (wb_side)side, i, P + (size_t)WB_POSE_N * i, local) != WB_OK) {
-        free(P);
-        P = NULL;
-      }
-    J->pose[side] = P;
-  }
 }
 
 void wb_record_jets_drop(wb_record *r) {
   jets_free(atomic_exchange_explicit(&r->jets, NULL, memory_order_acq_rel));
 }
 
-static int needs_spline(const wb_record *r, const wb_record_channel *ch) {
-  if (!channel_column(r, ch, 0)) return 0;
-  return !channel_column(r, ch, 1) || (ch->orders == 2 && !channel_column(r, ch, 2));
-}
-
-static wb_record_jets *jets_build(const wb_record *r) {
-  wb_record_jets *J = calloc(1, sizeof *J);
-  if (!J) return NULL;
-  /* failures are not the caller's yet: the row's own call reports them */
-  wb_context *local = wb_context_create(0);
-  const size_t n = r->rows, blocks = (n + WB_RECORD_SPLINE_BLOCK - 1) / WB_RECORD_SPLINE_BLOCK;
-  for (int c = 0; c < WB_RECORD_CHANNELS; c++) {
-    const wb_record_channel *ch = &wb_record_channels[c];
-    if (!needs_spline(r, ch)) continue;
-    J->jets[c] = malloc(3 * n * sizeof(double));
-    J->ok[c] = calloc(blocks, 1);
-    if (!J->jets[c] || !J->ok[c]) { /* this channel stays on the per-row path */
-      free(J->jets[c]);
-      free(J->ok[c]);
-      J->jets[c] = NULL;
-      J->ok[c] = NULL;
-      continue;
-    }
-  }
-  /* block by block, the window's factorization shared by its channels */
-  const double *t = wb_record_column_by_name(r, WB_COL_T);
+/* The poses of struct wb_record_jets into J->pose (left NULL on failure). */
+static void poses_build(const wb_record *r, wb_record_jets *J) {
+  record_cols rc;
+  cols_find(r, &rc);
+  const int sides = own_left(&rc) ? 2 : 1;
+  const size_t n = r->rows;
+  double *P[2] = {NULL, NULL};
+  for (int s = 0; s < sides; s++) P[s] = malloc(sizeof(double) * WB_POSE_N * (n ? n : 1));
+  int ok = P[0] && P[sides - 1];
+  double jets[WB_RECORD_CHANNELS][3 * WB_RECORD_SPLINE_BLOCK];
   window_spline ws;
-  for (size_t b = 0; b < n; b += WB_RECORD_SPLINE_BLOCK) {
+  for (size_t b = 0; ok && b < n; b += WB_RECORD_SPLINE_BLOCK) {
     const size_t e = b + WB_RECORD_SPLINE_BLOCK < n ? b + WB_RECORD_SPLINE_BLOCK : n;
     int factored = -1; /* not yet; 0: the window's times are bad */
-    for (int c = 0; c < WB_RECORD_CHANNELS; c++) {
-      if (!J->jets[c]) continue;
-      if (factored < 0) {
-        size_t w0, w1;
-        spline_window(n, b, &w0, &w1);
-        factored = n >= 2 && w1 - w0 <= WINDOW;
-        for (size_t i = w0; i < w1 && factored; i++)
-          factored = isfinite(t[i]) && (i == w0 || t[i] > t[i - 1]);
-        if (factored) window_factor(&ws, t, w0, w1);
-      }
-      J->ok[c][b / WB_RECORD_SPLINE_BLOCK] =
-          factored && channel_jets(r, &wb_record_channels[c], b, e, J->jets[c] + 3 * b, &ws,
-                                   local) == WB_OK;
+    for (int c = 0; ok && c < WB_RECORD_CHANNELS; c++) {
+      if (c >= FIRST_LEFT && c < FIRST_BODY && sides == 1) continue;
+      const int spline = needs_spline(&rc, c);
+      if (spline && factored < 0) factored = block_factor(rc.t, n, b, &ws);
+      /* failures are not the caller's yet: the row's own call reports them */
+      ok = (!spline || factored) &&
+           channel_jets(r, &rc, c, b, e, jets[c], spline ? &ws : NULL, NULL) == WB_OK;
+    }
+    for (size_t i = b; ok && i < e; i++) {
+      const double *jet[WB_RECORD_CHANNELS];
+      for (int c = 0; c < WB_RECORD_CHANNELS; c++) jet[c] = jets[c] + 3 * (i - b);
+      for (int s = 0; s < sides; s++)
+        pose_assemble(&rc, (wb_side)s, jet, P[s] + (size_t)WB_POSE_N * i);
     }
   }
-  poses_build(r, J, local);
-  wb_context_destroy(local);
-  return J;
+  if (!ok) {
+    for (int s = 0; s < sides; s++) free(P[s]);
+    return;
+  }
+  J->pose[0] = P[0];
+  J->pose[1] = P[sides - 1];
 }
 
-/* The record's jets, built by the first caller; NULL only when out of
+/* The record's poses, built by the first caller; NULL only when out of
  * memory (poses then take the per-row path). The record is const to its
  * readers: the memo changes no result, and concurrent first calls each
  * build one and keep the one installed first. */
@@ -235,8 +252,9 @@ static const wb_record_jets *record_jets(const wb_record *r) {
   wb_record *memo = (wb_record *)r;
   wb_record_jets *J = atomic_load_explicit(&memo->jets, memory_order_acquire);
   if (J) return J;
-  J = jets_build(r);
+  J = calloc(1, sizeof *J);
   if (!J) return NULL;
+  poses_build(r, J);
   wb_record_jets *installed = NULL;
   if (!atomic_compare_exchange_strong_explicit(&memo->jets, &installed, J, memory_order_acq_rel,
                                                memory_order_acquire)) {
@@ -244,14 +262,6 @@ static const wb_record_jets *record_jets(const wb_record *r) {
     return installed;
   }
   return J;
-}
-
-/* The channel that feeds the angle slots of `side`: the left wing's own
- * columns when present, else the right wing's. */
-static const wb_record_channel *angle_channel(const wb_record *r, wb_side side, int angle) {
-  const wb_record_channel *left = &wb_record_channels[FIRST_LEFT + angle];
-  if (side == WB_LEFT && wb_record_find_column(r, left->name[0]) >= 0) return left;
-  return &wb_record_channels[angle];
 }
 
 /* ---- pose at a row ------------------------------------------------------------------ */
@@ -267,33 +277,23 @@ static wb_status check_args(const wb_record *r, wb_side side, const double *pose
   return WB_OK;
 }
 
-/* The pose of one row from the record's jets (J may be NULL or lack a
- * channel: then its block's spline) and columns. */
-static wb_status row_pose(const wb_record *r, const wb_record_jets *J, wb_side side, size_t row,
-                          double pose[WB_POSE_N], wb_context *ctx) {
-  wb_status st = WB_OK;
-  for (int i = 0; i < WB_POSE_N; i++) pose[i] = 0.0;
-  for (int c = 0; c < WB_RECORD_CHANNELS && st == WB_OK; c++) {
-    const wb_record_channel *ch = &wb_record_channels[c];
-    if (c < FIRST_BODY) {
-      if (c >= FIRST_LEFT) continue;
-      ch = angle_channel(r, side, c);
-    }
-    const ptrdiff_t ci = ch - wb_record_channels;
-    double own[3];
-    const double *jet = own;
-    if (J && J->jets[ci] && J->ok[ci][row / WB_RECORD_SPLINE_BLOCK])
-      jet = J->jets[ci] + 3 * row;
-    else
-      st = channel_jets(r, ch, row, row + 1, own, NULL, ctx);
-    if (ch->orders == 2) {
-      for (int k = 0; k < 3; k++) pose[ch->slot + k] = ch->sign * jet[k];
-    } else {
-      pose[ch->slot] = ch->sign * jet[0];
-      pose[ch->slot - WB_POSE_VEL + WB_POSE_ACC] = ch->sign * jet[1];
-    }
+/* The pose of one row from its blocks' splines and the columns, channel by
+ * channel (the first failure is the one reported). */
+static wb_status row_pose(const wb_record *r, wb_side side, size_t row, double pose[WB_POSE_N],
+                          wb_context *ctx) {
+  record_cols rc;
+  cols_find(r, &rc);
+  double own[WB_RECORD_CHANNELS][3];
+  const double *jet[WB_RECORD_CHANNELS];
+  for (int c = 0; c < WB_RECORD_CHANNELS; c++) {
+    jet[c] = own[c];
+    if (c >= FIRST_LEFT && c < FIRST_BODY) continue;
+    const int src = c < FIRST_LEFT ? angle_channel(&rc, side, c) : c;
+    wb_status st = channel_jets(r, &rc, src, row, row + 1, own[src], NULL, ctx);
+    if (st != WB_OK) return st;
   }
-  return st;
+  pose_assemble(&rc, side, jet, pose);
+  return WB_OK;
 }
 
 /* check_args and a row in range. */
@@ -321,7 +321,7 @@ wb_status wb_record_pose(const wb_record *r, wb_side side, size_t row,
     memcpy(pose, J->pose[side] + (size_t)WB_POSE_N * row, sizeof(double) * WB_POSE_N);
     return WB_OK;
   }
-  return row_pose(r, J, side, row, pose, ctx);
+  return row_pose(r, side, row, pose, ctx);
 }
 
 wb_status wb_record_derive_rates(wb_record *r, wb_context *ctx) {
@@ -334,9 +334,11 @@ wb_status wb_record_derive_rates(wb_record *r, wb_context *ctx) {
   int added = 0;
   for (int c = 0; c < WB_RECORD_CHANNELS && st == WB_OK; c++) {
     const wb_record_channel *ch = &wb_record_channels[c];
-    if (wb_record_find_column(r, ch->name[0]) < 0) continue;
+    record_cols rc; /* the columns as they are now */
+    cols_find(r, &rc);
+    if (!rc.col[c][0]) continue;
     int missing[3] = {0, 0, 0}, any = 0;
-    for (int k = 1; k <= ch->orders; k++) any |= missing[k] = wb_record_find_column(r, ch->name[k]) < 0;
+    for (int k = 1; k <= ch->orders; k++) any |= missing[k] = !rc.col[c][k];
     if (!any) continue;
     /* all jets first (they read the columns as they are now), then add */
     double *filled[3] = {NULL, NULL, NULL};
@@ -345,7 +347,7 @@ wb_status wb_record_derive_rates(wb_record *r, wb_context *ctx) {
         st = wb_fail(ctx, WB_ERR_NOMEM, "record: out of memory");
     for (size_t b = 0; b < r->rows && st == WB_OK; b += WB_RECORD_SPLINE_BLOCK) {
       size_t e = b + WB_RECORD_SPLINE_BLOCK < r->rows ? b + WB_RECORD_SPLINE_BLOCK : r->rows;
-      st = channel_jets(r, ch, b, e, jets, NULL, ctx);
+      st = channel_jets(r, &rc, c, b, e, jets, NULL, ctx);
       for (size_t i = b; i < e && st == WB_OK; i++)
         for (int k = 1; k <= ch->orders; k++)
           if (filled[k]) filled[k][i] = jets[3 * (i - b) + k];
@@ -403,22 +405,56 @@ static size_t find_interval(const double *t, size_t lo, size_t hi, double x) {
   return lo;
 }
 
+/* What the interpolations of one side read, looked up once: the times,
+ * the record's poses (NULL: wb_record_pose per row), the periodic
+ * metadata and, in a periodic record, the wingbeat [b, e) last found. */
+typedef struct pose_source {
+  const wb_record *r;
+  wb_side side;
+  const double *t;
+  size_t n;
+  const double *P;
+  int periodic;
+  double period;
+  size_t b, e; /* e == 0: none yet */
+} pose_source;
+
+/* r and side checked (check_args). */
+static void source_init(pose_source *s, const wb_record *r, wb_side side) {
+  s->r = r;
+  s->side = side;
+  s->t = wb_record_column_by_name(r, WB_COL_T);
+  s->n = r->rows;
+  s->P = wb_record_poses(r, side);
+  s->periodic = wb_record_periodic(r);
+  s->period = s->periodic ? 1.0 / wb_record_frequency(r) : 0.0;
+  s->b = s->e = 0;
+}
+
+/* wb_record_pose of row i. */
+static wb_status source_pose(const pose_source *s, size_t i, double p[WB_POSE_N],
+                             wb_context *ctx) {
+  if (!s->P) return wb_record_pose(s->r, s->side, i, p, ctx);
+  memcpy(p, s->P + (size_t)WB_POSE_N * i, sizeof(double) * WB_POSE_N);
+  return WB_OK;
+}
+
 /* Pose at time x restricted to the angle slots [a0, a1) and, optionally,
  * the velocity (other slots of out untouched); first / last state held. */
-static wb_status pose_at_slots(const wb_record *r, wb_side side, double x, int a0, int a1,
-                               int velocity, double *out, wb_context *ctx) {
-  const double *t = wb_record_column_by_name(r, WB_COL_T);
-  size_t n = r->rows;
+static wb_status pose_at_slots(const pose_source *src, double x, int a0, int a1, int velocity,
+                               double *out, wb_context *ctx) {
+  const double *t = src->t;
+  size_t n = src->n;
   double p0[WB_POSE_N], p1[WB_POSE_N];
   wb_status st;
   if (!(x > t[0]) || !(x < t[n - 1])) {
-    st = wb_record_pose(r, side, x > t[0] ? n - 1 : 0, p0, ctx);
+    st = source_pose(src, x > t[0] ? n - 1 : 0, p0, ctx);
     if (st == WB_OK) interpolate(p0, p0, 1.0, 0.0, a0, a1, velocity, out);
     return st;
   }
   size_t i = find_interval(t, 0, n, x);
-  st = wb_record_pose(r, side, i, p0, ctx);
-  if (st == WB_OK) st = wb_record_pose(r, side, i + 1, p1, ctx);
+  st = source_pose(src, i, p0, ctx);
+  if (st == WB_OK) st = source_pose(src, i + 1, p1, ctx);
   if (st == WB_OK) {
     double h = t[i + 1] - t[i];
     interpolate(p0, p1, h, (x - t[i]) / h, a0, a1, velocity, out);
@@ -426,12 +462,54 @@ static wb_status pose_at_slots(const wb_record *r, wb_side side, double x, int a
   return st;
 }
 
+/* wb_record_pose_at at t, checked finite. */
+static wb_status pose_at(const pose_source *src, double t, double pose[WB_POSE_N],
+                         wb_context *ctx) {
+  if (!isfinite(t)) return wb_fail(ctx, WB_ERR_NONFINITE, "record pose: time %g", t);
+  return pose_at_slots(src, t, 0, WB_POSE_VEL / 3, 1, pose, ctx);
+}
+
 wb_status wb_record_pose_at(const wb_record *r, wb_side side, double t,
                             double pose[WB_POSE_N], wb_context *ctx) {
   wb_status st = check_args(r, side, pose, ctx);
   if (st != WB_OK) return st;
-  if (!isfinite(t)) return wb_fail(ctx, WB_ERR_NONFINITE, "record pose: time %g", t);
-  return pose_at_slots(r, side, t, 0, WB_POSE_VEL / 3, 1, pose, ctx);
+  pose_source src;
+  source_init(&src, r, side);
+  return pose_at(&src, t, pose, ctx);
+}
+
+/* wb_record_pose_lagged of a row in range, lag finite. A periodic record's
+ * wingbeat of the row is the one last found when it holds the row (the
+ * wingbeats are runs of rows: wb_record_wingbeat_of_row finds the same). */
+static wb_status pose_lagged(pose_source *src, size_t row, double lag, double pose[WB_POSE_N],
+                             wb_context *ctx) {
+  const double *t = src->t;
+  double x = t[row] - lag;
+  if (!src->periodic) return pose_at(src, x, pose, ctx);
+  /* body channels (θ_SP, attitude: angles 3..6, and velocity) at t − lag */
+  wb_status st = pose_at_slots(src, x, 3, WB_POSE_VEL / 3, 1, pose, ctx);
+  if (st != WB_OK) return st;
+  /* wing angles: the row's own periodic wingbeat at the wrapped time */
+  if (!(src->b <= row && row < src->e)) wb_record_wingbeat_of_row(src->r, row, &src->b, &src->e);
+  const size_t b = src->b, e = src->e;
+  double period = src->period;
+  double xw = t[b] + fmod(fmod(x - t[b], period) + period, period);
+  double p0[WB_POSE_N], p1[WB_POSE_N], h, s;
+  if (xw <= t[e - 1]) {
+    size_t i = find_interval(t, b, e, xw);
+    if (i + 1 >= e) i = e - 1 > b ? e - 2 : b; /* xw == t[e − 1] */
+    st = source_pose(src, i, p0, ctx);
+    if (st == WB_OK) st = source_pose(src, i + 1 < e ? i + 1 : i, p1, ctx);
+    h = i + 1 < e ? t[i + 1] - t[i] : 1.0;
+    s = i + 1 < e ? (xw - t[i]) / h : 0.0;
+  } else { /* between the last row and the first row one period later */
+    st = source_pose(src, e - 1, p0, ctx);
+    if (st == WB_OK) st = source_pose(src, b, p1, ctx);
+    h = t[b] + period - t[e - 1];
+    s = (xw - t[e - 1]) / h;
+  }
+  if (st == WB_OK) interpolate(p0, p1, h, s, 0, 3, 0, pose);
+  return st;
 }
 
 wb_status wb_record_pose_lagged(const wb_record *r, wb_side side, size_t row, double lag,
@@ -439,31 +517,20 @@ wb_status wb_record_pose_lagged(const wb_record *r, wb_side side, size_t row, do
   wb_status st = check_row(r, side, row, pose, ctx);
   if (st != WB_OK) return st;
   if (!isfinite(lag)) return wb_fail(ctx, WB_ERR_NONFINITE, "record pose: lag %g", lag);
-  const double *t = wb_record_column_by_name(r, WB_COL_T);
-  double x = t[row] - lag;
-  if (!wb_record_periodic(r)) return wb_record_pose_at(r, side, x, pose, ctx);
-  /* body channels (θ_SP, attitude: angles 3..6, and velocity) at t − lag */
-  st = pose_at_slots(r, side, x, 3, WB_POSE_VEL / 3, 1, pose, ctx);
+  pose_source src;
+  source_init(&src, r, side);
+  return pose_lagged(&src, row, lag, pose, ctx);
+}
+
+wb_status wb_record_poses_lagged(const wb_record *r, wb_side side, size_t row0, size_t n,
+                                 double lag, double *poses, wb_context *ctx) {
+  if (n == 0) return WB_OK;
+  wb_status st = check_row(r, side, row0 + n - 1, poses, ctx);
   if (st != WB_OK) return st;
-  /* wing angles: the row's own periodic wingbeat at the wrapped time */
-  size_t b, e;
-  wb_record_wingbeat_of_row(r, row, &b, &e);
-  double period = 1.0 / wb_record_frequency(r);
-  double xw = t[b] + fmod(fmod(x - t[b], period) + period, period);
-  double p0[WB_POSE_N], p1[WB_POSE_N], h, s;
-  if (xw <= t[e - 1]) {
-    size_t i = find_interval(t, b, e, xw);
-    if (i + 1 >= e) i = e - 1 > b ? e - 2 : b; /* xw == t[e − 1] */
-    st = wb_record_pose(r, side, i, p0, ctx);
-    if (st == WB_OK) st = wb_record_pose(r, side, i + 1 < e ? i + 1 : i, p1, ctx);
-    h = i + 1 < e ? t[i + 1] - t[i] : 1.0;
-    s = i + 1 < e ? (xw - t[i]) / h : 0.0;
-  } else { /* between the last row and the first row one period later */
-    st = wb_record_pose(r, side, e - 1, p0, ctx);
-    if (st == WB_OK) st = wb_record_pose(r, side, b, p1, ctx);
-    h = t[b] + period - t[e - 1];
-    s = (xw - t[e - 1]) / h;
-  }
-  if (st == WB_OK) interpolate(p0, p1, h, s, 0, 3, 0, pose);
+  if (!isfinite(lag)) return wb_fail(ctx, WB_ERR_NONFINITE, "record pose: lag %g", lag);
+  pose_source src;
+  source_init(&src, r, side);
+  for (size_t i = 0; i < n && st == WB_OK; i++)
+    st = pose_lagged(&src, row0 + i, lag, poses + (size_t)WB_POSE_N * i, ctx);
   return st;
 }

@@ -199,21 +199,11 @@ static void hold_end(const wb_cubic_spline *sp, const double *y, int e, double v
  *   S   = a y_i + b y_{i+1} + ((a³ − a) m_i + (b³ − b) m_{i+1}) h²/6
  *   S'  = (y_{i+1} − y_i)/h + (−(3a² − 1) m_i + (3b² − 1) m_{i+1}) h/6
  *   S'' = a m_i + b m_{i+1},  S''' = (m_{i+1} − m_i)/h.
- * S is linear in y, so ∂S^(k)/∂y_j uses ∂m/∂y = w. */
-void wb_cubic_spline_eval(const wb_cubic_spline *sp, const double *y, double x, double v[4],
-                          double *dv, size_t stride) {
-  int n = sp->n;
-  if (sp->end == WB_CUBIC_SPLINE_PERIODIC) {
-    x = fmod(x, sp->period);
-    if (x < 0.0) x += sp->period;
-    if (x < sp->x[0]) x += sp->period;
-  } else if (x < sp->x[0] || x > sp->x[n - 1]) {
-    hold_end(sp, y, x < sp->x[0] ? 0 : n - 1, v, dv, stride);
-    return;
-  }
-  int i = find_interval(sp, x), ip = i + 1 < n ? i + 1 : 0; /* no division in the hot path */
-  double h = sp->h[i], b = (x - sp->x[i]) / h;
-  if (b > 1.0) b = 1.0; /* rounding at the periodic wrap-around */
+ * S is linear in y, so ∂S^(k)/∂y_j uses ∂m/∂y = w. Interval i at b. */
+static void eval_in(const wb_cubic_spline *sp, const double *y, int i, double b, double v[4],
+                    double *dv, size_t stride) {
+  int n = sp->n, ip = i + 1 < n ? i + 1 : 0; /* no division in the hot path */
+  double h = sp->h[i];
   double a = 1.0 - b;
   const double cy0[3] = {a, -1.0 / h, 0.0}, cy1[3] = {b, 1.0 / h, 0.0};
   const double cm0[3] = {(a * a * a - a) * h * h / 6.0, -(3.0 * a * a - 1.0) * h / 6.0, a};
@@ -230,4 +220,31 @@ void wb_cubic_spline_eval(const wb_cubic_spline *sp, const double *y, double x, 
     row[i] += cy0[k];
     row[ip] += cy1[k];
   }
+}
+
+void wb_cubic_spline_eval(const wb_cubic_spline *sp, const double *y, double x, double v[4],
+                          double *dv, size_t stride) {
+  int n = sp->n;
+  if (sp->end == WB_CUBIC_SPLINE_PERIODIC) {
+    x = fmod(x, sp->period);
+    if (x < 0.0) x += sp->period;
+    if (x < sp->x[0]) x += sp->period;
+  } else if (x < sp->x[0] || x > sp->x[n - 1]) {
+    hold_end(sp, y, x < sp->x[0] ? 0 : n - 1, v, dv, stride);
+    return;
+  }
+  int i = find_interval(sp, x);
+  double b = (x - sp->x[i]) / sp->h[i];
+  if (b > 1.0) b = 1.0; /* rounding at the periodic wrap-around */
+  eval_in(sp, y, i, b, v, dv, stride);
+}
+
+/* At x = x_k, wb_cubic_spline_eval finds interval k with b = 0 / h = 0,
+ * and at the last knot interval n − 2 with b = h / h = 1 (h is that very
+ * difference): the same interval and b without the search. */
+void wb_cubic_spline_eval_knot(const wb_cubic_spline *sp, const double *y, int k, double v[4]) {
+  if (k + 1 < sp->n)
+    eval_in(sp, y, k, 0.0, v, NULL, 0);
+  else
+    eval_in(sp, y, k - 1, 1.0, v, NULL, 0);
 }

@@ -80,4 +80,9 @@ void wb_cubic_spline_update(wb_cubic_spline *sp, const double *y);
 void wb_cubic_spline_eval(const wb_cubic_spline *sp, const double *y, double x, double v[4],
                           double *dv, size_t stride);
 
+/* wb_cubic_spline_eval at the knot x_k (0 ≤ k < n, n ≥ 2) without dv: the
+ * same numbers to the bit, without the interval search. Not-a-knot only (a
+ * periodic spline reduces x modulo the period first). */
+void wb_cubic_spline_eval_knot(const wb_cubic_spline *sp, const double *y, int k, double v[4]);
+
 #endif
