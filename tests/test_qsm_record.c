@@ -242,10 +242,85 @@ static void test_record_memo_bits(void **state) {
   wb_context_destroy(ctx);
 }
 
+/* A record's first evaluation (the record's poses built block by block,
+ * the lagged poses read many rows at a time, both wings' states built
+ * together into the memo) against the per-row path, to the last bit: a
+ * copy with a non-finite value in its last row has no memo of poses, so
+ * its evaluation poses every row by its own call, and the table's poses
+ * and states equal those of the public per-row functions (wb_record_pose,
+ * wb_record_pose_lagged, wb_wing_state_compute). Periodic or not, with
+ * spline derivatives or rate columns. */
+static void test_record_first_eval_bits(void **state) {
+  (void)state;
+  wb_context *ctx = wb_context_create(5);
+  wb_insect *insect = NULL;
+  wb_kinematics *k = NULL;
+  wb_model *m = NULL;
+  assert_int_equal(wb_insect_read("embedded:hawkmoth/insect.ini", &insect, ctx), WB_OK);
+  assert_int_equal(wb_kinematics_read(insect->kinematics, &k, ctx), WB_OK);
+  assert_int_equal(wb_model_read("embedded:models/data_driven.ini", &m, ctx), WB_OK);
+  assert_int_equal(
+      wb_model_read_coefficients(m, "embedded:coefficients/data-driven-literature.ini", ctx),
+      WB_OK);
+  const int per_beat = 120, steps = 150;
+  const size_t rows = 3 * (size_t)per_beat, row0 = 37;
+  const double hinge[3] = {-0.002, 0.004, 0.001};
+  const double lag = 0.125 / wb_kinematics_frequency(k);
+  for (int periodic = 0; periodic < 2; periodic++)
+    for (int rates = 0; rates < 2; rates++) {
+      wb_record *r = moving_record(k, rows, per_beat, periodic, ctx);
+      if (rates) assert_int_equal(wb_record_derive_rates(r, ctx), WB_OK);
+      wb_record *bad = wb_record_copy(r, ctx);
+      assert_non_null(bad);
+      wb_record_column_data(bad, wb_record_find_column(bad, WB_COL_V_LAT))[rows - 1] = NAN;
+      wb_qsm *q = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, steps, ctx);
+      wb_qsm *qb = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, steps, ctx);
+      assert_non_null(q);
+      assert_non_null(qb);
+      wb_qsm_summary s, sb;
+      assert_int_equal(wb_qsm_eval_record(q, r, row0, steps, hinge, &s, ctx), WB_OK);
+      assert_int_equal(wb_qsm_eval_record(qb, bad, row0, steps, hinge, &sb, ctx), WB_OK);
+      eval_copy a = snapshot(q, steps), b = snapshot(qb, steps);
+      assert_int_equal(a.n, b.n);
+      assert_memory_equal(a.v, b.v, a.n);
+      assert_memory_equal(&s, &sb, sizeof s);
+      for (int side = 0; side < 2; side++) {
+        const wb_wing_state_table *T = wb_qsm_state_table(q, (wb_side)side);
+        for (int i = 0; i < steps; i++) {
+          double p[WB_POSE_N], pe[WB_POSE_N];
+          wb_wing_state st, se;
+          assert_int_equal(wb_record_pose(bad, (wb_side)side, row0 + (size_t)i, p, ctx), WB_OK);
+          assert_int_equal(
+              wb_record_pose_lagged(bad, (wb_side)side, row0 + (size_t)i, lag, pe, ctx), WB_OK);
+          assert_int_equal(wb_wing_state_compute(p, (wb_side)side, hinge, &st), WB_OK);
+          assert_int_equal(wb_wing_state_compute(pe, (wb_side)side, hinge, &se), WB_OK);
+          const wb_wing_state *ts = wb_wing_state_table_state(T, i);
+          const wb_wing_state *te = wb_wing_state_table_state_eq(T, i);
+          assert_memory_equal(wb_wing_state_table_pose(T, i), p, sizeof p);
+          assert_memory_equal(ts, &st, sizeof st);
+          /* at t_eq the table keeps the rates: ω_b,w, ω_b, ω_w and v_b */
+          assert_memory_equal(te->omega_bw, se.omega_bw, 9 * sizeof(double));
+          assert_memory_equal(te->v_b, se.v_b, 3 * sizeof(double));
+        }
+      }
+      free(a.v);
+      free(b.v);
+      wb_qsm_destroy(q);
+      wb_qsm_destroy(qb);
+      wb_record_destroy(bad);
+      wb_record_destroy(r);
+    }
+  wb_model_destroy(m);
+  wb_kinematics_destroy(k);
+  wb_insect_destroy(insect);
+  wb_context_destroy(ctx);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_record_matches_parametric),
       cmocka_unit_test(test_record_memo_bits),
+      cmocka_unit_test(test_record_first_eval_bits),
   };
   return cmocka_run_group_tests_name("qsm_record", tests, NULL, NULL);
 }

@@ -19,6 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "data/record_impl.h"
 #include "numerics/vmath.h"
 #include "qsm/wing_state_table_impl.h"
 #include "wingbeat/signal.h"
@@ -605,11 +606,25 @@ static void wing_points(struct wb_wing_state_table *w, int steps,
   }
 }
 
+/* Steps whose lagged record poses build_wing reads in one go. */
+enum { LAG_CHUNK = 32 };
+
+/* The poses of steps [i, i + m) of a record source's side (m ≤ LAG_CHUNK)
+ * at t_eq into pe (wb_record_poses_lagged, the numbers of each step's own
+ * call); 0 when that failed: the steps' own calls then report why. */
+static int record_lagged(const wst_source *src, wb_side side, int i, int m, double T,
+                         double *pe) {
+  return wb_record_poses_lagged(src->r, side, src->row0 + (size_t)i, (size_t)m, 0.125 * T, pe,
+                                NULL) == WB_OK;
+}
+
 /* The tables of nsides wings (w[k] of side side0 + k) step by step: at
  * each time the right wing, then the left, through one joint memo at t and
  * one at t_eq, so that a joint angle the wings share (the stroke plane, a
  * body at rest, equal waveforms) has its sine and cosine computed once;
- * the numbers are each wing's own (the same angle to the bit). */
+ * the numbers are each wing's own (the same angle to the bit). A record's
+ * poses at t are copied from its memo of poses (wb_record_poses) when it
+ * has one, and those at t_eq read LAG_CHUNK steps at a time. */
 static wb_status build_wing(struct wb_wing_state_table *const *w, int nsides, wb_side side0,
                             const wst_source *src, const double h[3], int steps, int shift,
                             const unsigned need[QSM_PT_COUNT], const wst_geometry *g,
@@ -618,6 +633,11 @@ static wb_status build_wing(struct wb_wing_state_table *const *w, int nsides, wb
   const double t0 = kin ? src->t0 : 0.0;
   const double T = 1.0 / wst_source_frequency(src);
   const double *rec_t = kin ? src->times : wb_record_column_by_name(src->r, WB_COL_T) + src->row0;
+  const double *P[2] = {NULL, NULL}; /* the record's poses, rows in range */
+  if (!kin && src->row0 + (size_t)steps <= wb_record_rows(src->r))
+    for (int k = 0; k < nsides; k++) P[k] = wb_record_poses(src->r, (wb_side)(side0 + k));
+  double lagged[2][LAG_CHUNK * WB_POSE_N];
+  int lag_ok[2] = {0, 0};
   wb_joint_memo memo[2]; /* at t and at t_eq */
   wb_joint_memo_init(&memo[0]);
   wb_joint_memo_init(&memo[1]);
@@ -626,17 +646,29 @@ static wb_status build_wing(struct wb_wing_state_table *const *w, int nsides, wb
   for (int k = 0; k < nsides; k++) w[k]->shift = shift;
   for (int i = 0; i < steps; i++) {
     double t = rec_t ? rec_t[i] : t0 + i * T / steps;
+    if (!kin && !shift && i % LAG_CHUNK == 0) {
+      const int m = steps - i < LAG_CHUNK ? steps - i : LAG_CHUNK;
+      for (int k = 0; k < nsides; k++)
+        lag_ok[k] = record_lagged(src, (wb_side)(side0 + k), i, m, T, lagged[k]);
+    }
     for (int k = 0; k < nsides; k++) {
       const wb_side side = (wb_side)(side0 + k);
       double *pose = w[k]->pose + (size_t)WB_POSE_N * (size_t)i;
       w[k]->t[i] = t;
-      wb_status st = source_pose(src, side, i, t, T, 0, body, pose, d, ctx);
+      wb_status st = WB_OK;
+      if (P[k])
+        memcpy(pose, P[k] + WB_POSE_N * (src->row0 + (size_t)i), sizeof(double) * WB_POSE_N);
+      else
+        st = source_pose(src, side, i, t, T, 0, body, pose, d, ctx);
       if (st == WB_OK) st = state_at(w[k], side, i, t, h, pose, &memo[0], ctx);
       if (st != WB_OK) return st;
       if (d) step_tangents(w[k], d, side, i, t, pose, 0, &memo[0]);
       if (!shift) {
-        double pe[WB_POSE_N];
-        st = source_pose(src, side, i, t, T, 1, body, pe, d, ctx);
+        double own[WB_POSE_N], *pe = own;
+        if (lag_ok[k])
+          pe = lagged[k] + (size_t)WB_POSE_N * (size_t)(i % LAG_CHUNK);
+        else
+          st = source_pose(src, side, i, t, T, 1, body, own, d, ctx);
         if (st == WB_OK) st = state_eq_at(w[k], side, i, t - 0.125 * T, h, pe, &memo[1], ctx);
         if (st != WB_OK) return st;
         if (d) step_tangents(w[k], d, side, i, t - 0.125 * T, pe, 1, &memo[1]);
@@ -647,12 +679,11 @@ static wb_status build_wing(struct wb_wing_state_table *const *w, int nsides, wb
   return WB_OK;
 }
 
-wb_status wst_build_states(struct wb_wing_state_table *w, const wb_record *r, size_t row0,
-                           wb_side side, const double h[3], int steps, wb_context *ctx) {
+wb_status wst_build_states(struct wb_wing_state_table *const w[2], const wb_record *r,
+                           size_t row0, const double h[3], int steps, wb_context *ctx) {
   const wst_source src = wst_source_record(r, row0);
   const unsigned none[QSM_PT_COUNT] = {0};
-  struct wb_wing_state_table *const one[1] = {w};
-  return build_wing(one, 1, side, &src, h, steps, 0, none, NULL, NULL, ctx);
+  return build_wing(w, 2, WB_RIGHT, &src, h, steps, 0, none, NULL, NULL, ctx);
 }
 
 /* Steps per chunk of build_wings. */

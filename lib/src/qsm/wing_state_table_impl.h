@@ -297,10 +297,11 @@ wb_status wst_build(wst_table *tb, const wst_source *src, const double hinge[3],
                     wst_tangents *d, wb_context *ctx);
 
 /* The poses, states, t_eq states and pivots of rows row0 .. row0 + steps − 1
- * of record r into w (a table of its own), as wst_build computes them for
- * a record (no point quantities): what the record's memo keeps. */
-wb_status wst_build_states(struct wb_wing_state_table *w, const wb_record *r, size_t row0,
-                           wb_side side, const double h[3], int steps, wb_context *ctx);
+ * of record r into w[WB_RIGHT] and w[WB_LEFT] (tables of their own), as
+ * wst_build computes them for a record (no point quantities): what the
+ * record's memo keeps. */
+wb_status wst_build_states(struct wb_wing_state_table *const w[2], const wb_record *r,
+                           size_t row0, const double h[3], int steps, wb_context *ctx);
 
 /* ---- a record's wing states, kept with the record (wst_record.c) ---------- */
 

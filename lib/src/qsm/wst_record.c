@@ -73,32 +73,34 @@ static rec_memo *memo_of(const wb_record *r, const double h[3]) {
   }
 }
 
-/* Block b of the rows: wst_build_states of each wing into tmp (a table of
- * its own of WST_RECORD_BLOCK steps), copied out; &FAILED when a row fails. */
+/* Block b of the rows: wst_build_states of both wings into tmp (tables of
+ * their own of WST_RECORD_BLOCK steps), copied out; &FAILED when a row
+ * fails. */
 static rec_block *block_build(const wb_record *r, const double h[3], size_t b,
-                              wb_wing_state_table *tmp, wb_context *local) {
+                              wb_wing_state_table *const tmp[2], wb_context *local) {
   const size_t b0 = b * WST_RECORD_BLOCK;
   const size_t n = r->rows - b0 < WST_RECORD_BLOCK ? r->rows - b0 : WST_RECORD_BLOCK;
   const size_t doubles = 3 + EQ_N;
   rec_block *blk = malloc(sizeof *blk + 2 * n * (doubles * sizeof(double) + sizeof(wb_wing_state)));
   if (!blk) return &FAILED;
+  if (wst_build_states(tmp, r, b0, h, (int)n, local) != WB_OK) {
+    free(blk);
+    return &FAILED;
+  }
   double *d = (double *)(blk + 1);
   wb_wing_state *s = (wb_wing_state *)(d + 2 * n * doubles);
   for (int side = 0; side < 2; side++) {
+    const wb_wing_state_table *w = tmp[side];
     blk->pivot[side] = d;
     blk->eq[side] = d + 3 * n;
     blk->state[side] = s;
     d += doubles * n;
     s += n;
-    if (wst_build_states(tmp, r, b0, (wb_side)side, h, (int)n, local) != WB_OK) {
-      free(blk);
-      return &FAILED;
-    }
-    memcpy(blk->pivot[side], tmp->r_hinge, sizeof(double) * 3 * n);
-    memcpy(blk->state[side], tmp->state, sizeof(wb_wing_state) * n);
+    memcpy(blk->pivot[side], w->r_hinge, sizeof(double) * 3 * n);
+    memcpy(blk->state[side], w->state, sizeof(wb_wing_state) * n);
     for (size_t i = 0; i < n; i++) {
-      memcpy(blk->eq[side] + EQ_N * i, tmp->state_eq[i].omega_bw, sizeof(double) * EQ_OMEGAS);
-      memcpy(blk->eq[side] + EQ_N * i + EQ_OMEGAS, tmp->state_eq[i].v_b, sizeof(double) * 3);
+      memcpy(blk->eq[side] + EQ_N * i, w->state_eq[i].omega_bw, sizeof(double) * EQ_OMEGAS);
+      memcpy(blk->eq[side] + EQ_N * i + EQ_OMEGAS, w->state_eq[i].v_b, sizeof(double) * 3);
     }
   }
   return blk;
@@ -132,7 +134,7 @@ int wst_record_fill(wst_table *tb, const wb_record *r, size_t row0, const double
   if (!P[0] || !P[1]) return 0;
   rec_memo *m = memo_of(r, h);
   if (!m) return 0;
-  wb_wing_state_table *tmp = NULL;
+  wb_wing_state_table *tmp[2] = {NULL, NULL};
   wb_context *local = NULL; /* a block's failures are not the caller's */
   const size_t end = row0 + (size_t)steps;
   int ok = 1;
@@ -140,8 +142,9 @@ int wst_record_fill(wst_table *tb, const wb_record *r, size_t row0, const double
     rec_block *blk = atomic_load_explicit(&m->block[b], memory_order_acquire);
     if (!blk) {
       if (!local) local = wb_context_create(0);
-      if (!tmp) tmp = wb_wing_state_table_create(WST_RECORD_BLOCK, local);
-      blk = tmp && local ? block_build(r, m->hinge, b, tmp, local) : &FAILED;
+      for (int side = 0; side < 2; side++)
+        if (!tmp[side]) tmp[side] = wb_wing_state_table_create(WST_RECORD_BLOCK, local);
+      blk = tmp[0] && tmp[1] && local ? block_build(r, m->hinge, b, tmp, local) : &FAILED;
       rec_block *installed = NULL;
       if (!atomic_compare_exchange_strong_explicit(&m->block[b], &installed, blk,
                                                    memory_order_acq_rel, memory_order_acquire)) {
@@ -156,7 +159,8 @@ int wst_record_fill(wst_table *tb, const wb_record *r, size_t row0, const double
     const size_t b0 = b * WST_RECORD_BLOCK, b1 = b0 + WST_RECORD_BLOCK;
     block_copy(tb, blk, t, P, b0, row0, row0 > b0 ? row0 : b0, end < b1 ? end : b1);
   }
-  wb_wing_state_table_destroy(tmp);
+  wb_wing_state_table_destroy(tmp[0]);
+  wb_wing_state_table_destroy(tmp[1]);
   wb_context_destroy(local);
   return ok;
 }
