@@ -282,10 +282,9 @@ WB_EXPORT wb_status wb_record_wingbeat_rows(const wb_record *r, int k, size_t *b
  * O(1) per row; it agrees with the spline through the whole record to
  * about 1e-12 relative (the influence of far samples decays like 0.27^k).
  * The first pose call builds those splines for every row of the record
- * (O(rows) in all) and keeps their values with it (3 doubles per row and
- * spline channel, bit for bit what a single block gives), and with them the
- * pose of every row of both sides (2 × WB_POSE_N doubles per row, one
- * WB_POSE_N when the record has no left-wing angle column, so that both
+ * (O(rows) in all) and keeps with it the pose of every row of both sides
+ * (bit for bit what a single block gives; 2 × WB_POSE_N doubles per row,
+ * one WB_POSE_N when the record has no left-wing angle column, so that both
  * sides' poses are the same), so that
  * later calls at any row are a copy (bench_kinematics
  * kinematics.record_pose_us, first call kinematics.record_pose_first_us;
