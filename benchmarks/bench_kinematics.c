@@ -32,7 +32,10 @@
  * is the first evaluation of every row of a fresh copy (both wingbeats, one
  * wb_qsm_eval_record each, as discovery and `dataset reference` evaluate a
  * record) per row, and qsm_record_whole_over_kinematics its ratio to
- * qsm_kinematics_us_per_step.
+ * qsm_kinematics_us_per_step. A first evaluation also writes fresh memory
+ * (the record's poses, 216 B per row, and the wing-state memo, 672 B per
+ * row evaluated): on a machine where a page fault is slow, the first touch
+ * of those pages can cost more than the arithmetic.
  * Usage: bench_kinematics [repeats] */
 #include <math.h>
 #include <stdlib.h>
