@@ -22,6 +22,7 @@
 enum { TAG_READY = 1, TAG_RESULT = 2, TAG_WORK = 3, TAG_STOP = 4, TAG_FATAL = 5 };
 enum { HEAD = 5 };      /* doubles before a result's row: the outcome */
 enum { IN_FLIGHT = 3 }; /* open requests per rank: each is answered by a point or a stop */
+static const char NO_MEMORY[] = "out of memory";
 
 typedef struct master {
   const wb_sweep *sweep;
@@ -180,10 +181,35 @@ static wb_status run_master(master *m, int ranks, wb_context *ctx) {
   return m->status;
 }
 
+/* A rank's messages to rank 0 still being sent. In Open MPI (ob1, shared
+ * memory) an MPI_Send of more than 256 bytes returns only once rank 0 has
+ * taken the message, which it does between its polls: a row sent so
+ * would cost the sender up to a poll's pause. The wait before a
+ * slot is used again does not block: IN_FLIGHT messages later, rank 0 has
+ * answered the slot's message, so it has taken it. */
+typedef struct outbox {
+  char *buf[IN_FLIGHT];
+  MPI_Request request[IN_FLIGHT];
+  int next;
+} outbox;
+
+/* Sends n bytes at data to rank 0; owned (malloc'd, or NULL) is freed
+ * once they are sent. */
+static void post(outbox *out, const void *data, size_t n, int tag, char *owned) {
+  const int k = out->next;
+  MPI_Wait(&out->request[k], MPI_STATUS_IGNORE);
+  free(out->buf[k]);
+  out->buf[k] = owned;
+  MPI_Isend(data, (int)n, MPI_BYTE, 0, tag, MPI_COMM_WORLD, &out->request[k]);
+  out->next = (k + 1) % IN_FLIGHT;
+}
+
 /* Any rank but 0: ask, run, send back, until every open request has been
  * answered by a stop. A point that leaves no row (no memory) is reported
  * to rank 0, which stops the sweep. */
 static wb_status run_worker(const wb_sweep *s, wb_sweep_worker *worker, wb_context *ctx) {
+  outbox out = {.next = 0};
+  for (int k = 0; k < IN_FLIGHT; k++) out.request[k] = MPI_REQUEST_NULL;
   for (int k = 0; k < IN_FLIGHT; k++) MPI_Send(NULL, 0, MPI_BYTE, 0, TAG_READY, MPI_COMM_WORLD);
   for (int stops = 0; stops < IN_FLIGHT;) {
     long i;
@@ -196,24 +222,24 @@ static wb_status run_worker(const wb_sweep *s, wb_sweep_worker *worker, wb_conte
     char *row = NULL;
     wb_sweep_outcome o;
     wb_status st = wb_sweep_run_point(s, worker, i, &row, &o, ctx);
-    if (st != WB_OK) {
-      const char *msg = wb_context_message(ctx);
-      MPI_Send(msg, (int)strlen(msg), MPI_BYTE, 0, TAG_FATAL, MPI_COMM_WORLD);
-      continue;
-    }
-    const size_t n = strlen(row) + 1, len = HEAD * sizeof(double) + n;
-    char *buf = malloc(len);
-    const double head[HEAD] = {(double)o.point, o.ok, o.objective, (double)o.evaluations, o.time};
+    const size_t n = st == WB_OK ? strlen(row) + 1 : 0, len = HEAD * sizeof(double) + n;
+    char *buf = st == WB_OK ? malloc(len) : NULL;
     if (buf) {
+      const double head[HEAD] = {(double)o.point, o.ok, o.objective, (double)o.evaluations, o.time};
       memcpy(buf, head, sizeof head);
       memcpy(buf + sizeof head, row, n);
-      MPI_Send(buf, (int)len, MPI_BYTE, 0, TAG_RESULT, MPI_COMM_WORLD);
+      post(&out, buf, len, TAG_RESULT, buf);
     } else {
-      MPI_Send("out of memory", 13, MPI_BYTE, 0, TAG_FATAL, MPI_COMM_WORLD);
+      const char *msg = st == WB_OK ? NO_MEMORY : wb_context_message(ctx);
+      const size_t mlen = strlen(msg);
+      char *copy = malloc(mlen + 1);
+      if (copy) memcpy(copy, msg, mlen + 1);
+      post(&out, copy ? copy : NO_MEMORY, copy ? mlen : sizeof NO_MEMORY - 1, TAG_FATAL, copy);
     }
-    free(buf);
     free(row);
   }
+  MPI_Waitall(IN_FLIGHT, out.request, MPI_STATUSES_IGNORE);
+  for (int k = 0; k < IN_FLIGHT; k++) free(out.buf[k]);
   return WB_OK;
 }
 
