@@ -43,8 +43,9 @@ void wb_cli_mpi_end(void);
 
 /* The sweep across the processes (mpi_sweep.c): rank 0 hands out the
  * points w does not have yet, one at a time, to whichever process asks
- * (and runs points itself on a second thread), and writes the rows that
- * come back through w; the other ranks (w NULL) run the points they get.
+ * (and runs points itself, answering between them), and writes the rows
+ * that come back through w; the other ranks (w NULL) run the points they
+ * get.
  * Returns WB_OK on every rank when every point has a row. */
 wb_status wb_cli_mpi_sweep(const wb_sweep *s, wb_sweep_writer *w, wb_sweep_progress progress,
                            void *user, wb_context *ctx);

@@ -31,7 +31,8 @@ static const char SWEEP_DETAILS[] =
     "\n"
     "--jobs N runs N points at a time on threads (Ipopt solves take turns).\n"
     "Under `mpirun -np N wingbeat sweep ...` rank 0 hands out the points one\n"
-    "at a time to the ranks that ask and runs points on a second thread.\n"
+    "at a time to the ranks that ask and runs points itself between the\n"
+    "answers.\n"
     "Progress is shown on a terminal.\n"
     "Exit status: 0 every point has a row (failed points included), 1 failure,\n"
     "2 bad usage.";

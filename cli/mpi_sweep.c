@@ -1,27 +1,28 @@
 /* A sweep across MPI processes (wb_cli_mpi_sweep, cli_mpi.h): dynamic load
- * balancing by a master. Rank 0's main thread answers the other ranks --
- * each asks for a point, runs it and sends its row back with the next
- * request -- and a second thread on rank 0 runs points too, so that every
- * rank computes. A rank keeps IN_FLIGHT requests open (one point running,
- * the next ones' numbers already on their way), so it does not wait for
- * rank 0's answer between points. Rows reach the writer in any order; it
- * puts them in point order. The main thread polls (MPI_Iprobe, then a
- * sleep) rather than blocking in MPI_Recv, which in Open MPI spins and
- * would take a core from the points. Its sleep follows the points' mean
- * time (poll_pause), since every wake-up takes the core from rank 0's
- * worker; a rank's queued points cover the longer wait. */
-#include <math.h>
+ * balancing by rank 0, which runs points itself and, between them, answers
+ * the other ranks -- each runs the points it gets and sends its row back,
+ * which asks for the next one. A rank has IN_FLIGHT requests open (one
+ * point running, the next ones' numbers already on their way), so it has
+ * queued work while rank 0 finishes a point before answering; the first
+ * IN_FLIGHT are implicit and answered before rank 0's first point. Rows
+ * reach the writer in any order; it puts them in point order. Rank 0 has
+ * no thread of its own for the answers: on a 2-core machine it would take
+ * rank 0's core from its points at every wake-up. */
 #include <mpi.h>
-#include <pthread.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
 #include "cli_mpi.h"
 
-enum { TAG_READY = 1, TAG_RESULT = 2, TAG_WORK = 3, TAG_STOP = 4, TAG_FATAL = 5 };
+enum { TAG_RESULT = 1, TAG_WORK, TAG_STOP, TAG_FATAL };
 enum { HEAD = 5 };      /* doubles before a result's row: the outcome */
-enum { IN_FLIGHT = 3 }; /* open requests per rank: each is answered by a point or a stop */
+/* Open requests per rank, each answered by a point or a stop. With 3, rank
+ * 1 of 2 waited for a point before 110-140 of its 470-480 points while
+ * rank 0 finished one (1.6-2.3 s of 6.4-8.2 s; 1,000-point hawkmoth sweep,
+ * load 10); with 6 before 5-12 (0.08-0.45 s). */
+enum { IN_FLIGHT = 6 };
 static const char NO_MEMORY[] = "out of memory";
 
 typedef struct master {
@@ -29,15 +30,18 @@ typedef struct master {
   wb_sweep_writer *writer;
   wb_sweep_progress progress;
   void *user;
-  pthread_mutex_t lock;
   long next;            /* points below it have been handed out */
-  double time_sum;      /* the rows' point times (outcome.time), s */
-  long rows;            /* rows taken */
+  int ranks;
+  int open;             /* requests not answered by a stop */
+  int *queued;          /* per rank, points handed out without a row back */
+  long queued_sum;      /* over the ranks */
+  char *buf;            /* the last message received */
+  int cap;
   wb_status status;     /* first failure that left no row */
   wb_context *failure;
 } master;
 
-/* The next point the writer does not have, or −1 (under the lock). */
+/* The next point the writer does not have, or −1. */
 static long hand_out(master *m) {
   const long points = wb_sweep_point_count(m->sweep);
   for (; m->status == WB_OK && m->next < points; m->next++)
@@ -45,12 +49,15 @@ static long hand_out(master *m) {
   return -1;
 }
 
-/* Adds a row under the lock; a failure stops the handing out. */
+static void record_failure(master *m, wb_status st, const char *message) {
+  if (m->status != WB_OK) return;
+  m->status = st;
+  wb_fail(m->failure, st, "%s", message);
+}
+
+/* Adds a row; a failure stops the handing out. */
 static void take_row(master *m, const wb_sweep_outcome *o, const char *row, wb_context *ctx) {
-  pthread_mutex_lock(&m->lock);
   wb_status st = m->status == WB_OK ? wb_sweep_writer_add(m->writer, o, row, ctx) : WB_OK;
-  m->time_sum += o->time;
-  m->rows++;
   if (st != WB_OK && m->status == WB_OK) {
     m->status = st;
     wb_context_forward(m->failure, ctx);
@@ -60,56 +67,22 @@ static void take_row(master *m, const wb_sweep_outcome *o, const char *row, wb_c
     wb_sweep_writer_totals(m->writer, &t);
     m->progress(t.written, t.points, m->user);
   }
-  pthread_mutex_unlock(&m->lock);
 }
 
-static void record_failure(master *m, wb_status st, const char *message) {
-  pthread_mutex_lock(&m->lock);
-  if (m->status == WB_OK) {
-    m->status = st;
-    wb_fail(m->failure, st, "%s", message);
+/* Answers a request of rank `to`: its next point, or a stop -- also when
+ * so few points are left that its queue alone would outlast an even share
+ * of them and of the others' queues: the last points then go to the ranks
+ * that are free, rather than waiting in one rank's queue. */
+static void answer(master *m, int to) {
+  const long left = wb_sweep_point_count(m->sweep) - m->next;
+  const long i = (long)m->queued[to] * m->ranks < left + m->queued_sum ? hand_out(m) : -1;
+  MPI_Send(&i, 1, MPI_LONG, to, i >= 0 ? TAG_WORK : TAG_STOP, MPI_COMM_WORLD);
+  if (i < 0) {
+    m->open--;
+  } else {
+    m->queued[to]++;
+    m->queued_sum++;
   }
-  pthread_mutex_unlock(&m->lock);
-}
-
-/* Rank 0's second thread: points like any worker's. */
-static void *local_worker(void *arg) {
-  master *m = arg;
-  wb_context *ctx = wb_context_create(0);
-  wb_sweep_worker *worker = wb_sweep_worker_create();
-  if (!ctx || !worker) {
-    record_failure(m, WB_ERR_NOMEM, "out of memory");
-    wb_context_destroy(ctx);
-    wb_sweep_worker_destroy(worker);
-    return NULL;
-  }
-  for (;;) {
-    pthread_mutex_lock(&m->lock);
-    const long i = hand_out(m);
-    pthread_mutex_unlock(&m->lock);
-    if (i < 0) break;
-    char *row = NULL;
-    wb_sweep_outcome o;
-    wb_status st = wb_sweep_run_point(m->sweep, worker, i, &row, &o, ctx);
-    if (st == WB_OK)
-      take_row(m, &o, row, ctx);
-    else
-      record_failure(m, st, wb_context_message(ctx));
-    free(row);
-  }
-  wb_sweep_worker_destroy(worker);
-  wb_context_destroy(ctx);
-  return NULL;
-}
-
-/* The main thread's sleep between polls, s: a quarter of the mean point
- * time so far, within 0.1 ms ... 20 ms. A rank whose request waits that
- * long still has IN_FLIGHT − 1 points queued, 8 times the pause. */
-static double poll_pause(master *m) {
-  pthread_mutex_lock(&m->lock);
-  const double mean = m->rows > 0 ? m->time_sum / (double)m->rows : 0.0;
-  pthread_mutex_unlock(&m->lock);
-  return fmin(fmax(0.25 * mean, 1e-4), 2e-2);
 }
 
 static void wait_a_little(double seconds) {
@@ -126,65 +99,80 @@ static void unpack(const char *buf, int len, wb_sweep_outcome *o, const char **r
   (void)len;
 }
 
-static wb_status run_master(master *m, int ranks, wb_context *ctx) {
-  pthread_t thread;
-  const int threaded = pthread_create(&thread, NULL, local_worker, m) == 0;
-  int active = IN_FLIGHT * (ranks - 1); /* open requests */
-  char *buf = NULL;
-  int cap = 0;
-  while (active > 0) {
+/* Receives and answers every message waiting; returns how many. */
+static int answer_waiting(master *m, wb_context *ctx) {
+  int answered = 0;
+  for (;;) {
     int flag = 0;
     MPI_Status status;
     MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &status);
-    if (!flag) {
-      wait_a_little(poll_pause(m));
-      continue;
-    }
+    if (!flag) return answered;
     int len = 0;
     MPI_Get_count(&status, MPI_BYTE, &len);
-    if (len + 1 > cap) {
-      char *b = realloc(buf, (size_t)len + 1);
+    if (len + 1 > m->cap) {
+      char *b = realloc(m->buf, (size_t)len + 1);
       if (!b) {
         record_failure(m, WB_ERR_NOMEM, "out of memory for a row");
         MPI_Abort(MPI_COMM_WORLD, 1);
       }
-      buf = b;
-      cap = len + 1;
+      m->buf = b;
+      m->cap = len + 1;
     }
-    MPI_Recv(buf, len, MPI_BYTE, status.MPI_SOURCE, status.MPI_TAG, MPI_COMM_WORLD,
+    MPI_Recv(m->buf, len, MPI_BYTE, status.MPI_SOURCE, status.MPI_TAG, MPI_COMM_WORLD,
              MPI_STATUS_IGNORE);
-    buf[len] = '\0';
+    m->buf[len] = '\0';
+    m->queued[status.MPI_SOURCE]--;
+    m->queued_sum--;
     if (status.MPI_TAG == TAG_RESULT && len > (int)(HEAD * sizeof(double))) {
       wb_sweep_outcome o;
       const char *row;
-      unpack(buf, len, &o, &row);
+      unpack(m->buf, len, &o, &row);
       take_row(m, &o, row, ctx);
     } else if (status.MPI_TAG == TAG_FATAL) {
-      record_failure(m, WB_ERR_IO, buf);
+      record_failure(m, WB_ERR_IO, m->buf);
     }
-    pthread_mutex_lock(&m->lock);
-    long i = hand_out(m);
-    pthread_mutex_unlock(&m->lock);
-    if (i >= 0) {
-      MPI_Send(&i, 1, MPI_LONG, status.MPI_SOURCE, TAG_WORK, MPI_COMM_WORLD);
-    } else {
-      MPI_Send(&i, 1, MPI_LONG, status.MPI_SOURCE, TAG_STOP, MPI_COMM_WORLD);
-      active--;
-    }
+    answer(m, status.MPI_SOURCE);
+    answered++;
   }
-  free(buf);
-  if (threaded)
-    pthread_join(thread, NULL);
-  else
-    local_worker(m);
+}
+
+/* Rank 0: the implicit first requests, then a point of its own after each
+ * round of answers (a message is answered at the latest one point after
+ * it came); once none is left, the answers alone until every rank has its
+ * stops, polling every 0.1 ms rather than blocking in MPI_Recv, which in
+ * Open MPI spins on a core the other ranks may need. */
+static wb_status run_master(master *m, wb_context *ctx) {
+  for (int k = 0; k < IN_FLIGHT; k++)
+    for (int r = 1; r < m->ranks; r++) answer(m, r);
+  wb_context *local = wb_context_create(0);
+  wb_sweep_worker *worker = wb_sweep_worker_create(); /* NULL: an evaluator per point */
+  if (!local) record_failure(m, WB_ERR_NOMEM, NO_MEMORY);
+  for (;;) {
+    answer_waiting(m, ctx);
+    const long i = hand_out(m);
+    if (i < 0) break;
+    char *row = NULL;
+    wb_sweep_outcome o;
+    wb_status st = wb_sweep_run_point(m->sweep, worker, i, &row, &o, local);
+    if (st == WB_OK)
+      take_row(m, &o, row, local);
+    else
+      record_failure(m, st, wb_context_message(local));
+    free(row);
+  }
+  wb_sweep_worker_destroy(worker);
+  wb_context_destroy(local);
+  while (m->open > 0)
+    if (answer_waiting(m, ctx) == 0) wait_a_little(1e-4);
+  free(m->buf);
   if (m->status != WB_OK) wb_context_forward(ctx, m->failure);
   return m->status;
 }
 
 /* A rank's messages to rank 0 still being sent. In Open MPI (ob1, shared
  * memory) an MPI_Send of more than 256 bytes returns only once rank 0 has
- * taken the message, which it does between its polls: a row sent so
- * would cost the sender up to a poll's pause. The wait before a
+ * taken the message, which it does between its points: a row sent so
+ * would cost the sender the rest of rank 0's point. The wait before a
  * slot is used again does not block: IN_FLIGHT messages later, rank 0 has
  * answered the slot's message, so it has taken it. */
 typedef struct outbox {
@@ -204,13 +192,13 @@ static void post(outbox *out, const void *data, size_t n, int tag, char *owned) 
   out->next = (k + 1) % IN_FLIGHT;
 }
 
-/* Any rank but 0: ask, run, send back, until every open request has been
- * answered by a stop. A point that leaves no row (no memory) is reported
- * to rank 0, which stops the sweep. */
+/* Any rank but 0: runs the points it gets and sends each row back (the
+ * next request), until every open request has been answered by a stop. A
+ * point that leaves no row (no memory) is reported to rank 0, which stops
+ * the sweep. worker NULL: an evaluator per point. */
 static wb_status run_worker(const wb_sweep *s, wb_sweep_worker *worker, wb_context *ctx) {
   outbox out = {.next = 0};
   for (int k = 0; k < IN_FLIGHT; k++) out.request[k] = MPI_REQUEST_NULL;
-  for (int k = 0; k < IN_FLIGHT; k++) MPI_Send(NULL, 0, MPI_BYTE, 0, TAG_READY, MPI_COMM_WORLD);
   for (int stops = 0; stops < IN_FLIGHT;) {
     long i;
     MPI_Status status;
@@ -249,13 +237,19 @@ wb_status wb_cli_mpi_sweep(const wb_sweep *s, wb_sweep_writer *w, wb_sweep_progr
   wb_status st;
   if (rank != 0) {
     wb_sweep_worker *worker = wb_sweep_worker_create();
-    st = worker ? run_worker(s, worker, ctx) : wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
+    st = run_worker(s, worker, ctx);
     wb_sweep_worker_destroy(worker);
   } else {
-    master m = {s, w, progress, user, PTHREAD_MUTEX_INITIALIZER, 0, 0.0, 0, WB_OK, wb_context_create(0)};
-    st = m.failure ? run_master(&m, ranks, ctx) : WB_ERR_NOMEM;
+    master m = {.sweep = s, .writer = w, .progress = progress, .user = user, .ranks = ranks,
+                .open = IN_FLIGHT * (ranks - 1), .queued = calloc((size_t)ranks, sizeof(int)),
+                .status = WB_OK, .failure = wb_context_create(0)};
+    if (!m.queued || !m.failure) { /* the other ranks wait for answers */
+      fprintf(stderr, "wingbeat sweep: out of memory\n");
+      MPI_Abort(MPI_COMM_WORLD, 1);
+    }
+    st = run_master(&m, ctx);
+    free(m.queued);
     wb_context_destroy(m.failure);
-    pthread_mutex_destroy(&m.lock);
   }
   /* every rank returns rank 0's verdict */
   return wb_cli_mpi_all(st == WB_OK) ? WB_OK : (st != WB_OK ? st : WB_ERR_IO);

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # `wingbeat sweep`, `wingbeat optimize --starts`, `wingbeat discover` and
 # `wingbeat dataset reference` under mpirun with 2 and 3 ranks
-# (oversubscribed): the rows of the serial sweep, the serial multistart's
-# result and spread, a point that fails on a rank reported in its row
-# rather than hanging the run; the serial discovery's ranking, importances
-# and errors (to rounding), the serial reference records byte for byte,
+# (oversubscribed): the rows of the serial sweep (also with fewer points
+# than open requests, and resumed), the serial multistart's result and
+# spread, a point that fails on a rank reported in its row rather than
+# hanging the run; the serial discovery's ranking, importances and errors
+# (to rounding), the serial reference records byte for byte,
 # and a bad record on a rank other than 0 reported by rank 0 (exit 1, no
 # outputs) rather than hanging the run; `wingbeat fit --block-rows N` with
 # the records spread over the ranks: the serial block run's iterations,
@@ -53,6 +54,20 @@ assert all("insect.body_mass = -1" in r["message"] for r in rows[3:6])
 s = json.load(open("r3.json"))
 assert s["ranks"] == 3 and s["failed"] == 3 and s["succeeded"] == 6
 PY
+
+# fewer points than the ranks' open requests; a resumed sweep (some rows
+# done, then all): the rows of the serial run, the done ones not run again
+sed 's/^values = 20 25 30$/values = 20 25/; s/^values = 1.5e-3 -1 1.6e-3$/values = 1.5e-3/' s.ini >two.ini
+expect 0 "$wb" sweep two.ini --out two1.csv --summary two1.json
+expect 0 mpi 3 "$wb" sweep two.ini --out two3.csv --summary two3.json
+cmp <(untimed two1.csv) <(untimed two3.csv) || fail "2 points on 3 ranks: rows differ"
+for done in 4 9; do
+  { grep '^#\|^point' serial.csv; grep -v '^#\|^point' serial.csv | head -"$done"; } >rs.csv.partial
+  expect 0 mpi 3 "$wb" sweep s.ini --out rs.csv --summary rs.json
+  grep -q "9 points ($done resumed)" "$tmp/out" || fail "3 ranks: $done rows not resumed"
+  cmp <(untimed serial.csv) <(untimed rs.csv) || fail "3 ranks, $done resumed: rows differ"
+  rm rs.csv
+done
 
 # the multistart: the serial run's best point and spread
 expect 0 "$wb" optimize robot-stroke --starts 5 --seed 3 --summary ms.json
