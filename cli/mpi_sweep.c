@@ -19,9 +19,9 @@
 enum { TAG_RESULT = 1, TAG_WORK, TAG_STOP, TAG_FATAL };
 enum { HEAD = 5 };      /* doubles before a result's row: the outcome */
 /* Open requests per rank, each answered by a point or a stop. With 3, rank
- * 1 of 2 waited for a point before 110-140 of its 470-480 points while
+ * 1 of 2 waited for a point before 109-138 of its 460-484 points while
  * rank 0 finished one (1.6-2.3 s of 6.4-8.2 s; 1,000-point hawkmoth sweep,
- * load 10); with 6 before 5-12 (0.08-0.45 s). */
+ * load 10-11); with 6 before 5-12 (0.08-0.45 s). */
 enum { IN_FLIGHT = 6 };
 static const char NO_MEMORY[] = "out of memory";
 
