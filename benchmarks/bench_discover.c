@@ -557,7 +557,7 @@ static double *column_correlation(const wb_discover *w) {
     if (!G) break;
     for (int j = 0; j < n; j++) {
       cs[j] += sum[j];
-      for (int i = 0; i <= j; i++) C[(size_t)j * n + i] += G[(size_t)j * n + i];
+      for (int i = 0; i <= j; i++) C[(size_t)j * n + i] += G[(size_t)j * (j + 1) / 2 + i];
     }
     rows += r;
   }

@@ -77,8 +77,8 @@
  * than pcg_max_iterations (few rows per column: 12,000 rows × 5,615
  * candidates, where the halves differ too much), so a fallback costs
  * about 5 iterations, at most pcg_max_iterations.
- * Memory: groups × n² doubles for the group Grams plus 3 n² for the
- * working matrices.
+ * Memory: groups × n (n + 1) / 2 doubles for the group Grams (their
+ * upper triangles, packed) plus 3 n² for the working matrices.
  */
 #ifndef WINGBEAT_DISCOVER_H
 #define WINGBEAT_DISCOVER_H
@@ -259,7 +259,7 @@ WB_EXPORT void wb_discover_destroy(wb_discover *w);
  * labels may span at most 2^24 values (a presence vector of that many
  * doubles is combined). The largest array is the group Grams' upper
  * triangles, packed: groups × n (n + 1) / 2 doubles (n =
- * wb_discover_columns; the object holds groups × n²). */
+ * wb_discover_columns), the object's own storage of them. */
 typedef enum wb_discover_combine {
   WB_DISCOVER_SUM = 0, /* elementwise sum over the parts */
   WB_DISCOVER_MAX = 1  /* elementwise maximum */
@@ -277,8 +277,9 @@ WB_EXPORT wb_status wb_discover_next(wb_discover *w, double **values, size_t *co
 WB_EXPORT int wb_discover_columns(const wb_discover *w);
 /* Rows of the Gram pass (of all parts, see below). */
 WB_EXPORT long wb_discover_rows(const wb_discover *w);
-/* Group Gram (upper triangle valid, column-major n × n, in the pre-scaled
- * units: (θ_j − m_j)/s_j with m, s from wb_discover_prescale), column sums,
+/* Group Gram (its upper triangle packed column by column, LAPACK 'U'
+ * packed storage: entry (i, j), i ≤ j, at j (j + 1) / 2 + i; in the
+ * pre-scaled units: (θ_j − m_j)/s_j with m, s from wb_discover_prescale), column sums,
  * Θᵀy and row count of group g, for tests. */
 WB_EXPORT const double *wb_discover_group_gram(const wb_discover *w, int g, const double **colsum,
                                                const double **xty, long *rows);

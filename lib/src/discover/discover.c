@@ -329,7 +329,7 @@ struct wb_discover {
   double ymean, yhalfrange;
   long rows;                 /* rows of all parts */
   gram_build *build;         /* non-NULL until the Gram pass is complete */
-  double *gram;              /* G × n × n */
+  double *gram;              /* G packed upper triangles, n (n + 1) / 2 each */
   double *colsum, *xty;      /* G × n */
   double *sy, *syy;          /* G */
   long *grows;               /* G */
@@ -377,7 +377,7 @@ const double *wb_discover_group_gram(const wb_discover *w, int g, const double *
   if (colsum) *colsum = w->colsum + (size_t)g * (size_t)w->n;
   if (xty) *xty = w->xty + (size_t)g * (size_t)w->n;
   if (rows) *rows = w->grows[g];
-  return w->gram + (size_t)g * (size_t)w->n * (size_t)w->n;
+  return w->gram + (size_t)g * ((size_t)w->n * ((size_t)w->n + 1) / 2);
 }
 
 void wb_discover_prescale(const wb_discover *w, const double **mean, const double **scale) {
@@ -526,7 +526,8 @@ static wb_discover *discover_alloc(const wb_candidates *c, const wb_discover_dat
   w->G = opt->groups;
   const size_t n = (size_t)w->n, G = (size_t)w->G, N = (size_t)d->rows, B = (size_t)opt->block_rows;
   w->mean = malloc(sizeof(double) * 2 * n);
-  w->gram = calloc(G * n * n, sizeof(double));
+  w->gram = calloc(G * (n * (n + 1) / 2), sizeof(double));
+  w->A = malloc(sizeof(double) * n * n); /* a group's full Gram in the pass (accumulate_group) */
   w->colsum = calloc(2 * G * n, sizeof(double));
   w->sy = calloc(2 * G, sizeof(double));
   w->grows = calloc(G, sizeof(long));
@@ -537,8 +538,8 @@ static wb_discover *discover_alloc(const wb_candidates *c, const wb_discover_dat
   b->E = malloc(sizeof *b->E * B * NE * (lagged ? 2 : 1));
   b->X = malloc(sizeof *b->X * B * n);
   b->yb = malloc(sizeof *b->yb * B);
-  if (!w->mean || !w->gram || !w->colsum || !w->sy || !w->grows || !w->lambdas || !b->idx ||
-      !b->grp_of_row || !b->lrows || !b->E || !b->X || !b->yb) {
+  if (!w->mean || !w->gram || !w->A || !w->colsum || !w->sy || !w->grows || !w->lambdas ||
+      !b->idx || !b->grp_of_row || !b->lrows || !b->E || !b->X || !b->yb) {
     wb_discover_destroy(w);
     return NULL;
   }
@@ -572,7 +573,7 @@ static wb_discover *discover_begin(const wb_candidates *c, const wb_discover_dat
     return NULL;
   }
   wb_discover *w = discover_alloc(c, d, &opt, lagged);
-  if (!w) wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory (groups × columns² doubles)");
+  if (!w) wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory (groups × columns² / 2 doubles)");
   return w;
 }
 
@@ -761,11 +762,14 @@ static wb_status hand_moments(wb_discover *w, wb_context *ctx) {
 }
 
 /* This part's rows of group g, pre-scaled, into its Gram, column sums,
- * Θᵀy and y moments. */
+ * Θᵀy and y moments. The Gram is formed in A (dsyrk writes full storage)
+ * and kept as its packed upper triangle, the part the gathers read: half
+ * the memory of full storage. */
 static void accumulate_group(wb_discover *w, size_t g, size_t r0) {
   gram_build *b = w->build;
   const size_t n = (size_t)w->n, B = (size_t)w->opt.block_rows;
-  double *Gg = w->gram + g * n * n, *cs = w->colsum + g * n, *xy = w->xty + g * n;
+  double *Gg = w->A, *cs = w->colsum + g * n, *xy = w->xty + g * n;
+  memset(Gg, 0, sizeof *Gg * n * n);
   const size_t end = r0 + (size_t)b->lrows[g];
   for (int nb; r0 < end; r0 += (size_t)nb) {
     nb = (int)(end - r0 < B ? end - r0 : B);
@@ -787,6 +791,8 @@ static void accumulate_group(wb_discover *w, size_t g, size_t r0) {
                 (int)n);
     cblas_dgemv(CblasColMajor, CblasTrans, nb, (int)n, 1.0, b->X, nb, b->yb, 1, 1.0, xy, 1);
   }
+  double *P = w->gram + g * (n * (n + 1) / 2);
+  for (size_t j = 0; j < n; j++) memcpy(P + j * (j + 1) / 2, Gg + j * n, sizeof *P * (j + 1));
 }
 
 /* PHASE_GRAMS: the global means and standard deviations from the combined
@@ -812,20 +818,20 @@ static void accumulate_grams(wb_discover *w) {
   if (w->opt.progress) fprintf(w->opt.progress, "\n");
 }
 
-/* workspaces: A (training Gram), R (correlation, then its tridiagonal
- * reduction), V (validation Gram), vectors (half_bind), the kept
- * reduction (keep_reduction), the dsytrd and dormtr work (queried once,
- * for all column counts up to n) */
+/* workspaces: A (training Gram; allocated with the object, the Gram
+ * pass's scratch), R (correlation, then its tridiagonal reduction), V
+ * (validation Gram), vectors (half_bind), the kept reduction
+ * (keep_reduction), the dsytrd and dormtr work (queried once, for all
+ * column counts up to n) */
 static wb_status alloc_workspaces(wb_discover *w, wb_context *ctx) {
   const size_t n = (size_t)w->n;
-  w->A = malloc(sizeof(double) * n * n);
   w->R = malloc(sizeof(double) * n * n);
   w->V = malloc(sizeof(double) * n * n);
   w->vec = malloc(sizeof(double) * HALF_VECTORS * n);
   w->pre = malloc(sizeof(double) * 5 * n);
   w->runs = malloc(sizeof(int) * (2 * n + 1));
   if (!w->A || !w->R || !w->V || !w->vec || !w->pre || !w->runs)
-    return wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory (groups × columns² doubles)");
+    return wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory (groups × columns² / 2 doubles)");
   double q1 = 0.0, q2 = 0.0;
   const lapack_int ln = (lapack_int)n;
   lapack_int info = LAPACKE_dsytrd_work(LAPACK_COL_MAJOR, 'U', ln, w->R, ln, w->vec, w->vec + n,
@@ -838,26 +844,6 @@ static wb_status alloc_workspaces(wb_discover *w, wb_context *ctx) {
   w->lwork = (lapack_int)fmax(fmax(q1, q2), 1.0);
   w->work = malloc(sizeof(double) * (size_t)w->lwork);
   return w->work ? WB_OK : wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory");
-}
-
-/* The group Grams' upper triangles (the part dsyrk forms and the gathers
- * read), packed column by column at the front of the array and back: the
- * sum across the parts moves n (n + 1) / 2 doubles per group instead of
- * n². In place: a packed column never lies after its place in the full
- * array, so packing in ascending order and unpacking in descending order
- * read each column before anything overwrites it (memmove for the
- * overlaps). The lower triangles are left undefined. */
-static void pack_grams(double *gram, size_t n, size_t G) {
-  for (size_t g = 0, to = 0; g < G; g++)
-    for (size_t j = 0; j < n; j++, to += j)
-      memmove(gram + to, gram + (g * n + j) * n, sizeof *gram * (j + 1));
-}
-
-static void unpack_grams(double *gram, size_t n, size_t G) {
-  const size_t tri = n * (n + 1) / 2;
-  for (size_t g = G; g-- > 0;)
-    for (size_t j = n; j-- > 0;)
-      memmove(gram + (g * n + j) * n, gram + g * tri + j * (j + 1) / 2, sizeof *gram * (j + 1));
 }
 
 /* One phase: its work on the combined values of the last, and the next
@@ -875,11 +861,9 @@ static wb_status discover_next(wb_discover *w, double **values, size_t *count,
   case PHASE_MOMENTS: st = hand_moments(w, ctx); break;
   case PHASE_GRAMS:
     accumulate_grams(w);
-    pack_grams(w->gram, n, G);
-    hand_out(b, w->gram, G * n * (n + 1) / 2);
+    hand_out(b, w->gram, G * (n * (n + 1) / 2));
     break;
   case PHASE_SUMS:
-    unpack_grams(w->gram, n, G);
     hand_out(b, w->colsum, 2 * G * n);
     break;
   case PHASE_Y: hand_out(b, w->sy, 2 * G); break;
@@ -970,7 +954,8 @@ static void gather(const wb_discover *w, const unsigned char *train, int na, con
     int first[2] = {1, 1};
     for (int g = 0; g < w->G; g++) {
       const int t = train[g] != 0;
-      const double *src = w->gram + (size_t)g * n * n + (size_t)cols[j] * n;
+      const double *src = w->gram + (size_t)g * (n * (n + 1) / 2) +
+                          (size_t)cols[j] * ((size_t)cols[j] + 1) / 2;
       gather_column(src, run, (int)j, first[t], (t ? A : V) + j * m);
       double *s = t ? S : Sv, *x = t ? T : Tv;
       s[j] = (first[t] ? 0.0 : s[j]) + w->colsum[(size_t)g * n + (size_t)cols[j]];
