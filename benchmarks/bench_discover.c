@@ -64,7 +64,9 @@
  * BENCH_PROGRESS=1 prints the progress lines of wb_discover; with --size,
  * BENCH_PCG=K sets the option pcg_max_iterations (0: every later half by
  * Cholesky, the path before conjugate gradients), and the figures include
- * the conjugate-gradient counts summed over the steps.
+ * the conjugate-gradient counts summed over the steps. BENCH_LAMBDA_EVERY=K
+ * sets lambda_every; BENCH_SURVIVORS=FILE writes the survivors (rank,
+ * candidate, importance) and each step's λ.
  *
  * Export layout (little-endian): "WBDISC02", then int64 rows, cols (Θ's
  * columns: conventional then candidates), nc (conventional columns),
@@ -258,6 +260,7 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   o.keep = keep;
   o.progress = getenv("BENCH_PROGRESS") ? stderr : NULL;
   if (getenv("BENCH_PCG")) o.pcg_max_iterations = atoi(getenv("BENCH_PCG"));
+  if (getenv("BENCH_LAMBDA_EVERY")) o.lambda_every = atoi(getenv("BENCH_LAMBDA_EVERY"));
   if (export && !export_problem(export, c, d, &o, 1)) {
     fprintf(stderr, "bench_discover: cannot write %s\n", export);
     return 1;
@@ -287,6 +290,15 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   bench_report("pcg_solves", (double)pcg[0], "halves", 1, 0.0);
   bench_report("pcg_fallbacks", (double)pcg[1], "halves", 1, 0.0);
   bench_report("pcg_iterations", (double)pcg[2], "iterations", 1, 0.0);
+  const char *survivors = getenv("BENCH_SURVIVORS");
+  FILE *sf = survivors ? fopen(survivors, "w") : NULL;
+  if (sf) {
+    for (int i = 0; i < r.count; i++)
+      fprintf(sf, "%d,%d,%.17g\n", i + 1, r.survivor[i], r.importance[i]);
+    for (int i = 0; i < r.steps; i++)
+      fprintf(sf, "step %d,%d,%.17g\n", i, r.history[i].remaining, r.history[i].lambda);
+    fclose(sf);
+  }
   if (export) {
     snprintf(fig, sizeof fig, "discover_loop_%ldx%d_to_%d", rows, ncand, keep);
     bench_report(fig, (t1 - t0) + (t3 - t2), "s", 1, 0.0);

@@ -722,6 +722,54 @@ static void test_pcg_halves(void **state) {
   small_free(&s);
 }
 
+/* λ selected in every 4th step only (lambda_every; discover.h "Scale"),
+ * every step above eig_all_limit. With one λ the steps between solve
+ * their first half by Cholesky and precondition the later halves with its
+ * factor, and the run must agree with selecting in every step: the same
+ * survivors, ranks, eliminations and λ, importances and errors to rounding
+ * (1e-9 relative; the largest difference is printed), the later halves
+ * converging by conjugate gradients as often. With the grid, the steps
+ * between keep the λ of the last selection. */
+static void test_lambda_every(void **state) {
+  (void)state;
+  small s;
+  int plant[5] = {12, 47, 70, 101, 113};
+  double coef[5] = {1.0, -0.8, 0.6, 0.9, 0.7};
+  small_make(&s, 120, 40, 50, 5, plant, coef, 0.3, 17);
+  for (int grid = 0; grid < 2; grid++) {
+    wb_discover_result r[2];
+    for (int k = 0; k < 2; k++) {
+      wb_discover_options o;
+      wb_discover_options_default(&o);
+      o.keep = 20;
+      o.eig_all_limit = 0;
+      o.lambda_every = k ? 4 : 1;
+      if (!grid) {
+        o.n_lambda = 1;
+        o.lambda_min = o.lambda_max = 1e-3;
+      }
+      wb_discover *w = wb_discover_create(s.cand, s.data, &o, NULL);
+      assert_non_null(w);
+      assert_int_equal(wb_discover_run(w, 4, &r[k], NULL), WB_OK);
+      wb_discover_destroy(w);
+    }
+    if (grid) {
+      for (int i = 0; i < r[1].steps; i++)
+        assert_close(r[1].history[i].lambda, r[1].history[i - i % 4].lambda, 0.0, 0.0);
+    } else {
+      print_message("lambda_every 4 (one λ): %d of %d later halves by conjugate gradients (%d "
+                    "every step); largest relative difference %.1e\n",
+                    step_sum(&r[1], 0), 9 * r[1].steps, step_sum(&r[0], 0),
+                    assert_same_run(&r[0], &r[1]));
+      assert_true(step_sum(&r[1], 0) > 0);
+      assert_int_equal(step_sum(&r[1], 0), step_sum(&r[0], 0));
+      assert_int_equal(step_sum(&r[1], 1), step_sum(&r[0], 1));
+    }
+    for (int k = 0; k < 2; k++) wb_discover_result_free(&r[k]);
+  }
+  small_free(&s);
+}
+
 /* Rows from the parametric QSM path. */
 static void test_qsm_rows(void **state) {
   (void)state;
@@ -1429,6 +1477,7 @@ int main(void) {
       cmocka_unit_test(test_ridge_direct), cmocka_unit_test(test_schedule),
       cmocka_unit_test(test_planted),      cmocka_unit_test(test_reproducible),
       cmocka_unit_test(test_cholesky_halves), cmocka_unit_test(test_pcg_halves),
+      cmocka_unit_test(test_lambda_every),
       cmocka_unit_test(test_spread),
       cmocka_unit_test(test_qsm_rows),     cmocka_unit_test(test_record_rows),
       cmocka_unit_test(test_export),       cmocka_unit_test(test_lagged_library),

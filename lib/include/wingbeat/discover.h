@@ -77,6 +77,16 @@
  * than pcg_max_iterations (few rows per column: 12,000 rows × 5,615
  * candidates, where the halves differ too much), so a fallback costs
  * about 5 iterations, at most pcg_max_iterations.
+ * With lambda_every = k > 1, λ is selected (the reduction) only in every
+ * k-th step above eig_all_limit; a step in between keeps the last
+ * selected λ, solves its first half by Cholesky (n³/3 flops against the
+ * reduction's 4n³/3, and as matrix-matrix products) and preconditions its
+ * later halves with that factor: (R₁ + λI)⁻¹ as before, by two triangular
+ * solves in single precision. The backward error's ‖R + λI‖ is the last
+ * reduction's. Where the skipped selections would have kept λ, the run
+ * solves the same problems as with k = 1, to rounding (test_discover);
+ * where they would have moved it, the steps until the next selection use
+ * the old λ.
  * Memory: groups × n (n + 1) / 2 doubles for the group Grams (their
  * upper triangles, packed) plus 3 n² for the working matrices.
  */
@@ -206,6 +216,11 @@ typedef struct wb_discover_options {
                           uses OpenBLAS meanwhile (`wingbeat discover`
                           gives −1). Results agree across thread counts
                           to rounding, not to the bit (fit.h) */
+  int lambda_every;    /* above eig_all_limit columns, select λ in every
+                          this many steps (1, default: every step); in the
+                          steps between, the first half is solved at the
+                          last selected λ by Cholesky and its factor
+                          preconditions the later halves (see top) */
 } wb_discover_options;
 
 /* The defaults above. */

@@ -291,6 +291,7 @@ void wb_discover_options_default(wb_discover_options *o) {
   o->magnitude = 1;
   o->eig_all_limit = 800;
   o->pcg_max_iterations = 40;
+  o->lambda_every = 1;
   o->block_rows = 1024;
   o->data_seed = 1;
   o->progress = NULL;
@@ -341,6 +342,8 @@ struct wb_discover {
    * in A's strict lower triangle */
   double *pre, pre_lambda, pre_norm;
   int pre_m;
+  int pre_chol;              /* the kept preconditioner is a Cholesky factor
+                                (keep_factor), not a reduction */
   int *runs;                 /* column runs of a gather, 2 n + 1 */
   lapack_int lwork;
   double *lambdas;
@@ -499,10 +502,12 @@ static wb_status build_buffer(gram_build *b, size_t n, wb_context *ctx) {
 
 static wb_status check_options(const wb_discover_options *o, wb_context *ctx) {
   if (o->groups < 2 || o->groups % 2 || o->groups > 256 || o->n_ave < 1 || o->n_lambda < 1 ||
-      o->keep < 1 || o->block_rows < 1 || o->pcg_max_iterations < 0 || !(o->lambda_min > 0) ||
+      o->keep < 1 || o->block_rows < 1 || o->pcg_max_iterations < 0 || o->lambda_every < 1 ||
+      !(o->lambda_min > 0) ||
       !(o->lambda_max >= o->lambda_min))
     return wb_fail(ctx, WB_ERR_DOMAIN, "discover: invalid options (groups even in [2, 256], n_ave, "
-                                       "n_lambda, keep, block_rows ≥ 1, pcg_max_iterations ≥ 0, "
+                                       "n_lambda, keep, block_rows, lambda_every ≥ 1, "
+                                       "pcg_max_iterations ≥ 0, "
                                        "0 < lambda_min ≤ lambda_max)");
   return WB_OK;
 }
@@ -1161,10 +1166,15 @@ static wb_status solve_chol(wb_discover *w, half *h, double *lambda, double *etr
  * into A's strict lower triangle, which neither the gathers nor the
  * solves touch: vector i into column m − 1 − i, whose part below the
  * diagonal has room for i doubles. Only where later halves will use it. */
+static int later_halves_iterate(const wb_discover *w, int m) {
+  return m > w->opt.eig_all_limit && w->opt.n_ave > 1 && w->opt.pcg_max_iterations > 0;
+}
+
 static void keep_reduction(wb_discover *w, const half *h, double lambda) {
   const int m = h->na;
   w->pre_m = 0;
-  if (m <= w->opt.eig_all_limit || w->opt.n_ave < 2 || w->opt.pcg_max_iterations < 1) return;
+  w->pre_chol = 0;
+  if (!later_halves_iterate(w, m)) return;
   double *tau = w->pre, *d = tau + m, *e = d + m, *beta = e + m;
   double norm = 0.0;
   for (int k = 0; k < m; k++) {
@@ -1187,13 +1197,55 @@ static void keep_reduction(wb_discover *w, const half *h, double lambda) {
   w->pre_norm = norm;
 }
 
+/* The first half's Cholesky factor R₁ + λI = UᵀU (solve_chol, a step that
+ * does not select λ: lambda_every) kept for the later halves in place of
+ * the reduction: the same preconditioner (R₁ + λI)⁻¹, applied by two
+ * triangular solves instead of Q₁ (T₁ + λI)⁻¹ Q₁ᵀ. U's diagonal into
+ * w->pre (the slot of T₁'s diagonal), its strict upper columns, as floats,
+ * where keep_reduction puts the Householder vectors (column j, j entries,
+ * in vector j's place), β₁ as there. ‖R + λI‖ of the backward error stays
+ * the last reduction's (discover.h: the halves' matrices differ little
+ * from step to step). */
+static void keep_factor(wb_discover *w, const half *h, double lambda) {
+  const int m = h->na;
+  w->pre_m = 0;
+  if (!later_halves_iterate(w, m)) return;
+  double *d = w->pre + m;
+  memcpy(w->pre + 3 * (size_t)m, h->beta, sizeof *h->beta * (size_t)m);
+  for (int j = 0; j < m; j++) {
+    const double *u = w->R + (size_t)j * m;
+    float *to = (float *)(w->A + (size_t)(m - 1 - j) * m + (size_t)(m - j));
+    for (int k = 0; k < j; k++) to[k] = (float)u[k];
+    d[j] = u[j];
+  }
+  w->pre_m = m;
+  w->pre_chol = 1;
+  w->pre_lambda = lambda;
+}
+
+/* Column j's kept floats (keep_reduction, keep_factor). */
+static const float *kept_column(const wb_discover *w, int m, int j) {
+  return (const float *)(w->A + (size_t)(m - 1 - j) * (size_t)m + (size_t)(m - j));
+}
+
+/* x ← (UᵀU)⁻¹x with the kept factor (keep_factor). */
+static void factor_solve(const wb_discover *w, int m, float *x) {
+  const double *d = w->pre + m;
+  for (int j = 0; j < m; j++)
+    x[j] = (float)((x[j] - cblas_sdot(j, kept_column(w, m, j), 1, x, 1)) / d[j]);
+  for (int j = m - 1; j >= 0; j--) {
+    x[j] = (float)(x[j] / d[j]);
+    cblas_saxpy(j, -x[j], kept_column(w, m, j), 1, x, 1);
+  }
+}
+
 /* x ← Q₁ᵀx (trans) or Q₁x, Q₁ = H(m−2)···H(0), H(i) = I − τᵢ v vᵀ with
  * v = (the kept vector i, 1, 0, …) (LAPACK dsytrd 'U'). */
 static void reflect(const wb_discover *w, int m, int trans, float *x) {
   const double *tau = w->pre;
   for (int k = 0; k < m - 1; k++) {
     const int i = trans ? m - 2 - k : k;
-    const float *v = (const float *)(w->A + (size_t)(m - 1 - i) * (size_t)m + (size_t)(m - i));
+    const float *v = kept_column(w, m, i);
     const float t = (float)(tau[i] * (x[i] + cblas_sdot(i, v, 1, x, 1)));
     x[i] -= t;
     cblas_saxpy(i, -t, v, 1, x, 1);
@@ -1208,6 +1260,11 @@ static void precondition(const wb_discover *w, int m, const double *r, double *z
   const double *d = w->pre + m, *e = d + m;
   float *x = (float *)(w->pre + 4 * (size_t)m);
   for (int j = 0; j < m; j++) x[j] = (float)r[j];
+  if (w->pre_chol) {
+    factor_solve(w, m, x);
+    for (int j = 0; j < m; j++) z[j] = x[j];
+    return;
+  }
   reflect(w, m, 1, x);
   for (int j = 0; j < m; j++) z[j] = x[j];
   LAPACKE_dpttrs_work(LAPACK_COL_MAJOR, m, 1, d, e, z, m); /* d > 0 checked by dpttrf */
@@ -1434,11 +1491,14 @@ static void draw_half(uint64_t *s, int G, unsigned char *train) {
 }
 
 /* n_ave halves on cols: importance per column (imp, na values) and the
- * mean errors and first λ. */
+ * mean errors and first λ. *kept: the λ of the last selection; with
+ * select 0 (above eig_all_limit only) the first half is solved at it by
+ * Cholesky instead of selecting λ (lambda_every). */
 static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const int *cols,
-                                  double *imp, wb_discover_step *step, wb_context *ctx) {
+                                  int select, double *kept, double *imp,
+                                  wb_discover_step *step, wb_context *ctx) {
   unsigned char train[256];
-  double lam0 = w->lambdas[0];
+  double lam0 = *kept;
   memset(imp, 0, sizeof *imp * (size_t)na);
   step->train_error = step->validation_error = 0.0;
   for (int l = 0; l < w->opt.n_ave; l++) {
@@ -1447,11 +1507,18 @@ static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const i
     half_setup(w, &h, na, cols, train);
     double lam = lam0, et = 0.0, ev = 0.0;
     wb_status st;
-    if (l == 0 || na <= w->opt.eig_all_limit) st = select_tridiag(w, &h, &lam, &et, &ev, ctx);
+    const int chol = l == 0 && !select && na > w->opt.eig_all_limit;
+    if (chol) st = solve_chol(w, &h, &lam, &et, &ev, ctx);
+    else if (l == 0 || na <= w->opt.eig_all_limit) st = select_tridiag(w, &h, &lam, &et, &ev, ctx);
     else st = solve_later(w, &h, &lam, &et, &ev, step, ctx);
     if (st != WB_OK) return st;
     if (l == 0) {
-      keep_reduction(w, &h, lam);
+      if (chol) {
+        keep_factor(w, &h, lam);
+      } else {
+        keep_reduction(w, &h, lam);
+        *kept = lam;
+      }
       lam0 = lam;
       step->lambda = lam;
     }
@@ -1492,14 +1559,15 @@ static wb_status discover_run(wb_discover *w, uint64_t seed, wb_discover_result 
   uint64_t rng = seed ^ 0x6a09e667f3bcc908ULL;
   for (int j = 0; j < w->n; j++) cols[j] = j;
   int na = w->n, remaining = ncand;
+  double kept = w->lambdas[0];
   wb_status st = WB_OK;
-  for (;;) {
+  for (int since = 0;; since = (since + 1) % w->opt.lambda_every) {
     wb_discover_step step = {.remaining = remaining};
     if (w->blas_orig > 0) {
       int want = na <= BLAS_SMALL_COLUMNS ? 1 : w->blas_orig;
       if (openblas_get_num_threads() != want) openblas_set_num_threads(want);
     }
-    st = importance_round(w, &rng, na, cols, imp, &step, ctx);
+    st = importance_round(w, &rng, na, cols, since == 0, &kept, imp, &step, ctx);
     if (st != WB_OK) break;
     out->history[out->steps++] = step;
     if (w->opt.progress) {
