@@ -46,7 +46,12 @@
  * loses no precision). A random half is a random half of the groups; its
  * Grams are sums of group Grams restricted to the surviving columns.
  * A half's Grams are gathered in one pass over the group Grams, column by
- * column, copying the runs of consecutive surviving columns.
+ * column, copying the runs of consecutive surviving columns. Above
+ * `eig_all_limit` columns the later halves of a step (below) gather their
+ * training Grams only: a later half's validation Gram enters its
+ * validation error only, as the step's total Gram (the first half's two
+ * Grams added) minus its training Gram -- half the gathering, the error
+ * to rounding.
  * λ selection: one tridiagonal reduction R = Q T Qᵀ (dsytrd) of the
  * training correlation matrix serves all λ: β(λ) = Q (T + λI)⁻¹ Qᵀ b is a
  * tridiagonal solve and one application of Q per λ (O(n²)), the validation

@@ -945,10 +945,10 @@ static void gather_column(const double *src, const int *run, int j, int first,
 
 /* Sums of the group statistics restricted to cols (ascending), in one pass
  * over the group Grams: training groups (train[g] != 0) into A, S, T, sy,
- * syy, the others into V, Sv, Tv, syv, syyv (Grams na × na, upper;
- * columns outermost, so each output column stays in cache while the groups
- * are added, in ascending group order). Row counts into rows[0]
- * (training) and rows[1]. */
+ * syy, the others into V (unless V is NULL), Sv, Tv, syv, syyv (Grams
+ * na × na, upper; columns outermost, so each output column stays in cache
+ * while the groups are added, in ascending group order). Row counts into
+ * rows[0] (training) and rows[1]. */
 static void gather(const wb_discover *w, const unsigned char *train, int na, const int *cols,
                    double *A, double *S, double *T, double *sy, double *syy, double *V,
                    double *Sv, double *Tv, double *syv, double *syyv, long rows[2]) {
@@ -961,7 +961,7 @@ static void gather(const wb_discover *w, const unsigned char *train, int na, con
       const int t = train[g] != 0;
       const double *src = w->gram + (size_t)g * (n * (n + 1) / 2) +
                           (size_t)cols[j] * ((size_t)cols[j] + 1) / 2;
-      gather_column(src, run, (int)j, first[t], (t ? A : V) + j * m);
+      if (t || V) gather_column(src, run, (int)j, first[t], (t ? A : V) + j * m);
       double *s = t ? S : Sv, *x = t ? T : Tv;
       s[j] = (first[t] ? 0.0 : s[j]) + w->colsum[(size_t)g * n + (size_t)cols[j]];
       x[j] = (first[t] ? 0.0 : x[j]) + w->xty[(size_t)g * n + (size_t)cols[j]];
@@ -986,6 +986,7 @@ typedef struct half {
   double *mu, *sig, *b, *Sv, *Tv, *beta, *wv, *tmp, *c;
   double *tau, *td, *te, *dl, *el, *z;
   double muy, vary, syv, syyv;
+  int total;           /* V holds the training plus validation Gram (step_total) */
 } half;
 
 static void half_bind(const wb_discover *w, half *h, int na) {
@@ -1017,15 +1018,17 @@ static void correlation_from_gram(wb_discover *w, const half *h) {
 }
 
 /* Builds A (training raw Gram), R (correlation), b, μ, σ, and the
- * validation sums (V Gram). train[g] != 0 marks training groups. */
+ * validation sums (V Gram, unless total: V then holds the step's total
+ * Gram, step_total). train[g] != 0 marks training groups. */
 static void half_setup(wb_discover *w, half *h, int na, const int *cols,
-                       const unsigned char *train) {
+                       const unsigned char *train, int total) {
   half_bind(w, h, na);
+  h->total = total;
   const size_t m = (size_t)na;
   double sy, syy;
   long rows[2];
-  gather(w, train, na, cols, w->A, h->mu, h->b, &sy, &syy, w->V, h->Sv, h->Tv, &h->syv,
-         &h->syyv, rows);
+  gather(w, train, na, cols, w->A, h->mu, h->b, &sy, &syy, total ? NULL : w->V, h->Sv, h->Tv,
+         &h->syv, &h->syyv, rows);
   h->mt = rows[0];
   h->mv = rows[1];
   const double im = 1.0 / (double)h->mt;
@@ -1043,11 +1046,12 @@ static void half_setup(wb_discover *w, half *h, int na, const int *cols,
   }
 }
 
-/* Mean squared error on rows of Gram M (sums S, T, sy, syy, count rows) of
- * the model with standardized coefficients beta (training μ, σ). */
-static double half_sse(const half *h, const double *M, const double *S, const double *T,
-                       double sy, double syy, long rows, const double *beta, double *wv,
-                       double *tmp) {
+/* Mean squared error on rows of Gram M − Msub (Msub NULL: M; sums S, T,
+ * sy, syy, count rows) of the model with standardized coefficients beta
+ * (training μ, σ). */
+static double half_sse(const half *h, const double *M, const double *Msub, const double *S,
+                       const double *T, double sy, double syy, long rows, const double *beta,
+                       double *wv, double *tmp) {
   const int m = h->na;
   double c0 = h->muy;
   for (int j = 0; j < m; j++) {
@@ -1055,6 +1059,7 @@ static double half_sse(const half *h, const double *M, const double *S, const do
     c0 -= wv[j] * h->mu[j];
   }
   cblas_dsymv(CblasColMajor, CblasUpper, m, 1.0, M, m, wv, 1, 0.0, tmp, 1);
+  if (Msub) cblas_dsymv(CblasColMajor, CblasUpper, m, -1.0, Msub, m, wv, 1, 1.0, tmp, 1);
   double wGw = cblas_ddot(m, wv, 1, tmp, 1), wT = cblas_ddot(m, wv, 1, T, 1),
          wS = cblas_ddot(m, wv, 1, S, 1);
   double sse = syy - 2.0 * wT - 2.0 * c0 * sy + wGw + 2.0 * c0 * wS + (double)rows * c0 * c0;
@@ -1095,7 +1100,7 @@ static wb_status select_tridiag(wb_discover *w, half *h, double *lambda, double 
                                m, w->work, w->lwork);
     if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "discover: dormtr failed (%d)", (int)info);
     /* h->tmp holds β(λ); half_sse's scratch is h->dl (free after the solve) */
-    double ev = half_sse(h, w->V, h->Sv, h->Tv, h->syv, h->syyv, h->mv, h->tmp, h->wv, h->dl);
+    double ev = half_sse(h, w->V, NULL, h->Sv, h->Tv, h->syv, h->syyv, h->mv, h->tmp, h->wv, h->dl);
     if (ev < best) {
       best = ev;
       lbest = l;
@@ -1120,8 +1125,8 @@ static wb_status select_tridiag(wb_discover *w, half *h, double *lambda, double 
 static void half_errors(wb_discover *w, half *h, double *etrain, double *eval) {
   const int m = h->na;
   if (eval)
-    *eval = nrmse(w, half_sse(h, w->V, h->Sv, h->Tv, h->syv, h->syyv, h->mv, h->beta, h->wv,
-                              h->c));
+    *eval = nrmse(w, half_sse(h, w->V, h->total ? w->A : NULL, h->Sv, h->Tv, h->syv, h->syyv,
+                              h->mv, h->beta, h->wv, h->c));
   if (etrain) {
     /* training error from the raw training Gram A */
     double sy = h->muy * (double)h->mt, syy = (h->vary + h->muy * h->muy) * (double)h->mt;
@@ -1129,7 +1134,7 @@ static void half_errors(wb_discover *w, half *h, double *etrain, double *eval) {
     /* Θᵀy of training rows: b_j σ_j m + μ_j μy m */
     for (int j = 0; j < m; j++)
       h->Tv[j] = (h->b[j] * h->sig[j] + h->mu[j] * h->muy) * (double)h->mt;
-    *etrain = nrmse(w, half_sse(h, w->A, h->Sv, h->Tv, sy, syy, h->mt, h->beta, h->wv, h->c));
+    *etrain = nrmse(w, half_sse(h, w->A, NULL, h->Sv, h->Tv, sy, syy, h->mt, h->beta, h->wv, h->c));
   }
 }
 
@@ -1390,7 +1395,7 @@ static wb_status ridge_select(const wb_discover *wc, int ncols, const int *cols,
   wb_status st = check_cols(wc, ncols, cols, train, ctx);
   if (st != WB_OK) return st;
   wb_discover *w = (wb_discover *)wc; /* workspaces only */
-  half_setup(w, h, ncols, cols, train);
+  half_setup(w, h, ncols, cols, train, 0);
   return select_tridiag(w, h, lam, et, ev, ctx);
 }
 
@@ -1445,7 +1450,7 @@ static wb_status discover_ridge_fixed(const wb_discover *wc, int ncols, const in
   if (!(lambda > 0.0)) return wb_fail(ctx, WB_ERR_DOMAIN, "discover ridge: λ must be > 0");
   wb_discover *w = (wb_discover *)wc;
   half h;
-  half_setup(w, &h, ncols, cols, train);
+  half_setup(w, &h, ncols, cols, train, 0);
   const int m = ncols;
   for (int j = 0; j < m; j++) w->R[(size_t)j * m + j] += lambda;
   lapack_int info = LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'U', m, w->R, m);
@@ -1478,6 +1483,17 @@ static int cmp_rank_asc(const void *a, const void *b) {
   return (x->col > y->col) - (x->col < y->col); /* ties: lower column first */
 }
 
+/* V ← A + V: the Gram of all rows over the step's columns, from its first
+ * half (the later halves' validation Gram is this minus their A). */
+static void step_total(wb_discover *w, int na) {
+  const size_t m = (size_t)na;
+  for (size_t j = 0; j < m; j++) {
+    double *restrict v = w->V + j * m;
+    const double *restrict a = w->A + j * m;
+    for (size_t i = 0; i <= j; i++) v[i] += a[i];
+  }
+}
+
 /* Random half of the groups (Fisher-Yates with the run's generator). */
 static void draw_half(uint64_t *s, int G, unsigned char *train) {
   int perm[256];
@@ -1504,7 +1520,11 @@ static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const i
   for (int l = 0; l < w->opt.n_ave; l++) {
     draw_half(rng, w->G, train);
     half h;
-    half_setup(w, &h, na, cols, train);
+    /* above eig_all_limit, V of a later half is the step's total Gram
+     * (step_total) minus A: its validation Gram is needed for the error
+     * only, and half the groups are not gathered */
+    const int later = l > 0 && na > w->opt.eig_all_limit;
+    half_setup(w, &h, na, cols, train, later);
     double lam = lam0, et = 0.0, ev = 0.0;
     wb_status st;
     const int chol = l == 0 && !select && na > w->opt.eig_all_limit;
@@ -1521,6 +1541,7 @@ static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const i
       }
       lam0 = lam;
       step->lambda = lam;
+      if (na > w->opt.eig_all_limit && w->opt.n_ave > 1) step_total(w, na);
     }
     double norm1 = 0.0;
     for (int j = 0; j < na; j++) norm1 += fabs(h.beta[j]);
