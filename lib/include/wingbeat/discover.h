@@ -91,7 +91,10 @@
  * reduction's. Where the skipped selections would have kept λ, the run
  * solves the same problems as with k = 1, to rounding (test_discover);
  * where they would have moved it, the steps until the next selection use
- * the old λ.
+ * the old λ, and the ranking changes: at full size (README "wingbeat
+ * discover") k = 10 kept λ = 2.8e-3 where selection moved it to 4.6e-5
+ * (1,621 candidates), and the survivors from rank 5 on differ. Hence
+ * not the default.
  * Memory: groups × n (n + 1) / 2 doubles for the group Grams (their
  * upper triangles, packed) plus 3 n² for the working matrices.
  */
