@@ -309,7 +309,7 @@ static void test_gram(void **state) {
     assert_true(rg > 0);
     rows += rg;
     for (int j = 0; j < n; j++)
-      for (int i = 0; i <= j; i++) S[(size_t)j * n + i] += Gg[(size_t)j * n + i];
+      for (int i = 0; i <= j; i++) S[(size_t)j * n + i] += Gg[(size_t)j * (j + 1) / 2 + i];
   }
   assert_int_equal(rows, N);
   for (int j = 0; j < n; j++)
@@ -718,6 +718,54 @@ static void test_pcg_halves(void **state) {
       print_message("pcg (%s), limit %d against Cholesky: largest relative difference %.1e\n",
                     tiny ? "λ 1e-13" : "grid", limits[k], assert_same_run(&r[0], &r[k]));
     for (int k = 0; k < 3; k++) wb_discover_result_free(&r[k]);
+  }
+  small_free(&s);
+}
+
+/* λ selected in every 4th step only (lambda_every; discover.h "Scale"),
+ * every step above eig_all_limit. With one λ the steps between solve
+ * their first half by Cholesky and precondition the later halves with its
+ * factor, and the run must agree with selecting in every step: the same
+ * survivors, ranks, eliminations and λ, importances and errors to rounding
+ * (1e-9 relative; the largest difference is printed), the later halves
+ * converging by conjugate gradients as often. With the grid, the steps
+ * between keep the λ of the last selection. */
+static void test_lambda_every(void **state) {
+  (void)state;
+  small s;
+  int plant[5] = {12, 47, 70, 101, 113};
+  double coef[5] = {1.0, -0.8, 0.6, 0.9, 0.7};
+  small_make(&s, 120, 40, 50, 5, plant, coef, 0.3, 17);
+  for (int grid = 0; grid < 2; grid++) {
+    wb_discover_result r[2];
+    for (int k = 0; k < 2; k++) {
+      wb_discover_options o;
+      wb_discover_options_default(&o);
+      o.keep = 20;
+      o.eig_all_limit = 0;
+      o.lambda_every = k ? 4 : 1;
+      if (!grid) {
+        o.n_lambda = 1;
+        o.lambda_min = o.lambda_max = 1e-3;
+      }
+      wb_discover *w = wb_discover_create(s.cand, s.data, &o, NULL);
+      assert_non_null(w);
+      assert_int_equal(wb_discover_run(w, 4, &r[k], NULL), WB_OK);
+      wb_discover_destroy(w);
+    }
+    if (grid) {
+      for (int i = 0; i < r[1].steps; i++)
+        assert_close(r[1].history[i].lambda, r[1].history[i - i % 4].lambda, 0.0, 0.0);
+    } else {
+      print_message("lambda_every 4 (one λ): %d of %d later halves by conjugate gradients (%d "
+                    "every step); largest relative difference %.1e\n",
+                    step_sum(&r[1], 0), 9 * r[1].steps, step_sum(&r[0], 0),
+                    assert_same_run(&r[0], &r[1]));
+      assert_true(step_sum(&r[1], 0) > 0);
+      assert_int_equal(step_sum(&r[1], 0), step_sum(&r[0], 0));
+      assert_int_equal(step_sum(&r[1], 1), step_sum(&r[0], 1));
+    }
+    for (int k = 0; k < 2; k++) wb_discover_result_free(&r[k]);
   }
   small_free(&s);
 }
@@ -1290,8 +1338,9 @@ static void test_parts(void **state) {
         assert_close(cs1[j], cs0[j], 1e-9 * (double)ra, 0.0);
         assert_close(xy1[j], xy0[j], 1e-9 * (double)ra, 1e-10);
         for (int i = 0; i <= j; i++) {
-          assert_close(G1[(size_t)j * nc + i], G0[(size_t)j * nc + i], 1e-10 * (double)ra, 1e-10);
-          dgram = fmax(dgram, fabs(G1[(size_t)j * nc + i] - G0[(size_t)j * nc + i]) / (double)ra);
+          const size_t ij = (size_t)j * (j + 1) / 2 + i;
+          assert_close(G1[ij], G0[ij], 1e-10 * (double)ra, 1e-10);
+          dgram = fmax(dgram, fabs(G1[ij] - G0[ij]) / (double)ra);
         }
       }
     }
@@ -1405,7 +1454,8 @@ static void test_split_rows(void **state) {
     assert_int_equal(ra, rb);
     for (int j = 0; j < nc; j++)
       for (int i = 0; i <= j; i++)
-        assert_close(G1[(size_t)j * nc + i], G0[(size_t)j * nc + i], 1e-10 * (double)ra, 1e-10);
+        assert_close(G1[(size_t)j * (j + 1) / 2 + i], G0[(size_t)j * (j + 1) / 2 + i],
+                     1e-10 * (double)ra, 1e-10);
   }
   wb_discover_result r;
   assert_int_equal(wb_discover_run(serial, 1, &r, NULL), WB_OK);
@@ -1427,6 +1477,7 @@ int main(void) {
       cmocka_unit_test(test_ridge_direct), cmocka_unit_test(test_schedule),
       cmocka_unit_test(test_planted),      cmocka_unit_test(test_reproducible),
       cmocka_unit_test(test_cholesky_halves), cmocka_unit_test(test_pcg_halves),
+      cmocka_unit_test(test_lambda_every),
       cmocka_unit_test(test_spread),
       cmocka_unit_test(test_qsm_rows),     cmocka_unit_test(test_record_rows),
       cmocka_unit_test(test_export),       cmocka_unit_test(test_lagged_library),

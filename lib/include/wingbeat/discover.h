@@ -46,7 +46,12 @@
  * loses no precision). A random half is a random half of the groups; its
  * Grams are sums of group Grams restricted to the surviving columns.
  * A half's Grams are gathered in one pass over the group Grams, column by
- * column, copying the runs of consecutive surviving columns.
+ * column, copying the runs of consecutive surviving columns. Above
+ * `eig_all_limit` columns the later halves of a step (below) gather their
+ * training Grams only: a later half's validation Gram enters its
+ * validation error only, as the step's total Gram (the first half's two
+ * Grams added) minus its training Gram -- half the gathering, the error
+ * to rounding.
  * λ selection: one tridiagonal reduction R = Q T Qᵀ (dsytrd) of the
  * training correlation matrix serves all λ: β(λ) = Q (T + λI)⁻¹ Qᵀ b is a
  * tridiagonal solve and one application of Q per λ (O(n²)), the validation
@@ -77,8 +82,21 @@
  * than pcg_max_iterations (few rows per column: 12,000 rows × 5,615
  * candidates, where the halves differ too much), so a fallback costs
  * about 5 iterations, at most pcg_max_iterations.
- * Memory: groups × n² doubles for the group Grams plus 3 n² for the
- * working matrices.
+ * With lambda_every = k > 1, λ is selected (the reduction) only in every
+ * k-th step above eig_all_limit; a step in between keeps the last
+ * selected λ, solves its first half by Cholesky (n³/3 flops against the
+ * reduction's 4n³/3, and as matrix-matrix products) and preconditions its
+ * later halves with that factor: (R₁ + λI)⁻¹ as before, by two triangular
+ * solves in single precision. The backward error's ‖R + λI‖ is the last
+ * reduction's. Where the skipped selections would have kept λ, the run
+ * solves the same problems as with k = 1, to rounding (test_discover);
+ * where they would have moved it, the steps until the next selection use
+ * the old λ, and the ranking changes: at full size (README "wingbeat
+ * discover") k = 10 kept λ = 2.8e-3 where selection moved it to 4.6e-5
+ * (1,621 candidates), and the survivors from rank 5 on differ. Hence
+ * not the default.
+ * Memory: groups × n (n + 1) / 2 doubles for the group Grams (their
+ * upper triangles, packed) plus 3 n² for the working matrices.
  */
 #ifndef WINGBEAT_DISCOVER_H
 #define WINGBEAT_DISCOVER_H
@@ -206,6 +224,11 @@ typedef struct wb_discover_options {
                           uses OpenBLAS meanwhile (`wingbeat discover`
                           gives −1). Results agree across thread counts
                           to rounding, not to the bit (fit.h) */
+  int lambda_every;    /* above eig_all_limit columns, select λ in every
+                          this many steps (1, default: every step); in the
+                          steps between, the first half is solved at the
+                          last selected λ by Cholesky and its factor
+                          preconditions the later halves (see top) */
 } wb_discover_options;
 
 /* The defaults above. */
@@ -259,7 +282,7 @@ WB_EXPORT void wb_discover_destroy(wb_discover *w);
  * labels may span at most 2^24 values (a presence vector of that many
  * doubles is combined). The largest array is the group Grams' upper
  * triangles, packed: groups × n (n + 1) / 2 doubles (n =
- * wb_discover_columns; the object holds groups × n²). */
+ * wb_discover_columns), the object's own storage of them. */
 typedef enum wb_discover_combine {
   WB_DISCOVER_SUM = 0, /* elementwise sum over the parts */
   WB_DISCOVER_MAX = 1  /* elementwise maximum */
@@ -277,8 +300,9 @@ WB_EXPORT wb_status wb_discover_next(wb_discover *w, double **values, size_t *co
 WB_EXPORT int wb_discover_columns(const wb_discover *w);
 /* Rows of the Gram pass (of all parts, see below). */
 WB_EXPORT long wb_discover_rows(const wb_discover *w);
-/* Group Gram (upper triangle valid, column-major n × n, in the pre-scaled
- * units: (θ_j − m_j)/s_j with m, s from wb_discover_prescale), column sums,
+/* Group Gram (its upper triangle packed column by column, LAPACK 'U'
+ * packed storage: entry (i, j), i ≤ j, at j (j + 1) / 2 + i; in the
+ * pre-scaled units: (θ_j − m_j)/s_j with m, s from wb_discover_prescale), column sums,
  * Θᵀy and row count of group g, for tests. */
 WB_EXPORT const double *wb_discover_group_gram(const wb_discover *w, int g, const double **colsum,
                                                const double **xty, long *rows);

@@ -291,6 +291,7 @@ void wb_discover_options_default(wb_discover_options *o) {
   o->magnitude = 1;
   o->eig_all_limit = 800;
   o->pcg_max_iterations = 40;
+  o->lambda_every = 1;
   o->block_rows = 1024;
   o->data_seed = 1;
   o->progress = NULL;
@@ -329,7 +330,7 @@ struct wb_discover {
   double ymean, yhalfrange;
   long rows;                 /* rows of all parts */
   gram_build *build;         /* non-NULL until the Gram pass is complete */
-  double *gram;              /* G × n × n */
+  double *gram;              /* G packed upper triangles, n (n + 1) / 2 each */
   double *colsum, *xty;      /* G × n */
   double *sy, *syy;          /* G */
   long *grows;               /* G */
@@ -341,6 +342,8 @@ struct wb_discover {
    * in A's strict lower triangle */
   double *pre, pre_lambda, pre_norm;
   int pre_m;
+  int pre_chol;              /* the kept preconditioner is a Cholesky factor
+                                (keep_factor), not a reduction */
   int *runs;                 /* column runs of a gather, 2 n + 1 */
   lapack_int lwork;
   double *lambdas;
@@ -377,7 +380,7 @@ const double *wb_discover_group_gram(const wb_discover *w, int g, const double *
   if (colsum) *colsum = w->colsum + (size_t)g * (size_t)w->n;
   if (xty) *xty = w->xty + (size_t)g * (size_t)w->n;
   if (rows) *rows = w->grows[g];
-  return w->gram + (size_t)g * (size_t)w->n * (size_t)w->n;
+  return w->gram + (size_t)g * ((size_t)w->n * ((size_t)w->n + 1) / 2);
 }
 
 void wb_discover_prescale(const wb_discover *w, const double **mean, const double **scale) {
@@ -499,10 +502,12 @@ static wb_status build_buffer(gram_build *b, size_t n, wb_context *ctx) {
 
 static wb_status check_options(const wb_discover_options *o, wb_context *ctx) {
   if (o->groups < 2 || o->groups % 2 || o->groups > 256 || o->n_ave < 1 || o->n_lambda < 1 ||
-      o->keep < 1 || o->block_rows < 1 || o->pcg_max_iterations < 0 || !(o->lambda_min > 0) ||
+      o->keep < 1 || o->block_rows < 1 || o->pcg_max_iterations < 0 || o->lambda_every < 1 ||
+      !(o->lambda_min > 0) ||
       !(o->lambda_max >= o->lambda_min))
     return wb_fail(ctx, WB_ERR_DOMAIN, "discover: invalid options (groups even in [2, 256], n_ave, "
-                                       "n_lambda, keep, block_rows ≥ 1, pcg_max_iterations ≥ 0, "
+                                       "n_lambda, keep, block_rows, lambda_every ≥ 1, "
+                                       "pcg_max_iterations ≥ 0, "
                                        "0 < lambda_min ≤ lambda_max)");
   return WB_OK;
 }
@@ -526,7 +531,8 @@ static wb_discover *discover_alloc(const wb_candidates *c, const wb_discover_dat
   w->G = opt->groups;
   const size_t n = (size_t)w->n, G = (size_t)w->G, N = (size_t)d->rows, B = (size_t)opt->block_rows;
   w->mean = malloc(sizeof(double) * 2 * n);
-  w->gram = calloc(G * n * n, sizeof(double));
+  w->gram = calloc(G * (n * (n + 1) / 2), sizeof(double));
+  w->A = malloc(sizeof(double) * n * n); /* a group's full Gram in the pass (accumulate_group) */
   w->colsum = calloc(2 * G * n, sizeof(double));
   w->sy = calloc(2 * G, sizeof(double));
   w->grows = calloc(G, sizeof(long));
@@ -537,8 +543,8 @@ static wb_discover *discover_alloc(const wb_candidates *c, const wb_discover_dat
   b->E = malloc(sizeof *b->E * B * NE * (lagged ? 2 : 1));
   b->X = malloc(sizeof *b->X * B * n);
   b->yb = malloc(sizeof *b->yb * B);
-  if (!w->mean || !w->gram || !w->colsum || !w->sy || !w->grows || !w->lambdas || !b->idx ||
-      !b->grp_of_row || !b->lrows || !b->E || !b->X || !b->yb) {
+  if (!w->mean || !w->gram || !w->A || !w->colsum || !w->sy || !w->grows || !w->lambdas ||
+      !b->idx || !b->grp_of_row || !b->lrows || !b->E || !b->X || !b->yb) {
     wb_discover_destroy(w);
     return NULL;
   }
@@ -572,7 +578,7 @@ static wb_discover *discover_begin(const wb_candidates *c, const wb_discover_dat
     return NULL;
   }
   wb_discover *w = discover_alloc(c, d, &opt, lagged);
-  if (!w) wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory (groups × columns² doubles)");
+  if (!w) wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory (groups × columns² / 2 doubles)");
   return w;
 }
 
@@ -761,11 +767,14 @@ static wb_status hand_moments(wb_discover *w, wb_context *ctx) {
 }
 
 /* This part's rows of group g, pre-scaled, into its Gram, column sums,
- * Θᵀy and y moments. */
+ * Θᵀy and y moments. The Gram is formed in A (dsyrk writes full storage)
+ * and kept as its packed upper triangle, the part the gathers read: half
+ * the memory of full storage. */
 static void accumulate_group(wb_discover *w, size_t g, size_t r0) {
   gram_build *b = w->build;
   const size_t n = (size_t)w->n, B = (size_t)w->opt.block_rows;
-  double *Gg = w->gram + g * n * n, *cs = w->colsum + g * n, *xy = w->xty + g * n;
+  double *Gg = w->A, *cs = w->colsum + g * n, *xy = w->xty + g * n;
+  memset(Gg, 0, sizeof *Gg * n * n);
   const size_t end = r0 + (size_t)b->lrows[g];
   for (int nb; r0 < end; r0 += (size_t)nb) {
     nb = (int)(end - r0 < B ? end - r0 : B);
@@ -787,6 +796,8 @@ static void accumulate_group(wb_discover *w, size_t g, size_t r0) {
                 (int)n);
     cblas_dgemv(CblasColMajor, CblasTrans, nb, (int)n, 1.0, b->X, nb, b->yb, 1, 1.0, xy, 1);
   }
+  double *P = w->gram + g * (n * (n + 1) / 2);
+  for (size_t j = 0; j < n; j++) memcpy(P + j * (j + 1) / 2, Gg + j * n, sizeof *P * (j + 1));
 }
 
 /* PHASE_GRAMS: the global means and standard deviations from the combined
@@ -812,20 +823,20 @@ static void accumulate_grams(wb_discover *w) {
   if (w->opt.progress) fprintf(w->opt.progress, "\n");
 }
 
-/* workspaces: A (training Gram), R (correlation, then its tridiagonal
- * reduction), V (validation Gram), vectors (half_bind), the kept
- * reduction (keep_reduction), the dsytrd and dormtr work (queried once,
- * for all column counts up to n) */
+/* workspaces: A (training Gram; allocated with the object, the Gram
+ * pass's scratch), R (correlation, then its tridiagonal reduction), V
+ * (validation Gram), vectors (half_bind), the kept reduction
+ * (keep_reduction), the dsytrd and dormtr work (queried once, for all
+ * column counts up to n) */
 static wb_status alloc_workspaces(wb_discover *w, wb_context *ctx) {
   const size_t n = (size_t)w->n;
-  w->A = malloc(sizeof(double) * n * n);
   w->R = malloc(sizeof(double) * n * n);
   w->V = malloc(sizeof(double) * n * n);
   w->vec = malloc(sizeof(double) * HALF_VECTORS * n);
   w->pre = malloc(sizeof(double) * 5 * n);
   w->runs = malloc(sizeof(int) * (2 * n + 1));
   if (!w->A || !w->R || !w->V || !w->vec || !w->pre || !w->runs)
-    return wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory (groups × columns² doubles)");
+    return wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory (groups × columns² / 2 doubles)");
   double q1 = 0.0, q2 = 0.0;
   const lapack_int ln = (lapack_int)n;
   lapack_int info = LAPACKE_dsytrd_work(LAPACK_COL_MAJOR, 'U', ln, w->R, ln, w->vec, w->vec + n,
@@ -838,26 +849,6 @@ static wb_status alloc_workspaces(wb_discover *w, wb_context *ctx) {
   w->lwork = (lapack_int)fmax(fmax(q1, q2), 1.0);
   w->work = malloc(sizeof(double) * (size_t)w->lwork);
   return w->work ? WB_OK : wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory");
-}
-
-/* The group Grams' upper triangles (the part dsyrk forms and the gathers
- * read), packed column by column at the front of the array and back: the
- * sum across the parts moves n (n + 1) / 2 doubles per group instead of
- * n². In place: a packed column never lies after its place in the full
- * array, so packing in ascending order and unpacking in descending order
- * read each column before anything overwrites it (memmove for the
- * overlaps). The lower triangles are left undefined. */
-static void pack_grams(double *gram, size_t n, size_t G) {
-  for (size_t g = 0, to = 0; g < G; g++)
-    for (size_t j = 0; j < n; j++, to += j)
-      memmove(gram + to, gram + (g * n + j) * n, sizeof *gram * (j + 1));
-}
-
-static void unpack_grams(double *gram, size_t n, size_t G) {
-  const size_t tri = n * (n + 1) / 2;
-  for (size_t g = G; g-- > 0;)
-    for (size_t j = n; j-- > 0;)
-      memmove(gram + (g * n + j) * n, gram + g * tri + j * (j + 1) / 2, sizeof *gram * (j + 1));
 }
 
 /* One phase: its work on the combined values of the last, and the next
@@ -875,11 +866,9 @@ static wb_status discover_next(wb_discover *w, double **values, size_t *count,
   case PHASE_MOMENTS: st = hand_moments(w, ctx); break;
   case PHASE_GRAMS:
     accumulate_grams(w);
-    pack_grams(w->gram, n, G);
-    hand_out(b, w->gram, G * n * (n + 1) / 2);
+    hand_out(b, w->gram, G * (n * (n + 1) / 2));
     break;
   case PHASE_SUMS:
-    unpack_grams(w->gram, n, G);
     hand_out(b, w->colsum, 2 * G * n);
     break;
   case PHASE_Y: hand_out(b, w->sy, 2 * G); break;
@@ -956,10 +945,10 @@ static void gather_column(const double *src, const int *run, int j, int first,
 
 /* Sums of the group statistics restricted to cols (ascending), in one pass
  * over the group Grams: training groups (train[g] != 0) into A, S, T, sy,
- * syy, the others into V, Sv, Tv, syv, syyv (Grams na × na, upper;
- * columns outermost, so each output column stays in cache while the groups
- * are added, in ascending group order). Row counts into rows[0]
- * (training) and rows[1]. */
+ * syy, the others into V (unless V is NULL), Sv, Tv, syv, syyv (Grams
+ * na × na, upper; columns outermost, so each output column stays in cache
+ * while the groups are added, in ascending group order). Row counts into
+ * rows[0] (training) and rows[1]. */
 static void gather(const wb_discover *w, const unsigned char *train, int na, const int *cols,
                    double *A, double *S, double *T, double *sy, double *syy, double *V,
                    double *Sv, double *Tv, double *syv, double *syyv, long rows[2]) {
@@ -970,8 +959,9 @@ static void gather(const wb_discover *w, const unsigned char *train, int na, con
     int first[2] = {1, 1};
     for (int g = 0; g < w->G; g++) {
       const int t = train[g] != 0;
-      const double *src = w->gram + (size_t)g * n * n + (size_t)cols[j] * n;
-      gather_column(src, run, (int)j, first[t], (t ? A : V) + j * m);
+      const double *src = w->gram + (size_t)g * (n * (n + 1) / 2) +
+                          (size_t)cols[j] * ((size_t)cols[j] + 1) / 2;
+      if (t || V) gather_column(src, run, (int)j, first[t], (t ? A : V) + j * m);
       double *s = t ? S : Sv, *x = t ? T : Tv;
       s[j] = (first[t] ? 0.0 : s[j]) + w->colsum[(size_t)g * n + (size_t)cols[j]];
       x[j] = (first[t] ? 0.0 : x[j]) + w->xty[(size_t)g * n + (size_t)cols[j]];
@@ -996,6 +986,7 @@ typedef struct half {
   double *mu, *sig, *b, *Sv, *Tv, *beta, *wv, *tmp, *c;
   double *tau, *td, *te, *dl, *el, *z;
   double muy, vary, syv, syyv;
+  int total;           /* V holds the training plus validation Gram (step_total) */
 } half;
 
 static void half_bind(const wb_discover *w, half *h, int na) {
@@ -1027,15 +1018,17 @@ static void correlation_from_gram(wb_discover *w, const half *h) {
 }
 
 /* Builds A (training raw Gram), R (correlation), b, μ, σ, and the
- * validation sums (V Gram). train[g] != 0 marks training groups. */
+ * validation sums (V Gram, unless total: V then holds the step's total
+ * Gram, step_total). train[g] != 0 marks training groups. */
 static void half_setup(wb_discover *w, half *h, int na, const int *cols,
-                       const unsigned char *train) {
+                       const unsigned char *train, int total) {
   half_bind(w, h, na);
+  h->total = total;
   const size_t m = (size_t)na;
   double sy, syy;
   long rows[2];
-  gather(w, train, na, cols, w->A, h->mu, h->b, &sy, &syy, w->V, h->Sv, h->Tv, &h->syv,
-         &h->syyv, rows);
+  gather(w, train, na, cols, w->A, h->mu, h->b, &sy, &syy, total ? NULL : w->V, h->Sv, h->Tv,
+         &h->syv, &h->syyv, rows);
   h->mt = rows[0];
   h->mv = rows[1];
   const double im = 1.0 / (double)h->mt;
@@ -1053,11 +1046,12 @@ static void half_setup(wb_discover *w, half *h, int na, const int *cols,
   }
 }
 
-/* Mean squared error on rows of Gram M (sums S, T, sy, syy, count rows) of
- * the model with standardized coefficients beta (training μ, σ). */
-static double half_sse(const half *h, const double *M, const double *S, const double *T,
-                       double sy, double syy, long rows, const double *beta, double *wv,
-                       double *tmp) {
+/* Mean squared error on rows of Gram M − Msub (Msub NULL: M; sums S, T,
+ * sy, syy, count rows) of the model with standardized coefficients beta
+ * (training μ, σ). */
+static double half_sse(const half *h, const double *M, const double *Msub, const double *S,
+                       const double *T, double sy, double syy, long rows, const double *beta,
+                       double *wv, double *tmp) {
   const int m = h->na;
   double c0 = h->muy;
   for (int j = 0; j < m; j++) {
@@ -1065,6 +1059,7 @@ static double half_sse(const half *h, const double *M, const double *S, const do
     c0 -= wv[j] * h->mu[j];
   }
   cblas_dsymv(CblasColMajor, CblasUpper, m, 1.0, M, m, wv, 1, 0.0, tmp, 1);
+  if (Msub) cblas_dsymv(CblasColMajor, CblasUpper, m, -1.0, Msub, m, wv, 1, 1.0, tmp, 1);
   double wGw = cblas_ddot(m, wv, 1, tmp, 1), wT = cblas_ddot(m, wv, 1, T, 1),
          wS = cblas_ddot(m, wv, 1, S, 1);
   double sse = syy - 2.0 * wT - 2.0 * c0 * sy + wGw + 2.0 * c0 * wS + (double)rows * c0 * c0;
@@ -1105,7 +1100,7 @@ static wb_status select_tridiag(wb_discover *w, half *h, double *lambda, double 
                                m, w->work, w->lwork);
     if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "discover: dormtr failed (%d)", (int)info);
     /* h->tmp holds β(λ); half_sse's scratch is h->dl (free after the solve) */
-    double ev = half_sse(h, w->V, h->Sv, h->Tv, h->syv, h->syyv, h->mv, h->tmp, h->wv, h->dl);
+    double ev = half_sse(h, w->V, NULL, h->Sv, h->Tv, h->syv, h->syyv, h->mv, h->tmp, h->wv, h->dl);
     if (ev < best) {
       best = ev;
       lbest = l;
@@ -1130,8 +1125,8 @@ static wb_status select_tridiag(wb_discover *w, half *h, double *lambda, double 
 static void half_errors(wb_discover *w, half *h, double *etrain, double *eval) {
   const int m = h->na;
   if (eval)
-    *eval = nrmse(w, half_sse(h, w->V, h->Sv, h->Tv, h->syv, h->syyv, h->mv, h->beta, h->wv,
-                              h->c));
+    *eval = nrmse(w, half_sse(h, w->V, h->total ? w->A : NULL, h->Sv, h->Tv, h->syv, h->syyv,
+                              h->mv, h->beta, h->wv, h->c));
   if (etrain) {
     /* training error from the raw training Gram A */
     double sy = h->muy * (double)h->mt, syy = (h->vary + h->muy * h->muy) * (double)h->mt;
@@ -1139,7 +1134,7 @@ static void half_errors(wb_discover *w, half *h, double *etrain, double *eval) {
     /* Θᵀy of training rows: b_j σ_j m + μ_j μy m */
     for (int j = 0; j < m; j++)
       h->Tv[j] = (h->b[j] * h->sig[j] + h->mu[j] * h->muy) * (double)h->mt;
-    *etrain = nrmse(w, half_sse(h, w->A, h->Sv, h->Tv, sy, syy, h->mt, h->beta, h->wv, h->c));
+    *etrain = nrmse(w, half_sse(h, w->A, NULL, h->Sv, h->Tv, sy, syy, h->mt, h->beta, h->wv, h->c));
   }
 }
 
@@ -1176,10 +1171,15 @@ static wb_status solve_chol(wb_discover *w, half *h, double *lambda, double *etr
  * into A's strict lower triangle, which neither the gathers nor the
  * solves touch: vector i into column m − 1 − i, whose part below the
  * diagonal has room for i doubles. Only where later halves will use it. */
+static int later_halves_iterate(const wb_discover *w, int m) {
+  return m > w->opt.eig_all_limit && w->opt.n_ave > 1 && w->opt.pcg_max_iterations > 0;
+}
+
 static void keep_reduction(wb_discover *w, const half *h, double lambda) {
   const int m = h->na;
   w->pre_m = 0;
-  if (m <= w->opt.eig_all_limit || w->opt.n_ave < 2 || w->opt.pcg_max_iterations < 1) return;
+  w->pre_chol = 0;
+  if (!later_halves_iterate(w, m)) return;
   double *tau = w->pre, *d = tau + m, *e = d + m, *beta = e + m;
   double norm = 0.0;
   for (int k = 0; k < m; k++) {
@@ -1202,13 +1202,55 @@ static void keep_reduction(wb_discover *w, const half *h, double lambda) {
   w->pre_norm = norm;
 }
 
+/* The first half's Cholesky factor R₁ + λI = UᵀU (solve_chol, a step that
+ * does not select λ: lambda_every) kept for the later halves in place of
+ * the reduction: the same preconditioner (R₁ + λI)⁻¹, applied by two
+ * triangular solves instead of Q₁ (T₁ + λI)⁻¹ Q₁ᵀ. U's diagonal into
+ * w->pre (the slot of T₁'s diagonal), its strict upper columns, as floats,
+ * where keep_reduction puts the Householder vectors (column j, j entries,
+ * in vector j's place), β₁ as there. ‖R + λI‖ of the backward error stays
+ * the last reduction's (discover.h: the halves' matrices differ little
+ * from step to step). */
+static void keep_factor(wb_discover *w, const half *h, double lambda) {
+  const int m = h->na;
+  w->pre_m = 0;
+  if (!later_halves_iterate(w, m)) return;
+  double *d = w->pre + m;
+  memcpy(w->pre + 3 * (size_t)m, h->beta, sizeof *h->beta * (size_t)m);
+  for (int j = 0; j < m; j++) {
+    const double *u = w->R + (size_t)j * m;
+    float *to = (float *)(w->A + (size_t)(m - 1 - j) * m + (size_t)(m - j));
+    for (int k = 0; k < j; k++) to[k] = (float)u[k];
+    d[j] = u[j];
+  }
+  w->pre_m = m;
+  w->pre_chol = 1;
+  w->pre_lambda = lambda;
+}
+
+/* Column j's kept floats (keep_reduction, keep_factor). */
+static const float *kept_column(const wb_discover *w, int m, int j) {
+  return (const float *)(w->A + (size_t)(m - 1 - j) * (size_t)m + (size_t)(m - j));
+}
+
+/* x ← (UᵀU)⁻¹x with the kept factor (keep_factor). */
+static void factor_solve(const wb_discover *w, int m, float *x) {
+  const double *d = w->pre + m;
+  for (int j = 0; j < m; j++)
+    x[j] = (float)((x[j] - cblas_sdot(j, kept_column(w, m, j), 1, x, 1)) / d[j]);
+  for (int j = m - 1; j >= 0; j--) {
+    x[j] = (float)(x[j] / d[j]);
+    cblas_saxpy(j, -x[j], kept_column(w, m, j), 1, x, 1);
+  }
+}
+
 /* x ← Q₁ᵀx (trans) or Q₁x, Q₁ = H(m−2)···H(0), H(i) = I − τᵢ v vᵀ with
  * v = (the kept vector i, 1, 0, …) (LAPACK dsytrd 'U'). */
 static void reflect(const wb_discover *w, int m, int trans, float *x) {
   const double *tau = w->pre;
   for (int k = 0; k < m - 1; k++) {
     const int i = trans ? m - 2 - k : k;
-    const float *v = (const float *)(w->A + (size_t)(m - 1 - i) * (size_t)m + (size_t)(m - i));
+    const float *v = kept_column(w, m, i);
     const float t = (float)(tau[i] * (x[i] + cblas_sdot(i, v, 1, x, 1)));
     x[i] -= t;
     cblas_saxpy(i, -t, v, 1, x, 1);
@@ -1223,6 +1265,11 @@ static void precondition(const wb_discover *w, int m, const double *r, double *z
   const double *d = w->pre + m, *e = d + m;
   float *x = (float *)(w->pre + 4 * (size_t)m);
   for (int j = 0; j < m; j++) x[j] = (float)r[j];
+  if (w->pre_chol) {
+    factor_solve(w, m, x);
+    for (int j = 0; j < m; j++) z[j] = x[j];
+    return;
+  }
   reflect(w, m, 1, x);
   for (int j = 0; j < m; j++) z[j] = x[j];
   LAPACKE_dpttrs_work(LAPACK_COL_MAJOR, m, 1, d, e, z, m); /* d > 0 checked by dpttrf */
@@ -1348,7 +1395,7 @@ static wb_status ridge_select(const wb_discover *wc, int ncols, const int *cols,
   wb_status st = check_cols(wc, ncols, cols, train, ctx);
   if (st != WB_OK) return st;
   wb_discover *w = (wb_discover *)wc; /* workspaces only */
-  half_setup(w, h, ncols, cols, train);
+  half_setup(w, h, ncols, cols, train, 0);
   return select_tridiag(w, h, lam, et, ev, ctx);
 }
 
@@ -1403,7 +1450,7 @@ static wb_status discover_ridge_fixed(const wb_discover *wc, int ncols, const in
   if (!(lambda > 0.0)) return wb_fail(ctx, WB_ERR_DOMAIN, "discover ridge: λ must be > 0");
   wb_discover *w = (wb_discover *)wc;
   half h;
-  half_setup(w, &h, ncols, cols, train);
+  half_setup(w, &h, ncols, cols, train, 0);
   const int m = ncols;
   for (int j = 0; j < m; j++) w->R[(size_t)j * m + j] += lambda;
   lapack_int info = LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'U', m, w->R, m);
@@ -1436,6 +1483,17 @@ static int cmp_rank_asc(const void *a, const void *b) {
   return (x->col > y->col) - (x->col < y->col); /* ties: lower column first */
 }
 
+/* V ← A + V: the Gram of all rows over the step's columns, from its first
+ * half (the later halves' validation Gram is this minus their A). */
+static void step_total(wb_discover *w, int na) {
+  const size_t m = (size_t)na;
+  for (size_t j = 0; j < m; j++) {
+    double *restrict v = w->V + j * m;
+    const double *restrict a = w->A + j * m;
+    for (size_t i = 0; i <= j; i++) v[i] += a[i];
+  }
+}
+
 /* Random half of the groups (Fisher-Yates with the run's generator). */
 static void draw_half(uint64_t *s, int G, unsigned char *train) {
   int perm[256];
@@ -1449,26 +1507,41 @@ static void draw_half(uint64_t *s, int G, unsigned char *train) {
 }
 
 /* n_ave halves on cols: importance per column (imp, na values) and the
- * mean errors and first λ. */
+ * mean errors and first λ. *kept: the λ of the last selection; with
+ * select 0 (above eig_all_limit only) the first half is solved at it by
+ * Cholesky instead of selecting λ (lambda_every). */
 static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const int *cols,
-                                  double *imp, wb_discover_step *step, wb_context *ctx) {
+                                  int select, double *kept, double *imp,
+                                  wb_discover_step *step, wb_context *ctx) {
   unsigned char train[256];
-  double lam0 = w->lambdas[0];
+  double lam0 = *kept;
   memset(imp, 0, sizeof *imp * (size_t)na);
   step->train_error = step->validation_error = 0.0;
   for (int l = 0; l < w->opt.n_ave; l++) {
     draw_half(rng, w->G, train);
     half h;
-    half_setup(w, &h, na, cols, train);
+    /* above eig_all_limit, V of a later half is the step's total Gram
+     * (step_total) minus A: its validation Gram is needed for the error
+     * only, and half the groups are not gathered */
+    const int later = l > 0 && na > w->opt.eig_all_limit;
+    half_setup(w, &h, na, cols, train, later);
     double lam = lam0, et = 0.0, ev = 0.0;
     wb_status st;
-    if (l == 0 || na <= w->opt.eig_all_limit) st = select_tridiag(w, &h, &lam, &et, &ev, ctx);
+    const int chol = l == 0 && !select && na > w->opt.eig_all_limit;
+    if (chol) st = solve_chol(w, &h, &lam, &et, &ev, ctx);
+    else if (l == 0 || na <= w->opt.eig_all_limit) st = select_tridiag(w, &h, &lam, &et, &ev, ctx);
     else st = solve_later(w, &h, &lam, &et, &ev, step, ctx);
     if (st != WB_OK) return st;
     if (l == 0) {
-      keep_reduction(w, &h, lam);
+      if (chol) {
+        keep_factor(w, &h, lam);
+      } else {
+        keep_reduction(w, &h, lam);
+        *kept = lam;
+      }
       lam0 = lam;
       step->lambda = lam;
+      if (na > w->opt.eig_all_limit && w->opt.n_ave > 1) step_total(w, na);
     }
     double norm1 = 0.0;
     for (int j = 0; j < na; j++) norm1 += fabs(h.beta[j]);
@@ -1507,14 +1580,15 @@ static wb_status discover_run(wb_discover *w, uint64_t seed, wb_discover_result 
   uint64_t rng = seed ^ 0x6a09e667f3bcc908ULL;
   for (int j = 0; j < w->n; j++) cols[j] = j;
   int na = w->n, remaining = ncand;
+  double kept = w->lambdas[0];
   wb_status st = WB_OK;
-  for (;;) {
+  for (int since = 0;; since = (since + 1) % w->opt.lambda_every) {
     wb_discover_step step = {.remaining = remaining};
     if (w->blas_orig > 0) {
       int want = na <= BLAS_SMALL_COLUMNS ? 1 : w->blas_orig;
       if (openblas_get_num_threads() != want) openblas_set_num_threads(want);
     }
-    st = importance_round(w, &rng, na, cols, imp, &step, ctx);
+    st = importance_round(w, &rng, na, cols, since == 0, &kept, imp, &step, ctx);
     if (st != WB_OK) break;
     out->history[out->steps++] = step;
     if (w->opt.progress) {
