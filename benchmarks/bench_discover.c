@@ -557,7 +557,7 @@ static double *column_correlation(const wb_discover *w) {
     if (!G) break;
     for (int j = 0; j < n; j++) {
       cs[j] += sum[j];
-      for (int i = 0; i <= j; i++) C[(size_t)j * n + i] += G[(size_t)j * n + i];
+      for (int i = 0; i <= j; i++) C[(size_t)j * n + i] += G[(size_t)j * (j + 1) / 2 + i];
     }
     rows += r;
   }
@@ -650,7 +650,7 @@ static int run_stability(int ncand, int keep, int seeds, int groups, int split_r
          wb_discover_data_rows(f.d), n, ncand, keep, seeds, groups,
          split_rows ? "rows" : "whole wingbeats", n_ave, o.eig_all_limit, o.lambda_min,
          o.lambda_max);
-  bench_report("group_grams", groups * (double)N * N * 8 / 1e6, "MB", 1, 0.0);
+  bench_report("group_grams", groups * (double)N * (N + 1) / 2 * 8 / 1e6, "MB", 1, 0.0); /* packed */
   /* the first step alone: keep = n − N_elim(n) */
   const int ne = wb_discover_elim_count(n);
   o.keep = n - ne > keep ? n - ne : keep;

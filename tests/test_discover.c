@@ -309,7 +309,7 @@ static void test_gram(void **state) {
     assert_true(rg > 0);
     rows += rg;
     for (int j = 0; j < n; j++)
-      for (int i = 0; i <= j; i++) S[(size_t)j * n + i] += Gg[(size_t)j * n + i];
+      for (int i = 0; i <= j; i++) S[(size_t)j * n + i] += Gg[(size_t)j * (j + 1) / 2 + i];
   }
   assert_int_equal(rows, N);
   for (int j = 0; j < n; j++)
@@ -1290,8 +1290,9 @@ static void test_parts(void **state) {
         assert_close(cs1[j], cs0[j], 1e-9 * (double)ra, 0.0);
         assert_close(xy1[j], xy0[j], 1e-9 * (double)ra, 1e-10);
         for (int i = 0; i <= j; i++) {
-          assert_close(G1[(size_t)j * nc + i], G0[(size_t)j * nc + i], 1e-10 * (double)ra, 1e-10);
-          dgram = fmax(dgram, fabs(G1[(size_t)j * nc + i] - G0[(size_t)j * nc + i]) / (double)ra);
+          const size_t at = (size_t)j * (j + 1) / 2 + i; /* packed (discover.h) */
+          assert_close(G1[at], G0[at], 1e-10 * (double)ra, 1e-10);
+          dgram = fmax(dgram, fabs(G1[at] - G0[at]) / (double)ra);
         }
       }
     }
@@ -1404,8 +1405,10 @@ static void test_split_rows(void **state) {
     const double *G1 = wb_discover_group_gram(w[1], g, NULL, NULL, &rb);
     assert_int_equal(ra, rb);
     for (int j = 0; j < nc; j++)
-      for (int i = 0; i <= j; i++)
-        assert_close(G1[(size_t)j * nc + i], G0[(size_t)j * nc + i], 1e-10 * (double)ra, 1e-10);
+      for (int i = 0; i <= j; i++) {
+        const size_t at = (size_t)j * (j + 1) / 2 + i;
+        assert_close(G1[at], G0[at], 1e-10 * (double)ra, 1e-10);
+      }
   }
   wb_discover_result r;
   assert_int_equal(wb_discover_run(serial, 1, &r, NULL), WB_OK);

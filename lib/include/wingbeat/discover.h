@@ -77,8 +77,9 @@
  * than pcg_max_iterations (few rows per column: 12,000 rows × 5,615
  * candidates, where the halves differ too much), so a fallback costs
  * about 5 iterations, at most pcg_max_iterations.
- * Memory: groups × n² doubles for the group Grams plus 3 n² for the
- * working matrices.
+ * Memory: groups × n (n + 1) / 2 doubles for the group Grams (their
+ * upper triangles, packed), n² more during the Gram pass (a group's Gram
+ * as dsyrk forms it), 3 n² for the working matrices.
  */
 #ifndef WINGBEAT_DISCOVER_H
 #define WINGBEAT_DISCOVER_H
@@ -257,9 +258,10 @@ WB_EXPORT void wb_discover_destroy(wb_discover *w);
  * command's figures are in README "Running on a cluster"). Fewer blocks
  * than groups -- rows dealt to groups one by one -- need one part. Block
  * labels may span at most 2^24 values (a presence vector of that many
- * doubles is combined). The largest array is the group Grams' upper
- * triangles, packed: groups × n (n + 1) / 2 doubles (n =
- * wb_discover_columns; the object holds groups × n²). */
+ * doubles is combined). The largest array is the last: the group Grams'
+ * packed upper triangles with the column sums, Θᵀy and y moments, groups
+ * × (n (n + 1) / 2 + 2 n + 2) doubles (n = wb_discover_columns), combined
+ * in one call. */
 typedef enum wb_discover_combine {
   WB_DISCOVER_SUM = 0, /* elementwise sum over the parts */
   WB_DISCOVER_MAX = 1  /* elementwise maximum */
@@ -277,9 +279,10 @@ WB_EXPORT wb_status wb_discover_next(wb_discover *w, double **values, size_t *co
 WB_EXPORT int wb_discover_columns(const wb_discover *w);
 /* Rows of the Gram pass (of all parts, see below). */
 WB_EXPORT long wb_discover_rows(const wb_discover *w);
-/* Group Gram (upper triangle valid, column-major n × n, in the pre-scaled
- * units: (θ_j − m_j)/s_j with m, s from wb_discover_prescale), column sums,
- * Θᵀy and row count of group g, for tests. */
+/* Group Gram (its upper triangle packed column by column, LAPACK's 'U'
+ * packed form: element (i, j), i ≤ j, at j (j + 1) / 2 + i; in the
+ * pre-scaled units: (θ_j − m_j)/s_j with m, s from wb_discover_prescale),
+ * column sums, Θᵀy and row count of group g, for tests. */
 WB_EXPORT const double *wb_discover_group_gram(const wb_discover *w, int g, const double **colsum,
                                                const double **xty, long *rows);
 WB_EXPORT void wb_discover_prescale(const wb_discover *w, const double **mean,

@@ -329,9 +329,13 @@ struct wb_discover {
   double ymean, yhalfrange;
   long rows;                 /* rows of all parts */
   gram_build *build;         /* non-NULL until the Gram pass is complete */
-  double *gram;              /* G × n × n */
-  double *colsum, *xty;      /* G × n */
-  double *sy, *syy;          /* G */
+  /* the pass's sums, in one array so that the parts combine them at once:
+   * the group Grams' upper triangles, packed column by column (G × n (n +
+   * 1) / 2: element (i, j), i ≤ j, of group g at g n (n + 1) / 2 + j (j +
+   * 1) / 2 + i), then colsum and xty (G × n each), sy and syy (G each) */
+  double *gram;
+  double *colsum, *xty;
+  double *sy, *syy;
   long *grows;               /* G */
   /* workspaces, sized for n columns */
   double *A, *R, *V, *work, *vec;
@@ -349,13 +353,14 @@ struct wb_discover {
 
 static void build_free(gram_build *b);
 
+/* Doubles of a packed upper triangle of n × n. */
+static size_t tri_size(size_t n) { return n * (n + 1) / 2; }
+
 void wb_discover_destroy(wb_discover *w) {
   if (!w) return;
   build_free(w->build);
   free(w->mean);
   free(w->gram);
-  free(w->colsum);
-  free(w->sy);
   free(w->grows);
   free(w->A);
   free(w->R);
@@ -377,7 +382,7 @@ const double *wb_discover_group_gram(const wb_discover *w, int g, const double *
   if (colsum) *colsum = w->colsum + (size_t)g * (size_t)w->n;
   if (xty) *xty = w->xty + (size_t)g * (size_t)w->n;
   if (rows) *rows = w->grows[g];
-  return w->gram + (size_t)g * (size_t)w->n * (size_t)w->n;
+  return w->gram + (size_t)g * tri_size((size_t)w->n);
 }
 
 void wb_discover_prescale(const wb_discover *w, const double **mean, const double **scale) {
@@ -444,9 +449,7 @@ enum {
   PHASE_LABELS,    /* label presence, rows, Σy (sum) */
   PHASE_GROUPS,    /* group row counts, shift row (sum) */
   PHASE_MOMENTS,   /* shifted column moments (sum) */
-  PHASE_GRAMS,     /* group Grams, their upper triangles packed (sum) */
-  PHASE_SUMS,      /* column sums and Θᵀy (sum) */
-  PHASE_Y,         /* y moments (sum) */
+  PHASE_GRAMS,     /* group Grams (packed), column sums, Θᵀy, y moments (sum) */
   PHASE_DONE,      /* workspaces: the object is ready */
   PHASE_FAILED
 };
@@ -458,6 +461,7 @@ struct gram_build {
   long *grp_of_row;     /* local row → group */
   long *lrows;          /* local rows per group */
   double *E, *X, *yb;   /* a block's elements, Θ and y */
+  double *scratch;      /* one group's Gram, n × n, upper triangle zero between groups */
   double *buf;          /* the phases' own quantities */
   size_t nbuf;
   double *out;          /* what the phase hands out (buf or an accumulator) */
@@ -475,6 +479,7 @@ static void build_free(gram_build *b) {
   free(b->E);
   free(b->X);
   free(b->yb);
+  free(b->scratch);
   free(b->buf);
   free(b);
 }
@@ -526,9 +531,7 @@ static wb_discover *discover_alloc(const wb_candidates *c, const wb_discover_dat
   w->G = opt->groups;
   const size_t n = (size_t)w->n, G = (size_t)w->G, N = (size_t)d->rows, B = (size_t)opt->block_rows;
   w->mean = malloc(sizeof(double) * 2 * n);
-  w->gram = calloc(G * n * n, sizeof(double));
-  w->colsum = calloc(2 * G * n, sizeof(double));
-  w->sy = calloc(2 * G, sizeof(double));
+  w->gram = calloc(G * (tri_size(n) + 2 * n + 2), sizeof(double));
   w->grows = calloc(G, sizeof(long));
   w->lambdas = malloc(sizeof(double) * (size_t)opt->n_lambda);
   b->idx = malloc(sizeof *b->idx * (N ? N : 1));
@@ -537,13 +540,16 @@ static wb_discover *discover_alloc(const wb_candidates *c, const wb_discover_dat
   b->E = malloc(sizeof *b->E * B * NE * (lagged ? 2 : 1));
   b->X = malloc(sizeof *b->X * B * n);
   b->yb = malloc(sizeof *b->yb * B);
-  if (!w->mean || !w->gram || !w->colsum || !w->sy || !w->grows || !w->lambdas || !b->idx ||
-      !b->grp_of_row || !b->lrows || !b->E || !b->X || !b->yb) {
+  b->scratch = calloc(n * n, sizeof *b->scratch);
+  if (!w->mean || !w->gram || !w->grows || !w->lambdas || !b->idx || !b->grp_of_row ||
+      !b->lrows || !b->E || !b->X || !b->yb || !b->scratch) {
     wb_discover_destroy(w);
     return NULL;
   }
   w->scale = w->mean + n;
+  w->colsum = w->gram + G * tri_size(n);
   w->xty = w->colsum + G * n;
+  w->sy = w->xty + G * n;
   w->syy = w->sy + G;
   for (int l = 0; l < opt->n_lambda; l++)
     w->lambdas[l] = opt->n_lambda == 1 ? opt->lambda_min
@@ -760,12 +766,23 @@ static wb_status hand_moments(wb_discover *w, wb_context *ctx) {
   return WB_OK;
 }
 
-/* This part's rows of group g, pre-scaled, into its Gram, column sums,
- * Θᵀy and y moments. */
+/* The upper triangle of the n × n Gram S into P, packed column by column
+ * (the part dsyrk forms and the gathers read: the sum across the parts
+ * moves n (n + 1) / 2 doubles per group instead of n², and the object
+ * holds no more), S's triangle zeroed again for the next group. */
+static void pack_gram(double *S, size_t n, double *P) {
+  for (size_t j = 0; j < n; j++, P += j) {
+    memcpy(P, S + j * n, sizeof *P * (j + 1));
+    memset(S + j * n, 0, sizeof *S * (j + 1));
+  }
+}
+
+/* This part's rows of group g, pre-scaled, into its Gram (summed in the
+ * scratch, then packed), column sums, Θᵀy and y moments. */
 static void accumulate_group(wb_discover *w, size_t g, size_t r0) {
   gram_build *b = w->build;
   const size_t n = (size_t)w->n, B = (size_t)w->opt.block_rows;
-  double *Gg = w->gram + g * n * n, *cs = w->colsum + g * n, *xy = w->xty + g * n;
+  double *Gg = b->scratch, *cs = w->colsum + g * n, *xy = w->xty + g * n;
   const size_t end = r0 + (size_t)b->lrows[g];
   for (int nb; r0 < end; r0 += (size_t)nb) {
     nb = (int)(end - r0 < B ? end - r0 : B);
@@ -787,6 +804,7 @@ static void accumulate_group(wb_discover *w, size_t g, size_t r0) {
                 (int)n);
     cblas_dgemv(CblasColMajor, CblasTrans, nb, (int)n, 1.0, b->X, nb, b->yb, 1, 1.0, xy, 1);
   }
+  pack_gram(Gg, n, w->gram + g * tri_size(n));
 }
 
 /* PHASE_GRAMS: the global means and standard deviations from the combined
@@ -840,26 +858,6 @@ static wb_status alloc_workspaces(wb_discover *w, wb_context *ctx) {
   return w->work ? WB_OK : wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory");
 }
 
-/* The group Grams' upper triangles (the part dsyrk forms and the gathers
- * read), packed column by column at the front of the array and back: the
- * sum across the parts moves n (n + 1) / 2 doubles per group instead of
- * n². In place: a packed column never lies after its place in the full
- * array, so packing in ascending order and unpacking in descending order
- * read each column before anything overwrites it (memmove for the
- * overlaps). The lower triangles are left undefined. */
-static void pack_grams(double *gram, size_t n, size_t G) {
-  for (size_t g = 0, to = 0; g < G; g++)
-    for (size_t j = 0; j < n; j++, to += j)
-      memmove(gram + to, gram + (g * n + j) * n, sizeof *gram * (j + 1));
-}
-
-static void unpack_grams(double *gram, size_t n, size_t G) {
-  const size_t tri = n * (n + 1) / 2;
-  for (size_t g = G; g-- > 0;)
-    for (size_t j = n; j-- > 0;)
-      memmove(gram + (g * n + j) * n, gram + g * tri + j * (j + 1) / 2, sizeof *gram * (j + 1));
-}
-
 /* One phase: its work on the combined values of the last, and the next
  * quantities to combine (*values NULL once the object is ready). */
 static wb_status discover_next(wb_discover *w, double **values, size_t *count,
@@ -875,14 +873,8 @@ static wb_status discover_next(wb_discover *w, double **values, size_t *count,
   case PHASE_MOMENTS: st = hand_moments(w, ctx); break;
   case PHASE_GRAMS:
     accumulate_grams(w);
-    pack_grams(w->gram, n, G);
-    hand_out(b, w->gram, G * n * (n + 1) / 2);
+    hand_out(b, w->gram, G * (tri_size(n) + 2 * n + 2));
     break;
-  case PHASE_SUMS:
-    unpack_grams(w->gram, n, G);
-    hand_out(b, w->colsum, 2 * G * n);
-    break;
-  case PHASE_Y: hand_out(b, w->sy, 2 * G); break;
   case PHASE_DONE:
     st = alloc_workspaces(w, ctx);
     hand_out(b, NULL, 0);
@@ -970,7 +962,7 @@ static void gather(const wb_discover *w, const unsigned char *train, int na, con
     int first[2] = {1, 1};
     for (int g = 0; g < w->G; g++) {
       const int t = train[g] != 0;
-      const double *src = w->gram + (size_t)g * n * n + (size_t)cols[j] * n;
+      const double *src = w->gram + (size_t)g * tri_size(n) + tri_size((size_t)cols[j]);
       gather_column(src, run, (int)j, first[t], (t ? A : V) + j * m);
       double *s = t ? S : Sv, *x = t ? T : Tv;
       s[j] = (first[t] ? 0.0 : s[j]) + w->colsum[(size_t)g * n + (size_t)cols[j]];
