@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "base/large_alloc.h"
 #include "io/ini_file.h"
 #include "wingbeat/io.h"
 #include "wingbeat/status.h"
@@ -505,6 +506,27 @@ static void test_path_resolve_and_forward(void **state) {
   wb_context_destroy(ctx);
 }
 
+/* base/large_alloc.h: zeroed at every size (small, just under and over
+ * the 2 MB of a huge page), large ones 2 MB-aligned, writable to the last
+ * byte; NULL when count × size overflows. */
+static void test_large_calloc(void **state) {
+  (void)state;
+  const size_t sizes[] = {1, 1000, (1u << 21) - 8, 1u << 21, 3u * (1u << 20) + 24};
+  for (size_t k = 0; k < sizeof sizes / sizeof *sizes; k++) {
+    const size_t n = sizes[k] / sizeof(double) + 1;
+    double *v = wb_large_calloc(n, sizeof *v);
+    assert_non_null(v);
+    if (n * sizeof *v >= (1u << 21)) assert_int_equal((uintptr_t)v % (1u << 21), 0);
+    for (size_t i = 0; i < n; i++) assert_true(v[i] == 0.0);
+    v[n - 1] = 2.385;
+    free(v);
+  }
+  assert_null(wb_large_calloc(SIZE_MAX / 8 + 1, 8));
+  void *z = wb_large_calloc(0, 8);
+  assert_non_null(z);
+  free(z);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_strerror_covers_list),
@@ -518,6 +540,7 @@ int main(void) {
       cmocka_unit_test(test_ini_errors_name_line_and_key),
       cmocka_unit_test(test_ini_long_lines_read_back),
       cmocka_unit_test(test_ini_limits_named),
+      cmocka_unit_test(test_large_calloc),
   };
   return cmocka_run_group_tests_name("status", tests, NULL, NULL);
 }

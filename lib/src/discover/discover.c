@@ -10,6 +10,7 @@
 #include <lapacke.h>
 
 #include "base/blas_threads.h"
+#include "base/large_alloc.h"
 #include "io/data_source.h"
 #include "qsm/extra_terms.h"
 #include "wingbeat/discover.h"
@@ -531,16 +532,16 @@ static wb_discover *discover_alloc(const wb_candidates *c, const wb_discover_dat
   w->G = opt->groups;
   const size_t n = (size_t)w->n, G = (size_t)w->G, N = (size_t)d->rows, B = (size_t)opt->block_rows;
   w->mean = malloc(sizeof(double) * 2 * n);
-  w->gram = calloc(G * (tri_size(n) + 2 * n + 2), sizeof(double));
+  w->gram = wb_large_calloc(G * (tri_size(n) + 2 * n + 2), sizeof(double));
   w->grows = calloc(G, sizeof(long));
   w->lambdas = malloc(sizeof(double) * (size_t)opt->n_lambda);
   b->idx = malloc(sizeof *b->idx * (N ? N : 1));
   b->grp_of_row = malloc(sizeof *b->grp_of_row * (N ? N : 1));
   b->lrows = calloc(G, sizeof *b->lrows);
   b->E = malloc(sizeof *b->E * B * NE * (lagged ? 2 : 1));
-  b->X = malloc(sizeof *b->X * B * n);
+  b->X = wb_large_calloc(B * n, sizeof *b->X);
   b->yb = malloc(sizeof *b->yb * B);
-  b->scratch = calloc(n * n, sizeof *b->scratch);
+  b->scratch = wb_large_calloc(n * n, sizeof *b->scratch);
   if (!w->mean || !w->gram || !w->grows || !w->lambdas || !b->idx || !b->grp_of_row ||
       !b->lrows || !b->E || !b->X || !b->yb || !b->scratch) {
     wb_discover_destroy(w);
