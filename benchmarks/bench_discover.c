@@ -662,7 +662,7 @@ static int run_stability(int ncand, int keep, int seeds, int groups, int split_r
          wb_discover_data_rows(f.d), n, ncand, keep, seeds, groups,
          split_rows ? "rows" : "whole wingbeats", n_ave, o.eig_all_limit, o.lambda_min,
          o.lambda_max);
-  bench_report("group_grams", groups * (double)N * N * 8 / 1e6, "MB", 1, 0.0);
+  bench_report("group_grams", groups * (double)N * (N + 1) / 2 * 8 / 1e6, "MB", 1, 0.0); /* packed */
   /* the first step alone: keep = n − N_elim(n) */
   const int ne = wb_discover_elim_count(n);
   o.keep = n - ne > keep ? n - ne : keep;
