@@ -91,12 +91,11 @@ static void wait_a_little(double seconds) {
 }
 
 /* A result message: the outcome as HEAD doubles, then the row. */
-static void unpack(const char *buf, int len, wb_sweep_outcome *o, const char **row) {
+static void unpack(const char *buf, wb_sweep_outcome *o, const char **row) {
   double head[HEAD];
   memcpy(head, buf, sizeof head);
   *o = (wb_sweep_outcome){(long)head[0], (int)head[1], head[2], (long)head[3], head[4]};
   *row = buf + sizeof head;
-  (void)len;
 }
 
 /* Receives and answers every message waiting; returns how many. */
@@ -126,7 +125,7 @@ static int answer_waiting(master *m, wb_context *ctx) {
     if (status.MPI_TAG == TAG_RESULT && len > (int)(HEAD * sizeof(double))) {
       wb_sweep_outcome o;
       const char *row;
-      unpack(m->buf, len, &o, &row);
+      unpack(m->buf, &o, &row);
       take_row(m, &o, row, ctx);
     } else if (status.MPI_TAG == TAG_FATAL) {
       record_failure(m, WB_ERR_IO, m->buf);

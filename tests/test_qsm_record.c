@@ -22,6 +22,22 @@ static wb_record *sample_record(const wb_kinematics *k, int beats, int per_beat,
   return r;
 }
 
+/* The data-driven model's Wagner terms switched on, so that the t − T/8
+ * history matters. */
+static void wagner_on(wb_model *m, wb_context *ctx) {
+  double beta[64];
+  const int nb = wb_model_beta_count(m);
+  assert_true(nb <= 64);
+  memcpy(beta, wb_model_beta(m), sizeof(double) * (size_t)nb);
+  const char *wagner[] = {"tc_ch_Wg1", "tc_ch_Wg2", "td_ch_Wg", "rc_ch_Wg"};
+  for (int i = 0; i < 4; i++) {
+    const int j = wb_model_beta_index(m, wagner[i]);
+    assert_true(j >= 0);
+    beta[j] = 0.3 + 0.1 * i;
+  }
+  assert_int_equal(wb_model_set_beta(m, beta, ctx), WB_OK);
+}
+
 static void test_record_matches_parametric(void **state) {
   (void)state;
   wb_context *ctx = wb_context_create(3);
@@ -34,18 +50,7 @@ static void test_record_matches_parametric(void **state) {
   assert_int_equal(wb_model_read_coefficients(
                        m, "embedded:coefficients/data-driven-literature.ini", ctx),
                    WB_OK);
-  /* switch the Wagner terms on, so the t − T/8 history matters */
-  double beta[64];
-  int nb = wb_model_beta_count(m);
-  assert_true(nb <= 64);
-  memcpy(beta, wb_model_beta(m), sizeof(double) * (size_t)nb);
-  const char *wagner[] = {"tc_ch_Wg1", "tc_ch_Wg2", "td_ch_Wg", "rc_ch_Wg"};
-  for (int i = 0; i < 4; i++) {
-    int j = wb_model_beta_index(m, wagner[i]);
-    assert_true(j >= 0);
-    beta[j] = 0.3 + 0.1 * i;
-  }
-  assert_int_equal(wb_model_set_beta(m, beta, ctx), WB_OK);
+  wagner_on(m, ctx);
 
   const int per_beat = 200;
   wb_record *r = sample_record(k, 2, per_beat, ctx);
@@ -188,15 +193,7 @@ static void test_record_memo_bits(void **state) {
       wb_model *m = NULL;
       assert_int_equal(wb_model_read(models[mk][0], &m, ctx), WB_OK);
       assert_int_equal(wb_model_read_coefficients(m, models[mk][1], ctx), WB_OK);
-      if (mk == 1) { /* the Wagner terms on: the t − T/8 states matter */
-        double beta[64];
-        const int nb = wb_model_beta_count(m);
-        assert_true(nb <= 64);
-        memcpy(beta, wb_model_beta(m), sizeof(double) * (size_t)nb);
-        const char *wagner[] = {"tc_ch_Wg1", "tc_ch_Wg2", "td_ch_Wg", "rc_ch_Wg"};
-        for (int i = 0; i < 4; i++) beta[wb_model_beta_index(m, wagner[i])] = 0.3 + 0.1 * i;
-        assert_int_equal(wb_model_set_beta(m, beta, ctx), WB_OK);
-      }
+      if (mk == 1) wagner_on(m, ctx);
       /* one evaluator per path, so that no path reads what another left */
       wb_qsm *q = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, steps, ctx);
       wb_qsm *qm = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, steps, ctx);

@@ -514,12 +514,7 @@ static wb_status pose_lagged(pose_source *src, size_t row, double lag, double po
 
 wb_status wb_record_pose_lagged(const wb_record *r, wb_side side, size_t row, double lag,
                                 double pose[WB_POSE_N], wb_context *ctx) {
-  wb_status st = check_row(r, side, row, pose, ctx);
-  if (st != WB_OK) return st;
-  if (!isfinite(lag)) return wb_fail(ctx, WB_ERR_NONFINITE, "record pose: lag %g", lag);
-  pose_source src;
-  source_init(&src, r, side);
-  return pose_lagged(&src, row, lag, pose, ctx);
+  return wb_record_poses_lagged(r, side, row, 1, lag, pose, ctx);
 }
 
 wb_status wb_record_poses_lagged(const wb_record *r, wb_side side, size_t row0, size_t n,

@@ -1493,6 +1493,14 @@ static int cmp_rank_asc(const void *a, const void *b) {
   return (x->col > y->col) - (x->col < y->col); /* ties: lower column first */
 }
 
+/* 1 when the step's later halves take their validation Gram as the
+ * step's total (step_total) minus their training Gram: above
+ * eig_all_limit, where only the error needs it, and half the groups are
+ * then not gathered. */
+static int validation_by_total(const wb_discover *w, int na) {
+  return na > w->opt.eig_all_limit && w->opt.n_ave > 1;
+}
+
 /* V ← A + V: the Gram of all rows over the step's columns, from its first
  * half (the later halves' validation Gram is this minus their A). */
 static void step_total(wb_discover *w, int na) {
@@ -1530,11 +1538,7 @@ static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const i
   for (int l = 0; l < w->opt.n_ave; l++) {
     draw_half(rng, w->G, train);
     half h;
-    /* above eig_all_limit, V of a later half is the step's total Gram
-     * (step_total) minus A: its validation Gram is needed for the error
-     * only, and half the groups are not gathered */
-    const int later = l > 0 && na > w->opt.eig_all_limit;
-    half_setup(w, &h, na, cols, train, later);
+    half_setup(w, &h, na, cols, train, l > 0 && validation_by_total(w, na));
     double lam = lam0, et = 0.0, ev = 0.0;
     wb_status st;
     const int chol = l == 0 && !select && na > w->opt.eig_all_limit;
@@ -1551,7 +1555,7 @@ static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const i
       }
       lam0 = lam;
       step->lambda = lam;
-      if (na > w->opt.eig_all_limit && w->opt.n_ave > 1) step_total(w, na);
+      if (validation_by_total(w, na)) step_total(w, na);
     }
     double norm1 = 0.0;
     for (int j = 0; j < na; j++) norm1 += fabs(h.beta[j]);
