@@ -552,37 +552,18 @@ static int run_families(int ncand, int keep, int seeds, int nrec, char **recs) {
   return 0;
 }
 
-/* Correlation of Θ's columns over all rows (n × n, from the group Grams). */
+/* Correlation of Θ's columns over all rows (n × n, wb_discover_correlation). */
 static double *column_correlation(const wb_discover *w) {
   const int n = wb_discover_columns(w);
-  double *C = calloc((size_t)n * (size_t)n, sizeof *C), *cs = calloc((size_t)n, sizeof *cs);
-  if (!C || !cs) {
+  double *C = malloc(sizeof *C * (size_t)n * (size_t)n);
+  int *cols = malloc(sizeof *cols * (size_t)n);
+  if (cols)
+    for (int j = 0; j < n; j++) cols[j] = j;
+  if (!C || !cols || wb_discover_correlation(w, n, cols, C, NULL) != WB_OK) {
     free(C);
-    free(cs);
-    return NULL;
+    C = NULL;
   }
-  long rows = 0;
-  for (int g = 0;; g++) {
-    const double *sum, *xty;
-    long r;
-    const double *G = wb_discover_group_gram(w, g, &sum, &xty, &r);
-    if (!G) break;
-    for (int j = 0; j < n; j++) {
-      cs[j] += sum[j];
-      for (int i = 0; i <= j; i++) C[(size_t)j * n + i] += G[(size_t)j * (j + 1) / 2 + i];
-    }
-    rows += r;
-  }
-  for (int j = 0; j < n; j++)
-    for (int i = 0; i <= j; i++)
-      C[(size_t)j * n + i] = C[(size_t)j * n + i] / rows - cs[i] / rows * (cs[j] / rows);
-  for (int j = 0; j < n; j++)
-    for (int i = 0; i < j; i++) {
-      const double d = sqrt(C[(size_t)i * n + i] * C[(size_t)j * n + j]);
-      C[(size_t)i * n + j] = C[(size_t)j * n + i] = d > 0.0 ? C[(size_t)j * n + i] / d : 0.0;
-    }
-  for (int j = 0; j < n; j++) C[(size_t)j * n + j] = 1.0;
-  free(cs);
+  free(cols);
   return C;
 }
 

@@ -5,7 +5,8 @@
  * 10 seeds; seeds reproducible; the later halves by Cholesky against the
  * λ selection, and by conjugate gradients against Cholesky; rows from the
  * parametric and the record paths; extra-term export round trip; the
- * Gram pass in parts against the serial one. The direct solve links
+ * Gram pass in parts against the serial one; the columns' correlation
+ * against the rows and the screen of a constructed twin. The direct solve links
  * LAPACKE itself (tests/CMakeLists.txt). */
 #include <lapacke.h>
 
@@ -1471,6 +1472,118 @@ static void test_split_rows(void **state) {
   small_free(&s);
 }
 
+/* ---- twins ----------------------------------------------------------------------- */
+
+/* wb_discover_correlation against the correlation computed from the rows
+ * (raw Θ, two-pass mean and variance): within 1e-10 absolute, the Grams'
+ * rounding at 600 rows. */
+static void test_correlation(void **state) {
+  (void)state;
+  small s;
+  int plant[1] = {9};
+  double coef[1] = {1.0};
+  small_make(&s, 40, 12, 50, 1, plant, coef, 0.1, 13);
+  wb_discover_options o;
+  wb_discover_options_default(&o);
+  o.groups = 4;
+  wb_discover *w = wb_discover_create(s.cand, s.data, &o, NULL);
+  assert_non_null(w);
+  const int nc = wb_discover_data_conv_count(s.data);
+  const long N = wb_discover_data_rows(s.data);
+  int cols[12], m = 0;
+  for (int j = 0; j < nc + 40 && m < 12; j += 4) cols[m++] = j; /* conventional and candidates */
+  double r[144], mean[12], sd[12];
+  assert_int_equal(wb_discover_correlation(w, m, cols, r, NULL), WB_OK);
+  for (int a = 0; a < m; a++) {
+    mean[a] = sd[a] = 0.0;
+    for (long i = 0; i < N; i++) mean[a] += theta(&s, cols[a], i) / (double)N;
+    for (long i = 0; i < N; i++) sd[a] += pow(theta(&s, cols[a], i) - mean[a], 2);
+    sd[a] = sqrt(sd[a]);
+  }
+  for (int a = 0; a < m; a++)
+    for (int b = 0; b < m; b++) {
+      double c = 0.0;
+      for (long i = 0; i < N; i++)
+        c += (theta(&s, cols[a], i) - mean[a]) * (theta(&s, cols[b], i) - mean[b]);
+      assert_close(r[a * m + b], c / (sd[a] * sd[b]), 1e-10, 0);
+    }
+  cols[0] = nc + 40; /* outside Θ */
+  assert_int_equal(wb_discover_correlation(w, m, cols, r, NULL), WB_ERR_DOMAIN);
+  wb_discover_destroy(w);
+  small_free(&s);
+}
+
+static int cmp_int(const void *a, const void *b) {
+  return (*(const int *)a > *(const int *)b) - (*(const int *)a < *(const int *)b);
+}
+
+/* A constructed twin: with ω_w,x and ω_w,z a thousandth of ω_w,y,
+ * omega_w,y*|omega_w| and omega_w,y*|omega_w,y| are one column to
+ * |r| > 0.999; the screen keeps the first (ranked first) and an unrelated
+ * candidate, screens the second by the first, and screens nothing at 1. */
+static void test_screen_twins(void **state) {
+  (void)state;
+  wb_context *ctx = wb_context_create(3);
+  wb_model *m = wb_model_create(WB_MODEL_CONVENTIONAL, ctx);
+  wb_candidates *all = wb_candidates_create(WB_CAND_DEFAULT, ctx);
+  const char *names[3] = {"omega_w,y*|omega_w|", "cos(alpha_x)*a_w,z", "omega_w,y*|omega_w,y|"};
+  int idx[3];
+  for (int k = 0; k < 3; k++) assert_true((idx[k] = wb_candidates_find(all, names[k])) >= 0);
+  qsort(idx, 3, sizeof *idx, cmp_int);
+  wb_candidates *c = wb_candidates_subset(all, 3, idx, ctx);
+  const double p[3] = {0.004, 0.03, 0.0};
+  wb_discover_data *d = wb_discover_data_create(m, p, ctx);
+  const int nb = wb_model_beta_count(m);
+  enum { PER = 50 };
+  double E[PER * NE], phi[PER * 16], y[PER];
+  assert_true(nb <= 16);
+  for (int b = 0; b < 16; b++) {
+    for (int i = 0; i < PER; i++) {
+      wb_wing_state ws = {0};
+      for (int k = 0; k < 3; k++) {
+        ws.omega[k] = 40 * (2 * wb_rand_uniform(ctx) - 1) * (k == 1 ? 1.0 : 1e-3);
+        ws.psi[k] = 4000 * (2 * wb_rand_uniform(ctx) - 1);
+        ws.v_b[k] = 2 * (2 * wb_rand_uniform(ctx) - 1);
+        ws.a_b[k] = 20 * (2 * wb_rand_uniform(ctx) - 1);
+      }
+      wb_elements_eval(&ws, p, E + i * NE, NULL);
+      for (int j = 0; j < nb; j++) phi[i * nb + j] = wb_rand_normal(ctx);
+      y[i] = wb_rand_normal(ctx);
+    }
+    assert_int_equal(wb_discover_data_add(d, PER, E, phi, y, b, ctx), WB_OK);
+  }
+  wb_discover_options o;
+  wb_discover_options_default(&o);
+  o.keep = 2;
+  wb_discover *w = wb_discover_create(c, d, &o, ctx);
+  if (!w) fail_msg("%s", wb_context_message(ctx));
+  const int nc = wb_discover_data_conv_count(d);
+  int cols[3]; /* in the order of names[]: the ranking */
+  for (int k = 0; k < 3; k++) cols[k] = nc + wb_candidates_find(c, names[k]);
+  double r[9], r_by[3];
+  int by[3], kept;
+  assert_int_equal(wb_discover_correlation(w, 3, cols, r, ctx), WB_OK);
+  assert_true(r[2] > 0.999);
+  assert_true(fabs(r[1]) < 0.5 && fabs(r[5]) < 0.5);
+  assert_int_equal(wb_discover_screen(w, 3, cols, 0.99, by, r_by, &kept, ctx), WB_OK);
+  assert_int_equal(kept, 2);
+  assert_int_equal(by[0], -1);
+  assert_int_equal(by[1], -1);
+  assert_int_equal(by[2], 0);
+  assert_close(r_by[2], r[2], 0, 1e-15);
+  assert_int_equal(wb_discover_screen(w, 3, cols, 1.0, by, NULL, &kept, ctx), WB_OK);
+  assert_int_equal(kept, 3);
+  for (int a = 0; a < 3; a++) assert_int_equal(by[a], -1);
+  assert_int_equal(wb_discover_screen(w, 3, cols, 0.0, by, NULL, &kept, NULL), WB_ERR_DOMAIN);
+  assert_int_equal(wb_discover_screen(w, 3, cols, 1.5, by, NULL, &kept, NULL), WB_ERR_DOMAIN);
+  wb_discover_destroy(w);
+  wb_discover_data_destroy(d);
+  wb_candidates_destroy(c);
+  wb_candidates_destroy(all);
+  wb_model_destroy(m);
+  wb_context_destroy(ctx);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_counts),       cmocka_unit_test(test_names_and_rules),
@@ -1486,6 +1599,7 @@ int main(void) {
       cmocka_unit_test(test_lagged_planted), cmocka_unit_test(test_ridge_physical),
       cmocka_unit_test(test_parts),        cmocka_unit_test(test_parts_refused),
       cmocka_unit_test(test_split_rows),
+      cmocka_unit_test(test_correlation), cmocka_unit_test(test_screen_twins),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -363,6 +363,34 @@ WB_EXPORT wb_status wb_discover_ridge_fixed(const wb_discover *w, int ncols, con
                                             const unsigned char *train, double lambda,
                                             double *beta, wb_context *ctx) WB_MUST_CHECK;
 
+/* ---- Twins -----------------------------------------------------------------
+ *
+ * Candidates of the App. C library that differ only in |ω_w,y| against |ω_w|
+ * (or sin α_y against sin³ α_y) are nearly one column where ω_w is mostly
+ * ω_w,y: the ranking may keep both, and a fit then gives the two
+ * opposite-signed, nearly cancelling coefficients (README "The paper's
+ * evaluation on the synthetic truth"). */
+
+/* Correlation over all rows of the Gram pass (the sum of the group Grams,
+ * centred and standardized) of the Θ columns cols[0..n−1] (indices as in
+ * wb_discover_ridge: conventional, then candidates): r[a*n + b], n × n,
+ * symmetric, 1 on the diagonal, 0 against a constant column. Needs only the
+ * group Grams and column sums (wb_discover_group_gram): about groups × n²/2
+ * additions. WB_ERR_DOMAIN for a column outside 0..wb_discover_columns − 1. */
+WB_EXPORT wb_status wb_discover_correlation(const wb_discover *w, int n, const int *cols,
+                                            double *r, wb_context *ctx) WB_MUST_CHECK;
+/* Greedy screen of a ranked column list (best first): column a is kept
+ * unless |r| ≥ max_abs_r (wb_discover_correlation) with a column kept
+ * before it. kept_by[a] (n values) = −1 when kept, else the position b < a
+ * of the kept column it correlates with most, r_by[a] (NULL if not wanted)
+ * that signed correlation (0 when kept); *kept (NULL if not wanted) the
+ * number kept. max_abs_r in (0, 1] (WB_ERR_DOMAIN otherwise); 1 screens
+ * nothing, not even exact duplicates. The screen is not transitive: a
+ * screened column is compared with kept ones only. Allocates n² doubles. */
+WB_EXPORT wb_status wb_discover_screen(const wb_discover *w, int n, const int *cols,
+                                       double max_abs_r, int *kept_by, double *r_by, int *kept,
+                                       wb_context *ctx) WB_MUST_CHECK;
+
 #ifdef __cplusplus
 }
 #endif
