@@ -22,6 +22,9 @@
 
 #define MAX_FILES 256
 #define EXPORT_TERMS 24 /* the paper's random models hold 24 candidates */
+/* --export-max-correlation: survivors correlated with a better-ranked kept
+ * one at |r| >= this are left out of the export (1: none) */
+#define EXPORT_MAX_CORRELATION 1.0
 
 static const char DISCOVER_SUMMARY[] =
     "Finds the kinematic functions the conventional QSM misses: ridge recursive\n"
@@ -60,12 +63,20 @@ static const char DISCOVER_DETAILS[] =
     "one term e<id> with one coefficient e<id> each, F_z += beta g(state) at\n"
     "the discovery point, which `wingbeat fit --model FILE` fits and\n"
     "`wingbeat eval --model FILE` evaluates (README \"Extra terms\").\n"
+    "--export-max-correlation R (0 < R <= 1, default 1: no screening) leaves\n"
+    "out of the export, the equation and the chosen baseline model every\n"
+    "survivor whose correlation over all rows with a better-ranked exported\n"
+    "one is R or more in magnitude (near-collinear twins, e.g. |omega_w,y|\n"
+    "against |omega_w|), and takes the next; the text output and run.json\n"
+    "(\"export\") name each one left out, the one it twins and their\n"
+    "correlation. The same rule merges twins into classes for the seed\n"
+    "stability (\"survivor_classes_kept_by_every_seed\").\n"
     "\n"
     "Exit status: 0 success, 1 failure, 2 bad usage.";
 
 typedef struct options {
   const char *model, *data, *insect, *keep, *seeds, *out, *exportf, *synthetic, *maxc,
-      *steps, *baseline, *plant, *groups;
+      *steps, *baseline, *plant, *groups, *max_corr;
   int signed_importance, quiet, lagged, plant_lagged, split_rows;
 } options;
 
@@ -173,10 +184,112 @@ static wb_candidates *spread_present_keep_lagged(const wb_candidates *all, int n
   return s;
 }
 
+/* ---- the export: seed 1's top survivors, twins screened out ---------------- */
+
+/* Seed 1's survivors walked in rank order through wb_discover_screen at
+ * max_r: by[i] the rank index of the kept survivor that screens survivor i
+ * out (−1: kept), r[i] their correlation; cand[0..n−1] the first
+ * EXPORT_TERMS kept (candidate indices), the last at rank index last. */
+typedef struct export_set {
+  int n, last;
+  int cand[EXPORT_TERMS];
+  int *by;
+  double *r;
+} export_set;
+
+static wb_status export_select(const wb_discover *w, int nc, const wb_discover_result *res,
+                               double max_r, export_set *e, wb_context *ctx) {
+  const int m = res->count;
+  int *cols = malloc(sizeof *cols * (size_t)(m + 1));
+  e->by = malloc(sizeof *e->by * (size_t)(m + 1));
+  e->r = malloc(sizeof *e->r * (size_t)(m + 1));
+  wb_status st = cols && e->by && e->r ? WB_OK : wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
+  for (int i = 0; st == WB_OK && i < m; i++) cols[i] = nc + res->survivor[i];
+  if (st == WB_OK) st = wb_discover_screen(w, m, cols, max_r, e->by, e->r, NULL, ctx);
+  e->n = 0;
+  e->last = -1;
+  for (int i = 0; st == WB_OK && i < m && e->n < EXPORT_TERMS; i++)
+    if (e->by[i] < 0) {
+      e->cand[e->n++] = res->survivor[i];
+      e->last = i;
+    }
+  free(cols);
+  return st;
+}
+
+static void export_free(export_set *e) {
+  free(e->by);
+  free(e->r);
+}
+
+/* Seed stability by survivor class: the candidates kept by some seed --
+ * seed 1's survivors in rank order, then the others by how many seeds kept
+ * them (most first) -- merged by the export's rule (wb_discover_screen at
+ * max_r: a screened candidate joins the kept one it twins). *classes: the
+ * classes of seed 1's survivors, *every: those of them of which every seed
+ * kept a member. Collective under mpirun: every rank has w and the summed
+ * counts `kept`, seed 1's survivors come from rank 0 (res[0] there), each
+ * rank marks its own seeds' classes. */
+static wb_status stability_classes(const wb_discover *w, int nc, int ncand, const long *kept,
+                                   int seeds, const wb_discover_result *res, double max_r,
+                                   int *classes, int *every, wb_context *ctx) {
+  const int rank = wb_cli_mpi_rank(), ranks = wb_cli_mpi_size();
+  int k1 = rank == 0 ? res[0].count : 0, nu = 0;
+  wb_cli_mpi_broadcast(&k1, sizeof k1, 0);
+  int *order = malloc(sizeof *order * (size_t)(ncand + 1));
+  int *pos = malloc(sizeof *pos * (size_t)(ncand + 1));
+  int *cols = malloc(sizeof *cols * (size_t)(ncand + 1));
+  int *by = malloc(sizeof *by * (size_t)(ncand + 1));
+  long *count = calloc((size_t)ncand + 1, sizeof *count);
+  int *seen = malloc(sizeof *seen * (size_t)(ncand + 1));
+  wb_status st = order && pos && cols && by && count && seen
+                     ? WB_OK
+                     : wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
+  if (st == WB_OK) {
+    if (rank == 0) memcpy(order, res[0].survivor, sizeof *order * (size_t)k1);
+    wb_cli_mpi_broadcast(order, sizeof *order * (size_t)k1, 0);
+    for (int j = 0; j < ncand; j++) pos[j] = -1;
+    for (nu = 0; nu < k1; nu++) pos[order[nu]] = nu;
+    for (long k = seeds - 1; k > 0; k--) /* the rest, most seeds first */
+      for (int j = 0; j < ncand; j++)
+        if (kept[j] == k && pos[j] < 0) {
+          pos[j] = nu;
+          order[nu++] = j;
+        }
+    for (int a = 0; a < nu; a++) cols[a] = nc + order[a];
+    st = wb_discover_screen(w, nu, cols, max_r, by, NULL, NULL, ctx);
+  }
+  for (int a = 0; a < nu; a++) seen[a] = -1;
+  for (int s = rank; st == WB_OK && s < seeds; s += ranks)
+    for (int i = 0; i < res[s].count; i++) {
+      const int a = pos[res[s].survivor[i]], c = by[a] < 0 ? a : by[a];
+      if (seen[c] != s) count[c]++;
+      seen[c] = s;
+    }
+  st = wb_cli_mpi_agree(st, ctx);
+  if (st == WB_OK) wb_cli_mpi_sum(count, nu);
+  *classes = *every = 0;
+  for (int a = 0; a < nu; a++) seen[a] = 0;
+  for (int a = 0; st == WB_OK && a < k1; a++) {
+    const int c = by[a] < 0 ? a : by[a];
+    if (seen[c]) continue;
+    seen[c] = 1;
+    ++*classes;
+    *every += count[c] == seeds;
+  }
+  free(order);
+  free(pos);
+  free(cols);
+  free(by);
+  free(count);
+  free(seen);
+  return st;
+}
+
 /* ---- the discovered model as an equation ---------------------------------- */
 
 /* F_z = c0 + Σ_k c_k θ_k over the conventional features and the exported
- * candidates (seed 1's top survivors), the ridge of the elimination on
+ * candidates (seed 1's top survivors, twins screened out), the ridge of the elimination on
  * the training groups (the first half) with its λ choice, in physical
  * units (wb_discover_ridge_physical). Terms in order: conventional, then
  * candidates by rank. */
@@ -192,8 +305,8 @@ static int cmp_int_asc(const void *a, const void *b) {
   return (x > y) - (x < y);
 }
 
-static wb_status equation_fit(const wb_discover *w, int nc, const wb_discover_result *r,
-                              int nexport, int groups, equation *eq, wb_context *ctx) {
+static wb_status equation_fit(const wb_discover *w, int nc, const int *exported, int nexport,
+                              int groups, equation *eq, wb_context *ctx) {
   eq->n = nc + nexport;
   eq->col = malloc(sizeof *eq->col * (size_t)eq->n);
   eq->coef = malloc(sizeof *eq->coef * (size_t)eq->n);
@@ -202,7 +315,7 @@ static wb_status equation_fit(const wb_discover *w, int nc, const wb_discover_re
   wb_status st = eq->col && eq->coef && sorted && cs ? WB_OK
                                                      : wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
   for (int k = 0; st == WB_OK && k < eq->n; k++)
-    sorted[k] = eq->col[k] = k < nc ? k : nc + r->survivor[k - nc];
+    sorted[k] = eq->col[k] = k < nc ? k : nc + exported[k - nc];
   unsigned char train[256];
   for (int g = 0; g < groups; g++) train[g] = g < groups / 2;
   if (st == WB_OK) {
@@ -273,6 +386,50 @@ static void equation_json(cJSON *json, const equation *eq, const wb_discover_dat
   }
 }
 
+/* The survivors the screen left out of the export (those ranked above its
+ * last term: they would otherwise be in it), each with the kept one it
+ * twins and their correlation. */
+static void export_print(FILE *f, const export_set *ex, const wb_discover_result *r, double max_r,
+                         const wb_candidates *C) {
+  int above = 0, below = 0;
+  for (int i = 0; i < r->count; i++)
+    if (ex->by[i] >= 0) {
+      above += i < ex->last;
+      below += i > ex->last;
+    }
+  if (above + below == 0) return;
+  fprintf(f, "export: %d survivors left out (|r| >= %g with a better-ranked exported one):\n",
+          above, max_r);
+  for (int i = 0; i < ex->last; i++)
+    if (ex->by[i] >= 0)
+      fprintf(f, "  %3d  %-48s  r = %+.4f with %d  %s\n", i + 1, wb_candidates_name(C, r->survivor[i]),
+              ex->r[i], ex->by[i] + 1, wb_candidates_name(C, r->survivor[ex->by[i]]));
+  if (below) fprintf(f, "  (%d more below the last exported, rank %d: run.json)\n", below, ex->last + 1);
+}
+
+static void export_json(cJSON *json, const export_set *ex, const wb_discover_result *r,
+                        double max_r, const wb_candidates *C) {
+  cJSON *o = cJSON_AddObjectToObject(json, "export");
+  cJSON_AddNumberToObject(o, "max_correlation", max_r);
+  cJSON *ids = cJSON_AddArrayToObject(o, "ids");
+  for (int i = 0; i < ex->n; i++)
+    cJSON_AddItemToArray(ids, cJSON_CreateNumber((double)wb_candidates_id(C, ex->cand[i])));
+  cJSON *out = cJSON_AddArrayToObject(o, "screened_out"); /* all of seed 1's survivors */
+  for (int i = 0; i < r->count; i++) {
+    if (ex->by[i] < 0) continue;
+    const int j = r->survivor[i], k = r->survivor[ex->by[i]];
+    cJSON *e = cJSON_CreateObject();
+    cJSON_AddNumberToObject(e, "rank", i + 1);
+    cJSON_AddNumberToObject(e, "id", (double)wb_candidates_id(C, j));
+    cJSON_AddStringToObject(e, "name", wb_candidates_name(C, j));
+    cJSON_AddNumberToObject(e, "by_rank", ex->by[i] + 1);
+    cJSON_AddNumberToObject(e, "by_id", (double)wb_candidates_id(C, k));
+    cJSON_AddStringToObject(e, "by_name", wb_candidates_name(C, k));
+    cJSON_AddNumberToObject(e, "correlation", ex->r[i]);
+    cJSON_AddItemToArray(out, e);
+  }
+}
+
 static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
                          char *const *files);
 
@@ -319,6 +476,9 @@ int wb_cmd_discover(int argc, char **argv) {
       {"baseline", "K", "random models of conventional + 24 candidates (default 20)", &o.baseline, NULL},
       {"out", "DIR", "output directory (default discover-out)", &o.out, NULL},
       {"export", "FILE", "model file with the top survivors as extra terms", &o.exportf, NULL},
+      {"export-max-correlation", "R",
+       "leave out survivors with |r| >= R to a better exported one (0 < R <= 1, default 1: none)",
+       &o.max_corr, NULL},
       {"signed", NULL, "importance from the signed beta (the paper's formula) instead of |beta|",
        NULL, &o.signed_importance},
       {"lagged", NULL, "add the lagged candidates (state at t - T/8, README \"Lagged candidates\")",
@@ -440,6 +600,11 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
   if (o.plant && (rc = wb_cli_int(&cmd, "plant", o.plant, 0, 3, &plant))) return rc;
   if (o.groups && (rc = wb_cli_int(&cmd, "groups", o.groups, 2, 256, &groups))) return rc;
   if (groups % 2) return wb_cli_usage_error(&cmd, "--groups must be even");
+  double max_r = EXPORT_MAX_CORRELATION;
+  if (o.max_corr && wb_cli_doubles(&cmd, "export-max-correlation", o.max_corr, 1, &max_r))
+    return WB_EXIT_USAGE;
+  if (!(max_r > 0.0 && max_r <= 1.0))
+    return wb_cli_usage_error(&cmd, "--export-max-correlation: %s is not in (0, 1]", o.max_corr);
   if (!o.data == !o.synthetic) return wb_cli_usage_error(&cmd, "give --data FILES or --synthetic N");
   if (o.plant_lagged && (!o.synthetic || !o.lagged))
     return wb_cli_usage_error(&cmd, "--plant-lagged needs --synthetic and --lagged");
@@ -544,10 +709,17 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
   st = wb_cli_mpi_agree(st, ctx);
   if (st == WB_OK) wb_cli_mpi_sum(kept, ncand);
   clock[3] = wb_cli_now();
+  int classes = 0, classes_every = 0;
+  if (st == WB_OK)
+    st = stability_classes(w, nc, ncand, kept, seeds, res, max_r, &classes, &classes_every, ctx);
   equation eq = {0, NULL, NULL, 0.0, 0.0};
+  export_set ex = {0, -1, {0}, NULL, NULL};
   cJSON *json = NULL;
   if (rank != 0) goto finish; /* rank 0 reports for all */
-  const int nexport = st == WB_OK ? (res[0].count < EXPORT_TERMS ? res[0].count : EXPORT_TERMS) : 0;
+  if (st == WB_OK) st = export_select(w, nc, &res[0], max_r, &ex, ctx);
+  int all_kept = 0;
+  for (int i = 0; st == WB_OK && i < res[0].count; i++) all_kept += kept[res[0].survivor[i]] == seeds;
+  const int nexport = ex.n;
   /* random-model baseline (Fig. 7c): conventional + 24 random candidates,
    * scored on two data sets: the training and the held-out halves */
   json = cJSON_CreateObject();
@@ -560,8 +732,8 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
     for (int k = 0; cols && k <= baseline && st == WB_OK; k++) {
       for (int j = 0; j < nc; j++) cols[j] = j;
       int t = nc;
-      if (k == baseline) { /* the chosen model: the top survivors of seed 1 */
-        for (int i = 0; i < m - nc && i < res[0].count; i++) cols[t++] = nc + res[0].survivor[i];
+      if (k == baseline) { /* the chosen model: the exported survivors of seed 1 */
+        for (int i = 0; i < nexport; i++) cols[t++] = nc + ex.cand[i];
       } else {
         while (t < m) {
           int c = nc + (int)(wb_rand_u64(ctx) % (uint64_t)ncand), dup = 0;
@@ -589,7 +761,7 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
     }
     free(cols);
   }
-  if (st == WB_OK) st = equation_fit(w, nc, &res[0], nexport, groups, &eq, ctx);
+  if (st == WB_OK) st = equation_fit(w, nc, ex.cand, nexport, groups, &eq, ctx);
   if (st == WB_OK) {
     made_dir = mkdir(dir, 0777) == 0;
     if (!made_dir && errno != EEXIST)
@@ -677,12 +849,13 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
     const double *pt = wb_discover_data_point(data);
     cJSON *pp = cJSON_AddArrayToObject(json, "point_m");
     for (int i = 0; i < 3; i++) cJSON_AddItemToArray(pp, cJSON_CreateNumber(pt[i]));
-    int all_kept = 0;
-    for (int i = 0; i < res[0].count; i++) all_kept += kept[res[0].survivor[i]] == seeds;
     cJSON_AddNumberToObject(json, "survivors_kept_by_every_seed", all_kept);
+    cJSON_AddNumberToObject(json, "survivor_classes", classes);
+    cJSON_AddNumberToObject(json, "survivor_classes_kept_by_every_seed", classes_every);
     cJSON_AddBoolToObject(json, "plot_rendered", plotted);
     cJSON_AddBoolToObject(json, "lagged_candidates", o.lagged);
     equation_json(json, &eq, data, C);
+    export_json(json, &ex, &res[0], max_r, C);
     cJSON *surv = cJSON_AddArrayToObject(json, "survivors");
     for (int i = 0; i < res[0].count; i++) {
       cJSON *e = cJSON_CreateObject();
@@ -716,7 +889,7 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
         if (strcmp(wb_model_added_mass(model), "app_b") != 0)
           fprintf(f, "added_mass = %s\n", wb_model_added_mass(model));
       }
-      st = wb_extra_terms_write(f, C, nexport, res[0].survivor, wb_discover_data_point(data), ctx);
+      st = wb_extra_terms_write(f, C, nexport, ex.cand, wb_discover_data_point(data), ctx);
       if (st == WB_OK) st = wb_output_commit(out, ctx);
       else wb_output_abort(out);
     }
@@ -731,12 +904,17 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
       printf("  %3d  %-48s  I = %8.4f  kept %ld/%d\n", i + 1,
              wb_candidates_name(C, res[0].survivor[i]), res[0].importance[i],
              kept[res[0].survivor[i]], seeds);
+    printf("stability: %d of %d survivors kept by every seed; %d of %d classes "
+           "(|r| >= %g merged)\n",
+           all_kept, res[0].count, classes_every, classes, max_r);
+    export_print(stdout, &ex, &res[0], max_r, C);
     equation_print(stdout, &eq, data, C);
     printf("outputs in %s/%s\n", dir, plotted ? "" : " (gnuplot not run: no image)");
   }
 finish:
   cJSON_Delete(json);
   equation_free(&eq);
+  export_free(&ex);
   for (int i = 0; recs && i < nfiles; i++) wb_record_destroy(recs[i]);
   free(recs);
   for (int s = 0; res && s < seeds; s++) wb_discover_result_free(&res[s]);

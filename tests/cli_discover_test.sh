@@ -4,7 +4,8 @@
 # reference forces (`dataset reference`, 2 % noise), 120 candidates down to
 # 10 over 3 seeds. Checks the ranked CSV (columns rank, id, name,
 # importance, stability), the JSON run record, the error-against-count table
-# (the schedule of wingbeat/discover.h), --signed, usage errors (exit 2)
+# (the schedule of wingbeat/discover.h), --signed, --export-max-correlation
+# (twins left out of the export, classes of the stability), usage errors (exit 2)
 # and bad data files (exit 1, FILE:LINE:FIELD, no outputs written, earlier
 # outputs left alone). The CSV and JSON checks need python3; without it
 # they are skipped (with a note, tests/cli_lib.sh).
@@ -103,7 +104,49 @@ grep -q '"groups_of":[[:space:]]*"blocks"' res/run.json || fail "groups_of: bloc
 ! cmp -s <(cut -d, -f4- res/ranked.csv) <(cut -d, -f4- split/ranked.csv) ||
   fail "--split-rows: the same importances as whole wingbeats"
 
+# --export-max-correlation: twins of a better-ranked exported survivor left
+# out of the export and the equation, named in run.json and the text; the
+# same rule merges the stability's classes. The default screens nothing.
+expect 0 "$wb" discover --data ref.csv "${run[@]}" --keep 30 --export-max-correlation 0.9 \
+  --out screened --export screened.ini
+contains "$tmp/out" "survivors left out (|r| >= 0.9 with a better-ranked exported one)" \
+  "screened survivors in the text"
+grep -q '^stability: [0-9]* of 30 survivors kept by every seed; [0-9]* of [0-9]* classes (|r| >= 0.9 merged)$' \
+  "$tmp/out" || fail "stability line"
+json_check "--export-max-correlation run.json" <<'PY'
+import json, re
+j = json.load(open("screened/run.json"))
+ex = j["export"]
+assert ex["max_correlation"] == 0.9, ex
+out = ex["screened_out"]
+assert out, "nothing screened out at 0.9"
+surv = j["survivors"]
+gone = {o["rank"] for o in out}
+for o in out:
+    assert abs(o["correlation"]) >= 0.9 and o["by_rank"] < o["rank"], o
+    assert o["by_rank"] not in gone, o  # screened by a kept one
+    assert surv[o["rank"] - 1]["id"] == o["id"] and surv[o["by_rank"] - 1]["id"] == o["by_id"], o
+kept = [s["id"] for s in surv if s["rank"] not in gone]
+assert ex["ids"] == kept[:24], (ex["ids"], kept)
+assert [t["id"] for t in j["equation"]["terms"] if t["kind"] == "candidate"] == ex["ids"]
+ini = [int(m.group(1)) for m in re.finditer(r"^e(\d+) = ", open("screened.ini").read(), re.M)]
+assert ini == ex["ids"], ini
+# seed 1's classes: its survivors less those screened out by one of them
+assert j["survivor_classes"] == 30 - len(out), (j["survivor_classes"], len(out))
+assert j["survivor_classes_kept_by_every_seed"] <= j["survivor_classes"]
+assert j["survivor_classes_kept_by_every_seed"] >= j["survivors_kept_by_every_seed"] - len(out)
+d = json.load(open("res/run.json"))
+assert d["export"]["max_correlation"] == 1 and d["export"]["screened_out"] == [], d["export"]
+assert d["survivor_classes"] == 10
+assert d["survivor_classes_kept_by_every_seed"] == d["survivors_kept_by_every_seed"]
+PY
+
 # usage errors: exit 2, nothing written
+for bad in 0 1.5 -0.5 abc nan; do
+  expect 2 "$wb" discover --synthetic 4 --export-max-correlation "$bad" --out usage
+  grep -q -- "--export-max-correlation" "$tmp/err" || fail "--export-max-correlation $bad: message"
+  [ ! -e usage ] || fail "usage error wrote output: --export-max-correlation $bad"
+done
 for args in "--keep 0" "--groups 3" "--seeds x" "--bogus" "--max-candidates -1" \
     "--data ref.csv"; do
   # shellcheck disable=SC2086
