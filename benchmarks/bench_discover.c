@@ -61,6 +61,14 @@
  *                                   R²), classes of |r| ≥ 0.99, λ chosen
  *                                   (BENCH_EIG_ALL_LIMIT, BENCH_LAMBDA_MIN:
  *                                   those options of wb_discover)
+ *   bench_discover --screen RANKED.csv R[,R...] RECORD...
+ *                                   an earlier discovery's export screened
+ *                                   again for twins (wingbeat discover
+ *                                   --export-max-correlation R) without its
+ *                                   elimination: the survivors of RANKED
+ *                                   (its ranked.csv) over the records' rows;
+ *                                   per R the survivors left out and the 24
+ *                                   exported ids
  * BENCH_PROGRESS=1 prints the progress lines of wb_discover; with --size,
  * BENCH_PCG=K sets the option pcg_max_iterations (0: every later half by
  * Cholesky, the path before conjugate gradients), and the figures include
@@ -390,8 +398,9 @@ static void families_close(families *f) {
   wb_context_destroy(f->ctx);
 }
 
-/* 0 on success; otherwise the exit status (message printed). */
-static int families_open(families *f, int ncand, int nrec, char **recs) {
+/* The insect, model and library of the records (the first names the
+ * insect); 0 on success, otherwise the exit status (message printed). */
+static int families_setup(families *f, char **recs) {
   memset(f, 0, sizeof *f);
   wb_context *ctx = f->ctx = wb_context_create(1);
   wb_record *r0 = NULL;
@@ -404,13 +413,45 @@ static int families_open(families *f, int ncand, int nrec, char **recs) {
     return fail(ctx);
   wb_record_destroy(r0);
   f->q = wb_qsm_create(f->m, f->ins->wing, f->ins->density, f->ins->viscosity, 4096, ctx);
-  const int lagged = families_lagged();
-  f->all = wb_candidates_create(WB_CAND_DEFAULT | (lagged ? WB_CAND_LAGGED : 0u), ctx);
+  f->all = wb_candidates_create(WB_CAND_DEFAULT | (families_lagged() ? WB_CAND_LAGGED : 0u), ctx);
   if (!f->q || !f->all) return fail(ctx);
+  return 0;
+}
+
+/* The candidates in[j] of the library and the records' rows (right wing). */
+static int families_rows(families *f, const unsigned char *in, int nrec, char **recs) {
+  wb_context *ctx = f->ctx;
+  const int total = wb_candidates_count(f->all);
+  int *idx = malloc(sizeof *idx * (size_t)total);
+  if (!idx) return 1;
+  int n = 0;
+  for (int j = 0; j < total; j++)
+    if (in[j]) idx[n++] = j;
+  f->n = n;
+  f->c = wb_candidates_subset(f->all, n, idx, ctx);
+  free(idx);
+  f->d = wb_discover_data_create(f->m, NULL, ctx);
+  if (!f->c || !f->d) return fail(ctx);
+  for (int i = 0, block = 0; i < nrec; i++) {
+    wb_record *r = NULL;
+    if (wb_record_read(recs[i], &r, ctx) != WB_OK ||
+        wb_discover_data_add_record(f->d, f->q, r, WB_RIGHT, block, ctx) != WB_OK)
+      return fail(ctx);
+    block += wb_record_wingbeat_count(r);
+    wb_record_destroy(r);
+  }
+  return 0;
+}
+
+/* 0 on success; otherwise the exit status (message printed). */
+static int families_open(families *f, int ncand, int nrec, char **recs) {
+  int rc = families_setup(f, recs);
+  if (rc) return rc;
+  wb_context *ctx = f->ctx;
+  const int lagged = families_lagged();
   const int total = wb_candidates_count(f->all);
   unsigned char *in = calloc((size_t)total, 1);
-  int *idx = malloc(sizeof *idx * (size_t)(total));
-  if (!in || !idx) return 1;
+  if (!in) return 1;
   if (ncand > 0) { /* spread over the present library (its ids are the same) */
     wb_candidates *present = lagged ? wb_candidates_create(WB_CAND_DEFAULT, ctx) : NULL;
     const wb_candidates *from = lagged ? present : f->all;
@@ -432,24 +473,9 @@ static int families_open(families *f, int ncand, int nrec, char **recs) {
     }
     in[j] = 1;
   }
-  int n = 0;
-  for (int j = 0; j < total; j++)
-    if (in[j]) idx[n++] = j;
-  f->n = n;
-  f->c = wb_candidates_subset(f->all, n, idx, ctx);
+  rc = families_rows(f, in, nrec, recs);
   free(in);
-  free(idx);
-  f->d = wb_discover_data_create(f->m, NULL, ctx);
-  if (!f->c || !f->d) return fail(ctx);
-  for (int i = 0, block = 0; i < nrec; i++) {
-    wb_record *r = NULL;
-    if (wb_record_read(recs[i], &r, ctx) != WB_OK ||
-        wb_discover_data_add_record(f->d, f->q, r, WB_RIGHT, block, ctx) != WB_OK)
-      return fail(ctx);
-    block += wb_record_wingbeat_count(r);
-    wb_record_destroy(r);
-  }
-  return 0;
+  return rc;
 }
 
 static int run_families(int ncand, int keep, int seeds, int nrec, char **recs) {
@@ -820,12 +846,90 @@ static int run_stability(int ncand, int keep, int seeds, int groups, int split_r
   return 0;
 }
 
+/* The export of an earlier discovery screened again (wingbeat discover
+ * --export-max-correlation) without its elimination: the survivors of
+ * RANKED (a ranked.csv) in rank order, their correlation over the records'
+ * rows (the Gram pass of these columns only), for each R of a
+ * comma-separated list the survivors screened out (rank, id, twin's rank
+ * and id, r) and the 24 exported ids. */
+static int run_screen(const char *ranked, const char *rlist, int nrec, char **recs) {
+  families f;
+  int rc = families_setup(&f, recs);
+  if (rc) return rc;
+  FILE *in = fopen(ranked, "r");
+  if (!in) {
+    fprintf(stderr, "bench_discover: cannot open %s\n", ranked);
+    return 1;
+  }
+  const int total = wb_candidates_count(f.all);
+  int *order = malloc(sizeof *order * (size_t)total), m = 0;
+  unsigned char *use = calloc((size_t)total, 1);
+  if (!order || !use) return 1;
+  char line[1024];
+  long id;
+  while (fgets(line, sizeof line, in))
+    if (sscanf(line, "%*d,%ld,", &id) == 1) {
+      const int j = wb_candidates_find_id(f.all, id);
+      if (j < 0 || use[j]) {
+        fprintf(stderr, "bench_discover: %s: id %ld unknown or repeated\n", ranked, id);
+        return 1;
+      }
+      use[j] = 1;
+      order[m++] = j;
+    }
+  fclose(in);
+  if ((rc = families_rows(&f, use, nrec, recs))) return rc;
+  wb_discover_options o;
+  wb_discover_options_default(&o);
+  o.keep = m;
+  wb_discover *w = wb_discover_create(f.c, f.d, &o, f.ctx);
+  if (!w) return fail(f.ctx);
+  const int nc = wb_discover_data_conv_count(f.d);
+  const double *pt = wb_discover_data_point(f.d);
+  printf("# %ld rows, %d survivors of %s, point %.17g,%.17g,%.17g\n", wb_discover_rows(w), m,
+         ranked, pt[0], pt[1], pt[2]);
+  int *cols = malloc(sizeof *cols * (size_t)m), *by = malloc(sizeof *by * (size_t)m);
+  double *rb = malloc(sizeof *rb * (size_t)m);
+  if (!cols || !by || !rb) return 1;
+  for (int i = 0; i < m; i++) cols[i] = nc + wb_candidates_find_id(f.c, wb_candidates_id(f.all, order[i]));
+  for (const char *p = rlist; *p;) {
+    char *end;
+    const double R = strtod(p, &end);
+    int kept;
+    if (end == p || wb_discover_screen(w, m, cols, R, by, rb, &kept, f.ctx) != WB_OK)
+      return fail(f.ctx);
+    printf("# R %g: %d of %d kept\n", R, kept, m);
+    for (int i = 0; i < m; i++)
+      if (by[i] >= 0)
+        printf("screened %g %d %ld %d %ld %.6f\n", R, i + 1, wb_candidates_id(f.all, order[i]),
+               by[i] + 1, wb_candidates_id(f.all, order[by[i]]), rb[i]);
+    printf("export %g", R);
+    for (int i = 0, k = 0; i < m && k < 24; i++)
+      if (by[i] < 0) {
+        printf(" %ld", wb_candidates_id(f.all, order[i]));
+        k++;
+      }
+    printf("\n");
+    p = *end == ',' ? end + 1 : end;
+  }
+  free(cols);
+  free(by);
+  free(rb);
+  free(order);
+  free(use);
+  wb_discover_destroy(w);
+  families_close(&f);
+  return 0;
+}
+
 int main(int argc, char **argv) {
   if (argc >= 6 && strcmp(argv[1], "--families") == 0)
     return run_families(atoi(argv[2]), atoi(argv[3]), atoi(argv[4]), argc - 5, argv + 5);
   if (argc >= 9 && strcmp(argv[1], "--stability") == 0)
     return run_stability(atoi(argv[2]), atoi(argv[3]), atoi(argv[4]), atoi(argv[5]),
                          atoi(argv[6]), atoi(argv[7]), argc - 8, argv + 8);
+  if (argc >= 5 && strcmp(argv[1], "--screen") == 0)
+    return run_screen(argv[2], argv[3], argc - 4, argv + 4);
   if (argc == 5 && strcmp(argv[1], "--size") == 0)
     return run_size(atol(argv[2]), atoi(argv[3]), atoi(argv[4]), NULL);
   if (argc == 6 && strcmp(argv[1], "--export") == 0)
@@ -834,7 +938,8 @@ int main(int argc, char **argv) {
     fprintf(stderr, "usage: bench_discover [REPEATS] | --size ROWS CANDIDATES KEEP |\n"
                     "       --export FILE ROWS CANDIDATES KEEP |\n"
                     "       --families CANDIDATES KEEP SEEDS RECORD... |\n"
-                    "       --stability CANDIDATES KEEP SEEDS GROUPS SPLIT_ROWS N_AVE RECORD...\n");
+                    "       --stability CANDIDATES KEEP SEEDS GROUPS SPLIT_ROWS N_AVE RECORD... |\n"
+                    "       --screen RANKED.csv R[,R...] RECORD...\n");
     return 2;
   }
   const int quick = getenv("WB_BENCH_QUICK") != NULL;

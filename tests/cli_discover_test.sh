@@ -64,13 +64,17 @@ assert all(abs(s["importance"] - float(r[3])) <= 1e-8 * max(1, abs(s["importance
 assert j["survivors_kept_by_every_seed"] == sum(float(r[4]) == 1.0 for r in body)
 assert len(j["point_m"]) == 3 and all(math.isfinite(x) for x in j["point_m"])
 # the discovered model: conventional features, then the exported survivors
-# (all 10 here) in rank order, coefficients in physical units
+# (all 10 here but the twins the default screen leaves out) in rank order,
+# coefficients in physical units
 eq = j["equation"]
 assert j["lagged_candidates"] is False
+gone = {o["rank"] for o in j["export"]["screened_out"]}
+exported = [r for r in body if int(r[0]) not in gone]
+assert j["export"]["ids"] == [int(r[1]) for r in exported]
 kinds = [t["kind"] for t in eq["terms"]]
-assert kinds == ["conventional"] * 10 + ["candidate"] * 10, kinds
-assert [t["name"] for t in eq["terms"][10:]] == [r[2] for r in body]
-assert [t["id"] for t in eq["terms"][10:]] == [int(r[1]) for r in body]
+assert kinds == ["conventional"] * 10 + ["candidate"] * len(exported), kinds
+assert [t["name"] for t in eq["terms"][10:]] == [r[2] for r in exported]
+assert [t["id"] for t in eq["terms"][10:]] == [int(r[1]) for r in exported]
 assert all(t["name"].startswith("phi[") for t in eq["terms"][:10])
 assert all(math.isfinite(t["coefficient"]) for t in eq["terms"]), eq
 assert math.isfinite(eq["intercept_N"]) and 1e-15 <= eq["lambda"] <= 10, eq
@@ -106,13 +110,15 @@ grep -q '"groups_of":[[:space:]]*"blocks"' res/run.json || fail "groups_of: bloc
 
 # --export-max-correlation: twins of a better-ranked exported survivor left
 # out of the export and the equation, named in run.json and the text; the
-# same rule merges the stability's classes. The default screens nothing.
+# same rule merges the stability's classes; 1 screens nothing.
 expect 0 "$wb" discover --data ref.csv "${run[@]}" --keep 30 --export-max-correlation 0.9 \
   --out screened --export screened.ini
 contains "$tmp/out" "survivors left out (|r| >= 0.9 with a better-ranked exported one)" \
   "screened survivors in the text"
 grep -q '^stability: [0-9]* of 30 survivors kept by every seed; [0-9]* of [0-9]* classes (|r| >= 0.9 merged)$' \
   "$tmp/out" || fail "stability line"
+expect 0 "$wb" discover --data ref.csv "${run[@]}" --keep 30 --export-max-correlation 1 \
+  --out unscreened
 json_check "--export-max-correlation run.json" <<'PY'
 import json, re
 j = json.load(open("screened/run.json"))
@@ -136,8 +142,11 @@ assert j["survivor_classes"] == 30 - len(out), (j["survivor_classes"], len(out))
 assert j["survivor_classes_kept_by_every_seed"] <= j["survivor_classes"]
 assert j["survivor_classes_kept_by_every_seed"] >= j["survivors_kept_by_every_seed"] - len(out)
 d = json.load(open("res/run.json"))
+assert d["export"]["max_correlation"] == 0.95, d["export"]  # the default
+d = json.load(open("unscreened/run.json"))
 assert d["export"]["max_correlation"] == 1 and d["export"]["screened_out"] == [], d["export"]
-assert d["survivor_classes"] == 10
+assert d["export"]["ids"] == [s["id"] for s in d["survivors"]][:24]
+assert d["survivor_classes"] == 30
 assert d["survivor_classes_kept_by_every_seed"] == d["survivors_kept_by_every_seed"]
 PY
 

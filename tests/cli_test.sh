@@ -498,7 +498,9 @@ expect 0 "$bin" discover --insect fruitfly --synthetic 8 --steps 40 --max-candid
 contains "$tmp/m.ini" "[extra_terms]" "export writes the section"
 contains "$tmp/m.ini" "kind = conventional" "export keeps the model's sections"
 ids=$(sed -n 's/^\(e[0-9][0-9]*\) = .*/\1/p' "$tmp/m.ini")
-[ "$(echo "$ids" | wc -w)" -eq 5 ] || fail "export: expected 5 extra terms, got '$ids'"
+# the 5 survivors less the twins of better-ranked ones (--export-max-correlation)
+nids=$(echo "$ids" | wc -w)
+[ "$nids" -ge 1 ] && [ "$nids" -le 5 ] || fail "export: expected 1-5 extra terms, got '$ids'"
 first=$(echo "$ids" | head -1)
 
 # fit --model on the export: every extra term gets a coefficient
@@ -516,7 +518,7 @@ expect 0 "$bin" eval --insect fruitfly --model "$tmp/m.ini" --coefficients "$tmp
 contains "$tmp/out" "$first" "eval lists the extra term in the lift by term"
 contains "$tmp/e.csv" "right_Fz_${first}_N" "eval --terms writes the extra term's column"
 contains "$tmp/e.csv" "# extra_term.$first=" "eval CSV names the extra term's function"
-contains "$tmp/out" "extra terms   5 at" "eval summary lists the extra terms"
+contains "$tmp/out" "extra terms   $nids at" "eval summary lists the extra terms"
 # the derivative check with the fitted beta and gamma = 0 (the fitted
 # Reynolds exponents of this tiny fit make difference quotients useless), on
 # 17 steps: an even count samples the stroke reversals, where extra terms
