@@ -58,7 +58,7 @@ static const wb_candidates *candidates(const discover_run *r) {
 
 static wb_status run(discover_run *r, const wb_record *const *recs, int n, const char *insect,
                      const char *model, const char *coefficients, int keep, int max_candidates,
-                     wb_context *ctx) {
+                     double max_r, wb_context *ctx) {
   char path[1024];
   wb_status st = WB_OK;
   if (!insect) {
@@ -108,17 +108,28 @@ static wb_status run(discover_run *r, const wb_record *const *recs, int n, const
     for (int i = 0; st == WB_OK && i < r->res[s].count; i++) r->kept[r->res[s].survivor[i]]++;
   }
   if (st != WB_OK) return st;
-  /* the model: conventional columns and seed 1's top survivors, trained on
-   * the first half of the row groups, λ chosen on the other half */
-  const int nc = wb_discover_data_conv_count(r->data);
-  const int top = r->res[0].count < MODEL_TERMS ? r->res[0].count : MODEL_TERMS;
+  /* the model: conventional columns and seed 1's top survivors without
+   * twins (|r| >= max_r with a better-ranked one kept: wb_discover_screen,
+   * as `wingbeat discover --export-max-correlation`), trained on the first
+   * half of the row groups, λ chosen on the other half */
+  const int nc = wb_discover_data_conv_count(r->data), m = r->res[0].count;
+  r->cols = malloc(sizeof *r->cols * (size_t)(nc + m));
+  r->beta = malloc(sizeof *r->beta * (size_t)(nc + m));
+  r->coef = malloc(sizeof *r->coef * (size_t)(nc + m));
+  int *by = malloc(sizeof *by * (size_t)(m + 1));
+  if (!r->cols || !r->beta || !r->coef || !by) {
+    free(by);
+    return WB_ERR_NOMEM;
+  }
+  for (int i = 0; i < m; i++) r->cols[nc + i] = nc + r->res[0].survivor[i];
+  st = wb_discover_screen(r->w, m, r->cols + nc, max_r, by, NULL, NULL, ctx);
+  int top = 0;
+  for (int i = 0; st == WB_OK && i < m && top < MODEL_TERMS; i++)
+    if (by[i] < 0) r->cols[nc + top++] = nc + r->res[0].survivor[i];
+  free(by);
+  if (st != WB_OK) return st;
   r->ncols = nc + top;
-  r->cols = malloc(sizeof *r->cols * (size_t)r->ncols);
-  r->beta = malloc(sizeof *r->beta * (size_t)r->ncols);
-  r->coef = malloc(sizeof *r->coef * (size_t)r->ncols);
-  if (!r->cols || !r->beta || !r->coef) return WB_ERR_NOMEM;
   for (int j = 0; j < nc; j++) r->cols[j] = j;
-  for (int i = 0; i < top; i++) r->cols[nc + i] = nc + r->res[0].survivor[i];
   qsort(r->cols + nc, (size_t)top, sizeof *r->cols, ascending); /* as the ridge wants */
   unsigned char train[256];
   for (int g = 0; g < o.groups && g < 256; g++) train[g] = g < o.groups / 2;
@@ -159,16 +170,19 @@ static PyObject *result(const discover_run *r) {
 }
 
 /* _discover(records, model, coefficients, insect or None, keep, seeds,
- *           max_candidates) -> dict */
+ *           max_candidates, max_correlation) -> dict */
 PyObject *wb_py_discover(PyObject *mod, PyObject *args, PyObject *kw) {
   (void)mod;
   (void)kw;
   PyObject *records;
   const char *model, *coefficients, *insect;
   int keep, seeds, max_candidates;
-  if (!PyArg_ParseTuple(args, "Ossziii", &records, &model, &coefficients, &insect, &keep,
-                        &seeds, &max_candidates))
+  double max_r;
+  if (!PyArg_ParseTuple(args, "Ossziiid", &records, &model, &coefficients, &insect, &keep,
+                        &seeds, &max_candidates, &max_r))
     return NULL;
+  if (!(max_r > 0.0 && max_r <= 1.0))
+    return wb_py_raise_msg(WB_ERR_DOMAIN, "max_correlation %g is not in (0, 1]", max_r);
   if (keep < 1 || seeds < 1 || seeds > 1000)
     return wb_py_raise_msg(WB_ERR_DOMAIN, "keep >= 1 and 1 <= seeds <= 1000 (got %d, %d)", keep,
                            seeds);
@@ -193,7 +207,7 @@ PyObject *wb_py_discover(PyObject *mod, PyObject *args, PyObject *kw) {
   wb_status st = recs && ctx ? WB_OK : WB_ERR_NOMEM;
   if (st == WB_OK) {
     Py_BEGIN_ALLOW_THREADS st =
-        run(&r, recs, n, insect, model, coefficients, keep, max_candidates, ctx);
+        run(&r, recs, n, insect, model, coefficients, keep, max_candidates, max_r, ctx);
     Py_END_ALLOW_THREADS
   }
   PyObject *out = st == WB_OK ? result(&r) : wb_py_raise(st, ctx);

@@ -79,7 +79,10 @@ class FitRecords(unittest.TestCase):
             self.assertAlmostEqual(ours["importance"], float(row["importance"]),
                                    delta=1e-6 * float(row["importance"]))
             self.assertAlmostEqual(ours["stability"], float(row["stability"]), places=3)
-        self.assertEqual(len(d.model), 10 + len(d.ranked))  # conventional + survivors
+        # conventional + survivors, less the twins the default screen leaves out
+        self.assertLessEqual(len(d.model), 10 + len(d.ranked))
+        self.assertEqual(len(wb.discover([self.csv], keep=10, seeds=1, max_candidates=80,
+                                         max_correlation=1).model), 10 + len(d.ranked))
         self.assertIn(d.ranked[0]["name"], d.equation())
         # the equation in physical units, the command's run.json equation
         import json
@@ -94,6 +97,9 @@ class FitRecords(unittest.TestCase):
         self.assertLess(d.validation_nrmse, 0.1)
         with self.assertRaises(wb.DomainError):
             wb.discover([self.csv], seeds=0)
+        for bad in (0, 1.5):
+            with self.assertRaises(wb.DomainError):
+                wb.discover([self.csv], keep=10, seeds=1, max_candidates=80, max_correlation=bad)
 
     def test_bad_records(self):
         with self.assertRaises(wb.IoError):

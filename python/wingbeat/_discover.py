@@ -10,7 +10,7 @@ class Discovery:
     {rank, id, name, importance, stability}, stability = the fraction of
     seeds keeping the candidate), model [(name, coefficient, conventional,
     standardized coefficient)] the ridge model of the conventional terms and
-    the top survivors, F_z ~ intercept + sum coefficient * term in physical
+    the top survivors without twins (discover's max_correlation), F_z ~ intercept + sum coefficient * term in physical
     units (N per unit of the term: the conventional features in their
     units, the candidate functions in SI), intercept (N), training_nrmse,
     validation_nrmse (on the held-out half of the row groups), lambda,
@@ -48,14 +48,17 @@ class Discovery:
 
 
 def discover(records, keep=100, seeds=10, model="conventional", coefficients=None, insect=None,
-             max_candidates=0):
+             max_candidates=0, max_correlation=0.95):
     """Ranks the candidate library's terms on flight records (Record objects
     or paths), as `wingbeat discover` does: the elimination keeps `keep`
     survivors, runs with seeds 1..`seeds`; the wing from `insect` or the
     first record's metadata; max_candidates > 0 an evenly spread subset of
-    the library (faster). Returns a Discovery."""
+    the library (faster). The model takes the top 24 survivors without
+    twins: a survivor correlated at |r| >= max_correlation (0 < r <= 1; 1:
+    none left out) with a better-ranked one in the model is left out, as
+    `wingbeat discover --export-max-correlation`. Returns a Discovery."""
     mpath = model_path(model)
     return Discovery(_wingbeat._discover(
         _records(records), mpath, coefficients_path(coefficients, mpath),
         None if insect is None else insect_path(insect), int(keep), int(seeds),
-        int(max_candidates)))
+        int(max_candidates), float(max_correlation)))
