@@ -248,6 +248,7 @@ static wb_status stability_classes(const wb_discover *w, int nc, int ncand, cons
   wb_status st = order && pos && cols && by && count && seen
                      ? WB_OK
                      : wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
+  st = wb_cli_mpi_agree(st, ctx); /* before the broadcast: every rank or none */
   if (st == WB_OK) {
     if (rank == 0) memcpy(order, res[0].survivor, sizeof *order * (size_t)k1);
     wb_cli_mpi_broadcast(order, sizeof *order * (size_t)k1, 0);

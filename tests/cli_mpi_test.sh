@@ -98,7 +98,8 @@ for n in 2 3; do
   diff -r ref ref$n >&2 || fail "$n ranks: reference records differ from the serial ones"
 done
 
-# discovery on them: the serial ranking, stability and errors
+# discovery on them: the serial ranking, stability (by survivor and by twin
+# class) and errors
 disc=(--max-candidates 120 --keep 10 --seeds 3 --baseline 2 --quiet)
 expect 0 "$wb" discover --data ref/*.csv "${disc[@]}" --out d1
 for n in 2 3; do
@@ -126,6 +127,12 @@ for n in (2, 3):
     ea, eb = s["equation"], m["equation"]
     assert [t["name"] for t in ea["terms"]] == [t["name"] for t in eb["terms"]]
     assert max(rel(x["coefficient"], y["coefficient"]) for x, y in zip(ea["terms"], eb["terms"])) < 1e-7
+    # the twin screen and the stability by class: the seeds spread over the ranks
+    assert m["export"] == s["export"] or (
+        m["export"]["ids"] == s["export"]["ids"] and
+        [x["id"] for x in m["export"]["screened_out"]] == [x["id"] for x in s["export"]["screened_out"]])
+    for k in ("survivor_classes", "survivor_classes_kept_by_every_seed"):
+        assert m[k] == s[k], (n, k, m[k], s[k])
 PY
 cmp d1/ranked.csv d2/ranked.csv || fail "2 ranks: ranked.csv differs (9 digits)"
 
