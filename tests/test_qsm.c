@@ -1524,6 +1524,72 @@ static int left_column(const int *selL, int ns, int c) {
   return lc;
 }
 
+/* A mirrored left wing reads the right wing's arrays (outputs, states),
+ * its global force its own: equal to the bit there, and after it an
+ * evaluation of both wings has each wing's own again (the right one's
+ * unchanged by the left's), equal to a fresh evaluator's, and the next
+ * mirrored one the right's once more. */
+static void test_mirror_shares_right(void **state) {
+  (void)state;
+  wb_context *r = wb_context_create(31);
+  wb_context *ctx = wb_context_create(0);
+  wb_wing *w = test_wing();
+  enum { STEPS = 24 };
+  wb_model *m = random_full_model(r, WB_MODEL_DATA_DRIVEN, 1);
+  wb_qsm *q = make_qsm(m, w, STEPS), *fresh = make_qsm(m, w, STEPS);
+  const int nt = wb_model_term_count(m);
+  wb_kinematics *k = random_kinematics(r, 30.0, 0);
+  wb_kinematics *ka = wb_kinematics_copy(k);
+  assert_non_null(ka);
+  assert_int_equal(wb_kinematics_set_symmetric(ka, 0, NULL), WB_OK);
+  set_body_signal(ka, WB_BODY_LATERAL, random_signal(r, 0.5, 0.3, 30.0));
+  double hinge[3];
+  random_hinge(r, hinge);
+  for (int round = 0; round < 2; round++) {
+    assert_int_equal(wb_qsm_eval(q, k, hinge, 0.0, STEPS, NULL, ctx), WB_OK);
+    const wb_qsm_wing_output *R = wb_qsm_output(q, WB_RIGHT), *L = wb_qsm_output(q, WB_LEFT);
+    const wb_wing_state_table *TR = wb_qsm_state_table(q, WB_RIGHT),
+                              *TL = wb_qsm_state_table(q, WB_LEFT);
+    assert_memory_equal(L->Fz, R->Fz, sizeof(double) * STEPS);
+    assert_memory_equal(L->M_hinge, R->M_hinge, sizeof(double) * 3 * STEPS);
+    assert_memory_equal(L->power, R->power, sizeof(double) * STEPS);
+    assert_memory_equal(L->term, R->term, sizeof(double) * (size_t)nt * STEPS);
+    for (int i = 0; i < 3 * STEPS; i++)
+      assert_true(L->F_global[i] == (i % 3 == 1 ? -R->F_global[i] : R->F_global[i]));
+    assert_int_equal(wb_wing_state_table_steps(TL), STEPS);
+    for (int i = 0; i < STEPS; i++)
+      assert_memory_equal(wb_wing_state_table_state(TL, i), wb_wing_state_table_state(TR, i),
+                          sizeof(wb_wing_state));
+    /* both wings: the same numbers as an evaluator that never mirrored */
+    assert_int_equal(wb_qsm_eval(q, ka, hinge, 0.0, STEPS, NULL, ctx), WB_OK);
+    assert_int_equal(wb_qsm_eval(fresh, ka, hinge, 0.0, STEPS, NULL, ctx), WB_OK);
+    for (int side = 0; side < 2; side++) {
+      const wb_qsm_wing_output *a = wb_qsm_output(q, (wb_side)side),
+                               *b = wb_qsm_output(fresh, (wb_side)side);
+      assert_memory_equal(a->Fz, b->Fz, sizeof(double) * STEPS);
+      assert_memory_equal(a->F_global, b->F_global, sizeof(double) * 3 * STEPS);
+      assert_memory_equal(a->M_hinge, b->M_hinge, sizeof(double) * 3 * STEPS);
+      assert_memory_equal(a->term, b->term, sizeof(double) * (size_t)nt * STEPS);
+      const wb_wing_state_table *ta = wb_qsm_state_table(q, (wb_side)side),
+                                *tb = wb_qsm_state_table(fresh, (wb_side)side);
+      for (int i = 0; i < STEPS; i++)
+        assert_memory_equal(wb_wing_state_table_state(ta, i), wb_wing_state_table_state(tb, i),
+                            sizeof(wb_wing_state));
+    }
+    /* the lateral speed makes the wings differ: each has its own arrays */
+    assert_false(memcmp(wb_qsm_output(q, WB_LEFT)->Fz, wb_qsm_output(q, WB_RIGHT)->Fz,
+                        sizeof(double) * STEPS) == 0);
+  }
+  wb_kinematics_destroy(ka);
+  wb_kinematics_destroy(k);
+  wb_qsm_destroy(fresh);
+  wb_qsm_destroy(q);
+  wb_model_destroy(m);
+  wb_wing_destroy(w);
+  wb_context_destroy(ctx);
+  wb_context_destroy(r);
+}
+
 static void test_mirror_copy(void **state) {
   (void)state;
   wb_context *r = wb_context_create(29);
@@ -3869,6 +3935,7 @@ int main(void) {
       cmocka_unit_test(test_flip_normal_velocity),
       cmocka_unit_test(test_mirror_symmetry),
       cmocka_unit_test(test_mirror_copy),
+      cmocka_unit_test(test_mirror_shares_right),
       cmocka_unit_test(test_mirror_breaking_directions),
       cmocka_unit_test(test_yaw_invariance),
       cmocka_unit_test(test_wagner_shift_matches_explicit),

@@ -483,7 +483,7 @@ void wb_qsm_step_inplane(const wb_qsm *q, const wb_wing_state *s, const wb_wing_
 static void free_buffers(wb_qsm *q) {
   for (int k = 0; k < 2; k++) {
     qsm_wing_buf *b = &q->wing_buf[k];
-    free(b->Fz);
+    free(b->mem);
     free(b->dFz);
     memset(b, 0, sizeof *b);
   }
@@ -496,6 +496,33 @@ static void free_buffers(wb_qsm *q) {
   q->max_params = q->np_full_cap = q->nd = 0;
 }
 
+/* The output arrays of wing buffer b in the storage mem (q->max_steps
+ * steps; b's own, or the right wing's for a mirrored left wing, whose F is
+ * its own all the same: its y component is negated), with the states and
+ * times of table W. */
+static void buf_views(const wb_qsm *q, qsm_wing_buf *b, double *mem,
+                      const struct wb_wing_state_table *W) {
+  const size_t n = (size_t)q->max_steps, nt = (size_t)q->model->term_count,
+               nb = (size_t)q->model->beta_count, ng = (size_t)q->model->group_count;
+  b->Fz = mem;
+  b->F = b->mem + n;
+  b->M = mem + 4 * n;
+  b->P = b->M + 3 * n;
+  b->term = b->P + n;
+  b->phi = b->term + nt * n;
+  b->phi_mx = b->phi + nb * n;
+  b->phi_my = b->phi_mx + nb * n;
+  b->re = b->phi_my + nb * n;
+  b->P_inertial = b->re + ng * n;
+  b->Fx = b->P_inertial + n;
+  b->phi_in = b->Fx + n;
+  b->phi_in_mz = b->phi_in + nb * n;
+  b->Fy = b->phi_in_mz + nb * n;
+  b->phi_in_y = b->Fy + n;
+  b->state = W->state;
+  b->out = (wb_qsm_wing_output){W->t, b->Fz, b->F, b->M, b->P, b->term, b->P_inertial};
+}
+
 static int alloc_buffers(wb_qsm *q) {
   size_t n = (size_t)q->max_steps;
   size_t nt = (size_t)q->model->term_count, nb = (size_t)q->model->beta_count;
@@ -504,25 +531,9 @@ static int alloc_buffers(wb_qsm *q) {
   if (!wst_alloc(&q->table, q->max_steps)) return 0;
   for (int k = 0; k < 2; k++) {
     qsm_wing_buf *b = &q->wing_buf[k];
-    const struct wb_wing_state_table *W = &q->table.wing[k];
-    b->Fz = calloc(n * per, sizeof(double));
-    if (!b->Fz) return 0;
-    b->F = b->Fz + n;
-    b->M = b->F + 3 * n;
-    b->P = b->M + 3 * n;
-    b->term = b->P + n;
-    b->phi = b->term + nt * n;
-    b->phi_mx = b->phi + nb * n;
-    b->phi_my = b->phi_mx + nb * n;
-    b->re = b->phi_my + nb * n;
-    b->P_inertial = b->re + ng * n;
-    b->Fx = b->P_inertial + n;
-    b->phi_in = b->Fx + n;
-    b->phi_in_mz = b->phi_in + nb * n;
-    b->Fy = b->phi_in_mz + nb * n;
-    b->phi_in_y = b->Fy + n;
-    b->state = W->state;
-    b->out = (wb_qsm_wing_output){W->t, b->Fz, b->F, b->M, b->P, b->term, b->P_inertial};
+    b->mem = calloc(n * per, sizeof(double));
+    if (!b->mem) return 0;
+    buf_views(q, b, b->mem, &q->table.wing[k]);
   }
   return 1;
 }
@@ -622,33 +633,15 @@ wb_status wb_qsm_eval_record(wb_qsm *q, const wb_record *r, size_t row0, int ste
 }
 
 /* The left wing's per-step outputs as the right wing's mirror image
- * (wb_kinematics_mirror_symmetric): every wing-frame quantity the same, the
- * global force's y component negated. */
+ * (wb_kinematics_mirror_symmetric): every wing-frame quantity the same --
+ * the right wing's arrays themselves, not copies (copying them was ~4% of
+ * a mirrored data-driven evaluation at 100 steps) -- and the global force
+ * with its y component negated. */
 static void mirror_left(wb_qsm *q, int steps) {
   const qsm_wing_buf *r = &q->wing_buf[WB_RIGHT];
   qsm_wing_buf *l = &q->wing_buf[WB_LEFT];
-  const wb_model *md = q->model;
-  const size_t n = (size_t)steps, nt = (size_t)md->term_count, nb = (size_t)md->beta_count,
-               ng = (size_t)md->group_count;
-  memcpy(l->Fz, r->Fz, sizeof(double) * n);
-  for (size_t i = 0; i < 3 * n; i++) l->F[i] = i % 3 == 1 ? -r->F[i] : r->F[i];
-  memcpy(l->M, r->M, sizeof(double) * 3 * n);
-  memcpy(l->P, r->P, sizeof(double) * n);
-  memcpy(l->term, r->term, sizeof(double) * nt * n);
-  memcpy(l->phi, r->phi, sizeof(double) * nb * n);
-  memcpy(l->phi_mx, r->phi_mx, sizeof(double) * nb * n);
-  memcpy(l->phi_my, r->phi_my, sizeof(double) * nb * n);
-  memcpy(l->re, r->re, sizeof(double) * ng * n);
-  memcpy(l->P_inertial, r->P_inertial, sizeof(double) * n);
-  if (md->inplane || md->am_pf) { /* read only with an in-plane force */
-    memcpy(l->Fx, r->Fx, sizeof(double) * n);
-    memcpy(l->phi_in, r->phi_in, sizeof(double) * nb * n);
-    memcpy(l->phi_in_mz, r->phi_in_mz, sizeof(double) * nb * n);
-  }
-  if (md->am_pf) { /* the potential-flow added mass's spanwise force */
-    memcpy(l->Fy, r->Fy, sizeof(double) * n);
-    memcpy(l->phi_in_y, r->phi_in_y, sizeof(double) * nb * n);
-  }
+  buf_views(q, l, r->mem, &q->table.wing[WB_LEFT]);
+  for (size_t i = 0; i < 3 * (size_t)steps; i++) l->F[i] = i % 3 == 1 ? -r->F[i] : r->F[i];
   l->steps = r->steps;
 }
 
@@ -733,6 +726,8 @@ wb_status wb_qsm_eval_core(wb_qsm *q, const wst_source *src, const double hinge[
                            tan, ctx);
   if (st != WB_OK) return st;
   const int mirror = q->table.wing[WB_RIGHT].mirrored;
+  for (int side = 0; side < (mirror ? 1 : 2); side++)
+    buf_views(q, &q->wing_buf[side], q->wing_buf[side].mem, &q->table.wing[side]);
   value_sums S = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0};
   for (int side = 0; side < (mirror ? 1 : 2); side++) value_pass(q, &plan, (wb_side)side, steps, &S);
   if (mirror) mirror_left(q, steps);

@@ -343,6 +343,10 @@ typedef struct qsm_wing_buf {
    * state-level checks */
   const wb_wing_state *state;
   int steps;
+  /* the value outputs' storage, at the offsets of qsm_eval.c buf_views: the
+   * pointers above are into it, or for a mirrored left wing (all but F,
+   * its own) into the right wing's */
+  double *mem;
   /* kinematic-parameter derivatives (qsm_deriv.c), sized by
    * wb_qsm_reserve_params: outputs (wb_qsm_wing_derivatives); the state
    * tangents are the table's */

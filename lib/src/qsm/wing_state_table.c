@@ -435,25 +435,39 @@ static void step_tangents(struct wb_wing_state_table *w, wst_tangents *d, wb_sid
 
 /* ---- storage --------------------------------------------------------------------- */
 
+/* The per-step arrays of w are those of a (its own, or the right wing's). */
+static void wing_use(struct wb_wing_state_table *w, const wst_arrays *a) {
+  w->t = a->t;
+  w->pose = a->pose;
+  w->r_hinge = a->r_hinge;
+  w->state = a->state;
+  w->state_eq = a->state_eq;
+  w->dstate = a->dstate;
+  w->hw = a->hw;
+  w->tlive = a->tlive;
+}
+
 /* One wing's arrays for n steps; the representative-point quantities only
  * with points (a table of its own has none). */
 static int wing_alloc(struct wb_wing_state_table *w, size_t n, int points) {
-  w->t = calloc(n * (1 + WB_POSE_N + 3), sizeof(double));
-  w->state = calloc(2 * n, sizeof(wb_wing_state));
+  wst_arrays *a = &w->own;
+  a->t = calloc(n * (1 + WB_POSE_N + 3), sizeof(double));
+  a->state = calloc(2 * n, sizeof(wb_wing_state));
   w->pv = points ? calloc(n * QSM_PT_COUNT, sizeof(qsm_pointval)) : NULL;
-  if (!w->t || !w->state || (points && !w->pv)) return 0;
-  w->pose = w->t + n;
-  w->r_hinge = w->pose + WB_POSE_N * n;
-  w->state_eq = w->state + n;
+  if (!a->t || !a->state || (points && !w->pv)) return 0;
+  a->pose = a->t + n;
+  a->r_hinge = a->pose + WB_POSE_N * n;
+  a->state_eq = a->state + n;
+  wing_use(w, a);
   return 1;
 }
 
 static void wing_free(struct wb_wing_state_table *w) {
-  free(w->t);
-  free(w->state);
+  free(w->own.t);
+  free(w->own.state);
   free(w->pv);
-  free(w->dstate);
-  free(w->tlive);
+  free(w->own.dstate);
+  free(w->own.tlive);
 }
 
 int wst_alloc(wst_table *tb, int max_steps) {
@@ -481,12 +495,19 @@ int wst_reserve_tangents(wst_table *tb, int nd) {
     return 0;
   }
   for (int k = 0; k < 2; k++) {
+    wst_arrays *a = &tb->wing[k].own;
+    free(a->dstate);
+    free(a->tlive);
+    a->dstate = buf[k];
+    a->tlive = tl[k];
+    a->hw = a->dstate + (size_t)QSM_TS_N * n;
+  }
+  for (int k = 0; k < 2; k++) { /* a mirrored left wing's are the right's */
     struct wb_wing_state_table *w = &tb->wing[k];
-    free(w->dstate);
-    free(w->tlive);
-    w->dstate = buf[k];
-    w->tlive = tl[k];
-    w->hw = w->dstate + (size_t)QSM_TS_N * n;
+    const wst_arrays *a = k == WB_LEFT && w->mirrored ? &tb->wing[WB_RIGHT].own : &w->own;
+    w->dstate = a->dstate;
+    w->tlive = a->tlive;
+    w->hw = a->hw;
   }
   tb->max_nd = nd;
   return 1;
@@ -499,23 +520,6 @@ void wst_free(wst_table *tb) {
 
 /* ---- the build ----------------------------------------------------------------------- */
 
-/* The left wing's table as the right wing's copy (mirror symmetry). */
-static void mirror_left(wst_table *tb, int steps, const wst_tangents *d) {
-  const struct wb_wing_state_table *r = &tb->wing[WB_RIGHT];
-  struct wb_wing_state_table *l = &tb->wing[WB_LEFT];
-  const size_t n = (size_t)steps;
-  memcpy(l->t, r->t, sizeof(double) * n);
-  memcpy(l->pose, r->pose, sizeof(double) * WB_POSE_N * n);
-  memcpy(l->r_hinge, r->r_hinge, sizeof(double) * 3 * n);
-  memcpy(l->state, r->state, sizeof(wb_wing_state) * n);
-  if (!r->shift) memcpy(l->state_eq, r->state_eq, sizeof(wb_wing_state) * n);
-  if (d) {
-    const size_t nd = (size_t)d->nd;
-    memcpy(l->dstate, r->dstate, sizeof(double) * (size_t)QSM_TS_N * n * nd);
-    memcpy(l->tlive, r->tlive, sizeof(unsigned) * n);
-    memcpy(l->hw, r->hw, sizeof(double) * 3 * n);
-  }
-}
 
 /* One wing's poses, states, t_eq states, pivot positions and (with g)
  * representative-point quantities of steps steps of src. */
@@ -799,6 +803,8 @@ wb_status wst_build(wst_table *tb, const wst_source *src, const double hinge[3],
                     const unsigned need[QSM_PT_COUNT], const wst_geometry *g,
                     wst_tangents *d, wb_context *ctx) {
   tb->wing[WB_RIGHT].steps = tb->wing[WB_LEFT].steps = 0;
+  tb->wing[WB_LEFT].mirrored = 0;
+  wing_use(&tb->wing[WB_LEFT], &tb->wing[WB_LEFT].own); /* not the right's now */
   const int kin = src->kind == WST_SOURCE_KINEMATICS;
   const double t0 = kin ? src->t0 : 0.0;
   if (!isfinite(t0)) return wb_fail(ctx, WB_ERR_NONFINITE, "wb_qsm_eval: t0 not finite");
@@ -817,7 +823,10 @@ wb_status wst_build(wst_table *tb, const wst_source *src, const double hinge[3],
     if (st != WB_OK) return st;
   }
   if (mirror) {
-    mirror_left(tb, steps, d);
+    /* the left wing's table is the right wing's, unchanged: the left
+     * wing's state in the mirrored world is the right one's (frames.h);
+     * copying it was ~5% of a mirrored data-driven evaluation at 100 steps */
+    wing_use(&tb->wing[WB_LEFT], &tb->wing[WB_RIGHT].own);
     tb->wing[WB_LEFT].geometry = tb->wing[WB_RIGHT].geometry;
     tb->wing[WB_LEFT].has_geometry = tb->wing[WB_RIGHT].has_geometry;
   }

@@ -241,12 +241,22 @@ void wb_qsm_state_tangents(const double pose[WB_POSE_N], const double *dpose,
 
 /* ---- the table ------------------------------------------------------------ */
 
+/* The per-step arrays of a wing's table that a mirrored left wing shares
+ * with the right one (all but the point quantities). */
+typedef struct wst_arrays {
+  double *t, *pose, *r_hinge;
+  wb_wing_state *state, *state_eq;
+  double *dstate, *hw;
+  unsigned *tlive;
+} wst_arrays;
+
 /* One wing's table (the public opaque wb_wing_state_table). Arrays sized
  * for max_steps at creation; the tangent rows when reserved. */
 struct wb_wing_state_table {
   int steps;   /* of the last build (0: none, or it failed) */
   int shift;   /* the t_eq states are the table shifted by steps/8 */
-  int mirrored; /* the left wing is the right one's copy (mirror symmetry) */
+  int mirrored; /* the left wing is the right one's image (mirror symmetry):
+                   its per-step arrays are the right wing's (wst_arrays) */
   double *t;                      /* steps */
   double *pose;                   /* WB_POSE_N per step */
   double *r_hinge;                /* pivot rel. centre of mass, global, 3/step */
@@ -257,6 +267,9 @@ struct wb_wing_state_table {
   double *dstate;    /* steps × QSM_TS_N × nd */
   unsigned *tlive;   /* live mask of each step's rows (QSM_TS_LIVE) */
   double *hw;        /* pivot in wing components, 3 per step */
+  /* The arrays this table owns: the pointers above are these, or, for a
+   * left wing that mirrors the right one (mirrored), the right wing's. */
+  wst_arrays own;
   /* The representative points and their scales (wb_wing_state_table_point;
    * has_geometry 0 for a table of its own, wb_wing_state_table_create). */
   wst_geometry geometry;
@@ -290,7 +303,8 @@ static inline const wb_wing_state *wst_state_eq(const struct wb_wing_state_table
  * (QSM_NEED_*, 0: none) at geometry g and, with d (parametric sources
  * only), the state tangents along d's directions. hinge: right pivot, body
  * frame (not NULL). A left wing that mirrors the right one (and stays so
- * along d's directions) is the right one's copy (wing[*].mirrored).
+ * along d's directions) is the right one's image: its arrays are the right
+ * wing's until the next build (wing[*].mirrored).
  * Errors: WB_ERR_NONFINITE (t0, hinge, a pose), a record's pose errors. */
 wb_status wst_build(wst_table *tb, const wst_source *src, const double hinge[3], int steps,
                     const unsigned need[QSM_PT_COUNT], const wst_geometry *g,
