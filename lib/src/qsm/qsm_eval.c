@@ -384,25 +384,19 @@ static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wi
     }
   /* F_z = β0 + Σ_g f_Re,g Σ β_j φ_j (Eq. conventional_QSM / new_QSM), the
    * enabled terms in model order (wb_qsm_plan_init), so that F, M_x, M_y
-   * sum in the same order as over all terms; the products β_j φ_j first,
-   * in one vectorizable pass */
-  const int nb = md->extra_count ? md->term_beta[md->extra_first] : md->beta_count;
-  double pf[QSM_MAX_BETA], pmx[QSM_MAX_BETA], pmy[QSM_MAX_BETA];
-  for (int j = 0; j < nb; j++) {
-    pf[j] = beta[j] * o.f[j];
-    pmx[j] = beta[j] * o.mx[j];
-    pmy[j] = beta[j] * o.my[j];
-  }
+   * sum in the same order as over all terms */
   double F = 0.0, Mx = 0.0, My = 0.0;
+  const double *of = o.f, *omx = o.mx, *omy = o.my;
   for (int k = 0; k < pl->nterm; k++) {
     const qsm_term_plan *tp = &pl->term[k];
     const int j0 = tp->j0;
     const double f = sv->fg[tp->fg];
-    double sum = 0.0 + pf[j0], smx = 0.0 + pmx[j0], smy = 0.0 + pmy[j0];
+    double sum = 0.0 + beta[j0] * of[j0], smx = 0.0 + beta[j0] * omx[j0],
+           smy = 0.0 + beta[j0] * omy[j0];
     for (int j = j0 + 1; j < j0 + tp->n; j++) {
-      sum += pf[j];
-      smx += pmx[j];
-      smy += pmy[j];
+      sum += beta[j] * of[j];
+      smx += beta[j] * omx[j];
+      smy += beta[j] * omy[j];
     }
     F += f * sum;
     Mx += f * smx;
