@@ -239,14 +239,92 @@ static void test_record_memo_bits(void **state) {
   wb_context_destroy(ctx);
 }
 
-/* A record's first evaluation (the record's poses built block by block,
- * the lagged poses read many rows at a time, both wings' states built
- * together into the memo) against the per-row path, to the last bit: a
- * copy with a non-finite value in its last row has no memo of poses, so
- * its evaluation poses every row by its own call, and the table's poses
- * and states equal those of the public per-row functions (wb_record_pose,
- * wb_record_pose_lagged, wb_wing_state_compute). Periodic or not, with
- * spline derivatives or rate columns. */
+/* Left-wing angle columns of their own: the right wing's, scaled and
+ * shifted, so that the sides' poses differ. */
+static void add_left_wing(wb_record *r, wb_context *ctx) {
+  static const char *const right[3] = {WB_COL_RIGHT_POS, WB_COL_RIGHT_ELE, WB_COL_RIGHT_FEA};
+  static const char *const left[3] = {WB_COL_LEFT_POS, WB_COL_LEFT_ELE, WB_COL_LEFT_FEA};
+  const size_t rows = wb_record_rows(r);
+  double *v = malloc(sizeof *v * rows);
+  assert_non_null(v);
+  for (int a = 0; a < 3; a++) {
+    const double *x = wb_record_column_by_name(r, right[a]);
+    for (size_t i = 0; i < rows; i++) v[i] = 0.9 * x[i] + 0.01 * (a + 1);
+    assert_int_equal(wb_record_add_column(r, left[a], v, NULL, ctx), WB_OK);
+  }
+  free(v);
+}
+
+/* Rows [row0, row0 + steps) of r evaluated by a fresh evaluator. */
+static eval_copy eval_fresh(const wb_model *m, const wb_insect *insect, const wb_record *r,
+                            size_t row0, int steps, const double hinge[3], wb_context *ctx) {
+  wb_qsm *q = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, steps, ctx);
+  assert_non_null(q);
+  wb_qsm_summary s;
+  if (wb_qsm_eval_record(q, r, row0, steps, hinge, &s, ctx) != WB_OK)
+    fail_msg("rows %zu + %d: %s", row0, steps, wb_context_message(ctx));
+  eval_copy c = snapshot(q, steps);
+  push(&c, &s, sizeof s);
+  wb_qsm_destroy(q);
+  return c;
+}
+
+/* The table of the first evaluation of rows [row0, row0 + steps) of r
+ * against the public per-row functions: poses, states and the rates at
+ * t_eq. */
+static void check_rows(const wb_model *m, const wb_insect *insect, const wb_record *r,
+                       size_t row0, int steps, const double hinge[3], double lag,
+                       wb_context *ctx) {
+  wb_record *c = wb_record_copy(r, ctx);
+  assert_non_null(c);
+  wb_qsm *q = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, steps, ctx);
+  assert_non_null(q);
+  assert_int_equal(wb_qsm_eval_record(q, c, row0, steps, hinge, NULL, ctx), WB_OK);
+  for (int side = 0; side < 2; side++) {
+    const wb_wing_state_table *T = wb_qsm_state_table(q, (wb_side)side);
+    for (int i = 0; i < steps; i++) {
+      double p[WB_POSE_N], pe[WB_POSE_N];
+      wb_wing_state st, se;
+      assert_int_equal(wb_record_pose(r, (wb_side)side, row0 + (size_t)i, p, ctx), WB_OK);
+      assert_int_equal(wb_record_pose_lagged(r, (wb_side)side, row0 + (size_t)i, lag, pe, ctx),
+                       WB_OK);
+      assert_int_equal(wb_wing_state_compute(p, (wb_side)side, hinge, &st), WB_OK);
+      assert_int_equal(wb_wing_state_compute(pe, (wb_side)side, hinge, &se), WB_OK);
+      const wb_wing_state *ts = wb_wing_state_table_state(T, i);
+      const wb_wing_state *te = wb_wing_state_table_state_eq(T, i);
+      assert_memory_equal(wb_wing_state_table_pose(T, i), p, sizeof p);
+      assert_memory_equal(ts, &st, sizeof st);
+      /* at t_eq the table keeps the rates: ω_b,w, ω_b, ω_w and v_b */
+      assert_memory_equal(te->omega_bw, se.omega_bw, 9 * sizeof(double));
+      assert_memory_equal(te->v_b, se.v_b, 3 * sizeof(double));
+    }
+  }
+  wb_qsm_destroy(q);
+  wb_record_destroy(c);
+}
+
+static void assert_same(eval_copy a, eval_copy b) {
+  assert_int_equal(a.n, b.n);
+  assert_memory_equal(a.v, b.v, a.n);
+}
+
+/* A record's evaluations against the per-row path, to the last bit: the
+ * first (no memo: the poses built block by block into the evaluator's
+ * table, those at t_eq read from it and from a few spline blocks built
+ * beyond it), the second (which keeps the wing states and the record's
+ * poses), the third (which copies them) and the first on a copy whose
+ * poses a pose call has kept. The per-row path: a copy with a non-finite
+ * value in a row far from the rows evaluated, posed once beforehand, keeps
+ * a memo of poses that has none (the row's spline failed; with rate
+ * columns the row fails no spline, and the copy's poses are kept), so that
+ * its evaluation poses every row by its own call; and the first
+ * evaluation's table equals what the public per-row functions give
+ * (wb_record_pose, wb_record_pose_lagged, wb_wing_state_compute). Periodic or not, with
+ * spline derivatives or rate columns, with left-wing columns or without,
+ * over rows that start and end on and off the blocks (spline blocks of 40
+ * rows, memo blocks of 32), whose t − T/8 reaches before them or (periodic)
+ * wraps beyond them, and, with 2000 rows a wingbeat, lags beyond the
+ * spline blocks an evaluation keeps. */
 static void test_record_first_eval_bits(void **state) {
   (void)state;
   wb_context *ctx = wb_context_create(5);
@@ -259,54 +337,54 @@ static void test_record_first_eval_bits(void **state) {
   assert_int_equal(
       wb_model_read_coefficients(m, "embedded:coefficients/data-driven-literature.ini", ctx),
       WB_OK);
-  const int per_beat = 120, steps = 150;
-  const size_t rows = 3 * (size_t)per_beat, row0 = 37;
   const double hinge[3] = {-0.002, 0.004, 0.001};
   const double lag = 0.125 / wb_kinematics_frequency(k);
+  /* rows per wingbeat, first row, steps (3 wingbeats) */
+  static const struct { int per_beat; size_t row0; int steps; } cases[] = {
+      {120, 37, 150}, {120, 0, 150}, {120, 200, 160}, {120, 120, 60},
+      {120, 160, 7},  {120, 64, 96}, {2000, 2100, 400}};
+  const int ncases = (int)(sizeof cases / sizeof cases[0]);
   for (int periodic = 0; periodic < 2; periodic++)
-    for (int rates = 0; rates < 2; rates++) {
-      wb_record *r = moving_record(k, rows, per_beat, periodic, ctx);
-      if (rates) assert_int_equal(wb_record_derive_rates(r, ctx), WB_OK);
-      wb_record *bad = wb_record_copy(r, ctx);
-      assert_non_null(bad);
-      wb_record_column_data(bad, wb_record_find_column(bad, WB_COL_V_LAT))[rows - 1] = NAN;
-      wb_qsm *q = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, steps, ctx);
-      wb_qsm *qb = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, steps, ctx);
-      assert_non_null(q);
-      assert_non_null(qb);
-      wb_qsm_summary s, sb;
-      assert_int_equal(wb_qsm_eval_record(q, r, row0, steps, hinge, &s, ctx), WB_OK);
-      assert_int_equal(wb_qsm_eval_record(qb, bad, row0, steps, hinge, &sb, ctx), WB_OK);
-      eval_copy a = snapshot(q, steps), b = snapshot(qb, steps);
-      assert_int_equal(a.n, b.n);
-      assert_memory_equal(a.v, b.v, a.n);
-      assert_memory_equal(&s, &sb, sizeof s);
-      for (int side = 0; side < 2; side++) {
-        const wb_wing_state_table *T = wb_qsm_state_table(q, (wb_side)side);
-        for (int i = 0; i < steps; i++) {
-          double p[WB_POSE_N], pe[WB_POSE_N];
-          wb_wing_state st, se;
-          assert_int_equal(wb_record_pose(bad, (wb_side)side, row0 + (size_t)i, p, ctx), WB_OK);
-          assert_int_equal(
-              wb_record_pose_lagged(bad, (wb_side)side, row0 + (size_t)i, lag, pe, ctx), WB_OK);
-          assert_int_equal(wb_wing_state_compute(p, (wb_side)side, hinge, &st), WB_OK);
-          assert_int_equal(wb_wing_state_compute(pe, (wb_side)side, hinge, &se), WB_OK);
-          const wb_wing_state *ts = wb_wing_state_table_state(T, i);
-          const wb_wing_state *te = wb_wing_state_table_state_eq(T, i);
-          assert_memory_equal(wb_wing_state_table_pose(T, i), p, sizeof p);
-          assert_memory_equal(ts, &st, sizeof st);
-          /* at t_eq the table keeps the rates: ω_b,w, ω_b, ω_w and v_b */
-          assert_memory_equal(te->omega_bw, se.omega_bw, 9 * sizeof(double));
-          assert_memory_equal(te->v_b, se.v_b, 3 * sizeof(double));
+    for (int rates = 0; rates < 2; rates++)
+      for (int left = 0; left < 2; left++)
+        for (int cs = 0; cs < ncases; cs++) {
+          const int per_beat = cases[cs].per_beat, steps = cases[cs].steps;
+          const size_t rows = 3 * (size_t)per_beat, row0 = cases[cs].row0;
+          if (per_beat > 120 && (rates || left) && periodic) continue; /* enough cases of it */
+          wb_record *r = moving_record(k, rows, per_beat, periodic, ctx);
+          if (left) add_left_wing(r, ctx);
+          if (rates) assert_int_equal(wb_record_derive_rates(r, ctx), WB_OK);
+          /* the per-row path */
+          wb_record *bad = wb_record_copy(r, ctx);
+          assert_non_null(bad);
+          const size_t far = row0 > rows - (row0 + (size_t)steps) ? 0 : rows - 1;
+          wb_record_column_data(bad, wb_record_find_column(bad, WB_COL_V_LAT))[far] = NAN;
+          double p[WB_POSE_N];
+          /* with rate columns no spline reads the row: its pose is kept */
+          assert_int_equal(wb_record_pose(bad, WB_RIGHT, far, p, ctx) == WB_OK, rates);
+          eval_copy ref = eval_fresh(m, insect, bad, row0, steps, hinge, ctx);
+          /* first, second and third evaluation of a copy */
+          wb_record *c = wb_record_copy(r, ctx);
+          assert_non_null(c);
+          for (int n = 0; n < 3; n++) {
+            eval_copy e = eval_fresh(m, insect, c, row0, steps, hinge, ctx);
+            assert_same(ref, e);
+            free(e.v);
+          }
+          /* the first evaluation after a pose call kept the poses */
+          wb_record *posed = wb_record_copy(r, ctx);
+          assert_non_null(posed);
+          assert_int_equal(wb_record_pose(posed, WB_LEFT, rows / 2, p, ctx), WB_OK);
+          eval_copy e = eval_fresh(m, insect, posed, row0, steps, hinge, ctx);
+          assert_same(ref, e);
+          free(e.v);
+          check_rows(m, insect, bad, row0, steps, hinge, lag, ctx);
+          free(ref.v);
+          wb_record_destroy(posed);
+          wb_record_destroy(c);
+          wb_record_destroy(bad);
+          wb_record_destroy(r);
         }
-      }
-      free(a.v);
-      free(b.v);
-      wb_qsm_destroy(q);
-      wb_qsm_destroy(qb);
-      wb_record_destroy(bad);
-      wb_record_destroy(r);
-    }
   wb_model_destroy(m);
   wb_kinematics_destroy(k);
   wb_insect_destroy(insect);

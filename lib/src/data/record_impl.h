@@ -68,13 +68,54 @@ void wb_record_memos_drop(wb_record *r);
  * have rows and its time column. */
 const double *wb_record_poses(const wb_record *r, wb_side side);
 
+/* The time column and the value, rate and acceleration columns of every
+ * pose channel (wb_record_channels; NULL: absent), looked up once by a call
+ * that reads many rows. */
+enum { WB_RECORD_CHANNELS = 13 };
+typedef struct wb_record_cols {
+  const double *t;
+  const double *col[WB_RECORD_CHANNELS][3];
+} wb_record_cols;
+
+/* The poses one evaluation of rows of a record reads, when the record has
+ * no memo of poses (wb_record_poses): the caller's poses of rows [row0,
+ * row0 + n) (known[side], NULL: none), else the spline blocks that hold the
+ * rows, built on demand into a few slots kept across the evaluation's calls
+ * (the rows before row0 that t − T/8 reaches, a periodic wingbeat's
+ * wrap), so that a record evaluated once keeps nothing. Set up by
+ * wb_record_poses_rows; for one record; 35 KiB, for the caller's stack. */
+enum { WB_RECORD_CACHE_SLOTS = 4 };
+typedef struct wb_record_pose_cache {
+  const double *known[2];
+  size_t row0, n;
+  int have_cols;
+  wb_record_cols cols;
+  size_t block[WB_RECORD_CACHE_SLOTS]; /* first row of the block held; SIZE_MAX: none */
+  int side[WB_RECORD_CACHE_SLOTS];     /* its poses' side (WB_RIGHT: either, no left columns) */
+  int next;                            /* the slot refilled next */
+  double pose[WB_RECORD_CACHE_SLOTS][WB_POSE_N * WB_RECORD_SPLINE_BLOCK];
+} wb_record_pose_cache;
+
+/* wb_record_pose of rows row0 .. row0 + n − 1 of each side with
+ * out[side] != NULL into out[side][WB_POSE_N * i], the same numbers to the
+ * bit: copied from the record's memo of poses when it has one, else built
+ * block by block without one. c is set up for the evaluation of those rows
+ * (wb_record_poses_lagged), with out as its known rows when this succeeds
+ * (1); 0 when a row failed or the rows are out of range (each row's own
+ * call then reports why). */
+int wb_record_poses_rows(const wb_record *r, size_t row0, size_t n, double *const out[2],
+                         wb_record_pose_cache *c);
+
 /* wb_record_pose_lagged of the rows row0 .. row0 + n − 1 into
  * poses[WB_POSE_N * i], the same numbers to the bit, with the record's
  * columns, metadata and (periodic) wingbeat looked up once rather than per
- * row. Stops at the first failing row (its error, as that row's call
- * gives it). */
+ * row. c NULL: the rows are posed from the record's memo of poses (built
+ * here if need be), as wb_record_pose_lagged does; otherwise from c when
+ * the record has no memo (it builds none). Stops at the first failing row
+ * (its error, as that row's call gives it). */
 wb_status wb_record_poses_lagged(const wb_record *r, wb_side side, size_t row0, size_t n,
-                                 double lag, double *poses, wb_context *ctx);
+                                 double lag, wb_record_pose_cache *c, double *poses,
+                                 wb_context *ctx);
 
 /* A kinematic channel of the pose: its value column and the columns of its
  * time derivatives (name[1], and name[2] when orders == 2). */
@@ -87,7 +128,6 @@ typedef struct wb_record_channel {
   int optional_zero; /* 1: absent means constantly 0 (roll, pitch, yaw) */
 } wb_record_channel;
 
-enum { WB_RECORD_CHANNELS = 13 };
 /* right pos, ele, fea; left pos, ele, fea; sp, roll, pitch, yaw; v_fwd,
  * v_lat, v_vert. */
 extern const wb_record_channel wb_record_channels[WB_RECORD_CHANNELS];

@@ -3,6 +3,7 @@
  * or from the not-a-knot spline of wingbeat/signal.h. */
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -13,14 +14,7 @@ enum { FIRST_LEFT = 3, FIRST_BODY = 6 };
 
 /* ---- the channels' columns ------------------------------------------------------ */
 
-/* The time column and the value, rate and acceleration columns of every
- * channel (NULL: absent), looked up once by a call that reads many rows. */
-typedef struct record_cols {
-  const double *t;
-  const double *col[WB_RECORD_CHANNELS][3];
-} record_cols;
-
-static void cols_find(const wb_record *r, record_cols *rc) {
+static void cols_find(const wb_record *r, wb_record_cols *rc) {
   rc->t = wb_record_column_by_name(r, WB_COL_T);
   for (int c = 0; c < WB_RECORD_CHANNELS; c++)
     for (int k = 0; k < 3; k++) {
@@ -31,12 +25,12 @@ static void cols_find(const wb_record *r, record_cols *rc) {
 
 /* The channel that feeds the angle slots of `side`: the left wing's own
  * columns when present, else the right wing's. */
-static int angle_channel(const record_cols *rc, wb_side side, int angle) {
+static int angle_channel(const wb_record_cols *rc, wb_side side, int angle) {
   return side == WB_LEFT && rc->col[FIRST_LEFT + angle][0] ? FIRST_LEFT + angle : angle;
 }
 
 /* 1 when the left wing has a column of its own angles. */
-static int own_left(const record_cols *rc) {
+static int own_left(const wb_record_cols *rc) {
   int own = 0;
   for (int a = 0; a < 3; a++) own |= angle_channel(rc, WB_LEFT, a) != a;
   return own;
@@ -128,7 +122,7 @@ static wb_status block_spline(const wb_record *r, const double *t, const double 
 
 /* 1 when channel c has a value column and a derivative taken from a
  * spline (no rate column, or an acceleration from the rate's spline). */
-static int needs_spline(const record_cols *rc, int c) {
+static int needs_spline(const wb_record_cols *rc, int c) {
   const double *const *col = rc->col[c];
   return col[0] && (!col[1] || (wb_record_channels[c].orders == 2 && !col[2]));
 }
@@ -138,7 +132,7 @@ static int needs_spline(const record_cols *rc, int c) {
  * (record.h): a column when present; an acceleration without its column
  * from the rate column's spline when that exists; otherwise the value's
  * spline. ws as for block_spline. */
-static wb_status channel_jets(const wb_record *r, const record_cols *rc, int c, size_t r0,
+static wb_status channel_jets(const wb_record *r, const wb_record_cols *rc, int c, size_t r0,
                               size_t r1, double *out, window_spline *ws, wb_context *ctx) {
   const int orders = wb_record_channels[c].orders;
   const double *y = rc->col[c][0];
@@ -167,7 +161,7 @@ static wb_status channel_jets(const wb_record *r, const record_cols *rc, int c, 
 
 /* The pose of a row of `side` from the jets of its channels, jet[c][k]
  * (the channels that feed the side: angle_channel and the body's). */
-static void pose_assemble(const record_cols *rc, wb_side side,
+static void pose_assemble(const wb_record_cols *rc, wb_side side,
                           const double *const jet[WB_RECORD_CHANNELS], double pose[WB_POSE_N]) {
   for (int i = 0; i < WB_POSE_N; i++) pose[i] = 0.0;
   for (int c = 0; c < WB_RECORD_CHANNELS; c++) {
@@ -207,36 +201,71 @@ void wb_record_jets_drop(wb_record *r) {
   jets_free(atomic_exchange_explicit(&r->jets, NULL, memory_order_acq_rel));
 }
 
+/* 1 when channel c feeds the pose of a side with out[side] != NULL. */
+static int channel_wanted(const wb_record_cols *rc, int c, double *const out[2]) {
+  if (c >= FIRST_BODY) return 1;
+  const int left = out[WB_LEFT] && angle_channel(rc, WB_LEFT, c % FIRST_LEFT) == c;
+  return c < FIRST_LEFT ? out[WB_RIGHT] || left : left;
+}
+
+/* The poses of rows [r0, r1) (one spline block) of each side with
+ * out[side] != NULL into out[side][WB_POSE_N * (i − r0)], the window's
+ * factorization shared by the channels, exactly as a single row's call
+ * computes them (row_pose: the blocks depend on the row index alone); 0
+ * when a row failed (its own call reports why). */
+static int block_poses(const wb_record *r, const wb_record_cols *rc, size_t r0, size_t r1,
+                       double *const out[2]) {
+  double jets[WB_RECORD_CHANNELS][3 * WB_RECORD_SPLINE_BLOCK];
+  window_spline ws;
+  int factored = -1; /* not yet; 0: the window's times are bad */
+  for (int c = 0; c < WB_RECORD_CHANNELS; c++) {
+    if (!channel_wanted(rc, c, out)) continue;
+    const int spline = needs_spline(rc, c);
+    if (spline && factored < 0) factored = block_factor(rc->t, r->rows, r0, &ws);
+    /* failures are not the caller's yet: the row's own call reports them */
+    if ((spline && !factored) ||
+        channel_jets(r, rc, c, r0, r1, jets[c], spline ? &ws : NULL, NULL) != WB_OK)
+      return 0;
+  }
+  /* without left-wing columns the sides' poses are the same */
+  const int copy = out[WB_RIGHT] && out[WB_LEFT] && !own_left(rc);
+  for (size_t i = r0; i < r1; i++) {
+    const double *jet[WB_RECORD_CHANNELS];
+    for (int c = 0; c < WB_RECORD_CHANNELS; c++) jet[c] = jets[c] + 3 * (i - r0);
+    const size_t o = (size_t)WB_POSE_N * (i - r0);
+    for (int s = 0; s < 2; s++)
+      if (s == WB_LEFT && copy)
+        memcpy(out[s] + o, out[WB_RIGHT] + o, sizeof(double) * WB_POSE_N);
+      else if (out[s])
+        pose_assemble(rc, (wb_side)s, jet, out[s] + o);
+  }
+  return 1;
+}
+
+/* block_poses of rows [row0, row0 + n), block by block. */
+static int rows_poses(const wb_record *r, const wb_record_cols *rc, size_t row0, size_t n,
+                      double *const out[2]) {
+  int ok = 1;
+  for (size_t b = row0, end = row0 + n; ok && b < end;) {
+    const size_t e0 = (b / WB_RECORD_SPLINE_BLOCK + 1) * WB_RECORD_SPLINE_BLOCK;
+    const size_t e = e0 < end ? e0 : end;
+    double *o[2];
+    for (int s = 0; s < 2; s++) o[s] = out[s] ? out[s] + (size_t)WB_POSE_N * (b - row0) : NULL;
+    ok = block_poses(r, rc, b, e, o);
+    b = e;
+  }
+  return ok;
+}
+
 /* The poses of struct wb_record_jets into J->pose (left NULL on failure). */
 static void poses_build(const wb_record *r, wb_record_jets *J) {
-  record_cols rc;
+  wb_record_cols rc;
   cols_find(r, &rc);
   const int sides = own_left(&rc) ? 2 : 1;
   const size_t n = r->rows;
   double *P[2] = {NULL, NULL};
   for (int s = 0; s < sides; s++) P[s] = malloc(sizeof(double) * WB_POSE_N * (n ? n : 1));
-  int ok = P[0] && P[sides - 1];
-  double jets[WB_RECORD_CHANNELS][3 * WB_RECORD_SPLINE_BLOCK];
-  window_spline ws;
-  for (size_t b = 0; ok && b < n; b += WB_RECORD_SPLINE_BLOCK) {
-    const size_t e = b + WB_RECORD_SPLINE_BLOCK < n ? b + WB_RECORD_SPLINE_BLOCK : n;
-    int factored = -1; /* not yet; 0: the window's times are bad */
-    for (int c = 0; ok && c < WB_RECORD_CHANNELS; c++) {
-      if (c >= FIRST_LEFT && c < FIRST_BODY && sides == 1) continue;
-      const int spline = needs_spline(&rc, c);
-      if (spline && factored < 0) factored = block_factor(rc.t, n, b, &ws);
-      /* failures are not the caller's yet: the row's own call reports them */
-      ok = (!spline || factored) &&
-           channel_jets(r, &rc, c, b, e, jets[c], spline ? &ws : NULL, NULL) == WB_OK;
-    }
-    for (size_t i = b; ok && i < e; i++) {
-      const double *jet[WB_RECORD_CHANNELS];
-      for (int c = 0; c < WB_RECORD_CHANNELS; c++) jet[c] = jets[c] + 3 * (i - b);
-      for (int s = 0; s < sides; s++)
-        pose_assemble(&rc, (wb_side)s, jet, P[s] + (size_t)WB_POSE_N * i);
-    }
-  }
-  if (!ok) {
+  if (!P[0] || !P[sides - 1] || !rows_poses(r, &rc, 0, n, P)) {
     for (int s = 0; s < sides; s++) free(P[s]);
     return;
   }
@@ -264,6 +293,69 @@ static const wb_record_jets *record_jets(const wb_record *r) {
   return J;
 }
 
+/* The record's poses when a call has built them, else NULL (none built). */
+static const wb_record_jets *jets_kept(const wb_record *r) {
+  return atomic_load_explicit(&((wb_record *)r)->jets, memory_order_acquire);
+}
+
+/* ---- poses without the memo ------------------------------------------------------ */
+
+int wb_record_poses_rows(const wb_record *r, size_t row0, size_t n, double *const out[2],
+                         wb_record_pose_cache *c) {
+  c->known[WB_RIGHT] = c->known[WB_LEFT] = NULL;
+  c->row0 = row0;
+  c->n = n;
+  c->have_cols = 0;
+  c->next = 0;
+  for (int k = 0; k < WB_RECORD_CACHE_SLOTS; k++) c->block[k] = SIZE_MAX;
+  if (row0 > r->rows || n > r->rows - row0) return 0;
+  const wb_record_jets *J = jets_kept(r);
+  int ok;
+  if (J) { /* its poses, or NULL: a row failed */
+    ok = J->pose[WB_RIGHT] != NULL;
+    for (int s = 0; ok && s < 2; s++)
+      if (out[s])
+        memcpy(out[s], J->pose[s] + (size_t)WB_POSE_N * row0, sizeof(double) * WB_POSE_N * n);
+  } else {
+    cols_find(r, &c->cols);
+    c->have_cols = 1;
+    ok = c->cols.t && rows_poses(r, &c->cols, row0, n, out);
+  }
+  if (ok) {
+    c->known[WB_RIGHT] = out[WB_RIGHT];
+    c->known[WB_LEFT] = out[WB_LEFT];
+  }
+  return ok;
+}
+
+/* Row i's pose of `side` from c: its known rows, else the slot of the
+ * block that holds it (built when absent, over the slot refilled next);
+ * NULL when the block's rows failed (the row's own call reports why). */
+static const double *cache_pose(wb_record_pose_cache *c, const wb_record *r, wb_side side,
+                                size_t i) {
+  if (c->known[side] && i - c->row0 < c->n)
+    return c->known[side] + (size_t)WB_POSE_N * (i - c->row0);
+  if (!c->have_cols) {
+    cols_find(r, &c->cols);
+    c->have_cols = 1;
+  }
+  /* without left-wing columns both sides have the same poses (block_poses) */
+  const int key = own_left(&c->cols) ? (int)side : WB_RIGHT;
+  const size_t b = i / WB_RECORD_SPLINE_BLOCK * WB_RECORD_SPLINE_BLOCK;
+  for (int k = 0; k < WB_RECORD_CACHE_SLOTS; k++)
+    if (c->block[k] == b && c->side[k] == key) return c->pose[k] + (size_t)WB_POSE_N * (i - b);
+  const int k = c->next;
+  c->next = (k + 1) % WB_RECORD_CACHE_SLOTS;
+  double *out[2] = {NULL, NULL};
+  out[key] = c->pose[k];
+  const size_t e = b + WB_RECORD_SPLINE_BLOCK < r->rows ? b + WB_RECORD_SPLINE_BLOCK : r->rows;
+  c->block[k] = SIZE_MAX;
+  if (!block_poses(r, &c->cols, b, e, out)) return NULL;
+  c->block[k] = b;
+  c->side[k] = key;
+  return c->pose[k] + (size_t)WB_POSE_N * (i - b);
+}
+
 /* ---- pose at a row ------------------------------------------------------------------ */
 
 static wb_status check_args(const wb_record *r, wb_side side, const double *pose,
@@ -281,7 +373,7 @@ static wb_status check_args(const wb_record *r, wb_side side, const double *pose
  * channel (the first failure is the one reported). */
 static wb_status row_pose(const wb_record *r, wb_side side, size_t row, double pose[WB_POSE_N],
                           wb_context *ctx) {
-  record_cols rc;
+  wb_record_cols rc;
   cols_find(r, &rc);
   double own[WB_RECORD_CHANNELS][3];
   const double *jet[WB_RECORD_CHANNELS];
@@ -334,7 +426,7 @@ wb_status wb_record_derive_rates(wb_record *r, wb_context *ctx) {
   int added = 0;
   for (int c = 0; c < WB_RECORD_CHANNELS && st == WB_OK; c++) {
     const wb_record_channel *ch = &wb_record_channels[c];
-    record_cols rc; /* the columns as they are now */
+    wb_record_cols rc; /* the columns as they are now */
     cols_find(r, &rc);
     if (!rc.col[c][0]) continue;
     int missing[3] = {0, 0, 0}, any = 0;
@@ -406,26 +498,32 @@ static size_t find_interval(const double *t, size_t lo, size_t hi, double x) {
 }
 
 /* What the interpolations of one side read, looked up once: the times,
- * the record's poses (NULL: wb_record_pose per row), the periodic
- * metadata and, in a periodic record, the wingbeat [b, e) last found. */
+ * the record's poses (P; else the cache when the record has no memo of
+ * poses; else wb_record_pose per row), the periodic metadata and, in a
+ * periodic record, the wingbeat [b, e) last found. */
 typedef struct pose_source {
   const wb_record *r;
   wb_side side;
   const double *t;
   size_t n;
   const double *P;
+  wb_record_pose_cache *cache;
   int periodic;
   double period;
   size_t b, e; /* e == 0: none yet */
 } pose_source;
 
-/* r and side checked (check_args). */
-static void source_init(pose_source *s, const wb_record *r, wb_side side) {
+/* r and side checked (check_args). c NULL: the record's memo of poses,
+ * built if need be; otherwise c unless the record has a memo. */
+static void source_init(pose_source *s, const wb_record *r, wb_side side,
+                        wb_record_pose_cache *c) {
+  const wb_record_jets *J = c ? jets_kept(r) : record_jets(r);
   s->r = r;
   s->side = side;
   s->t = wb_record_column_by_name(r, WB_COL_T);
   s->n = r->rows;
-  s->P = wb_record_poses(r, side);
+  s->P = J ? J->pose[side] : NULL;
+  s->cache = J ? NULL : c; /* a memo without poses: each row's own call */
   s->periodic = wb_record_periodic(r);
   s->period = s->periodic ? 1.0 / wb_record_frequency(r) : 0.0;
   s->b = s->e = 0;
@@ -434,8 +532,11 @@ static void source_init(pose_source *s, const wb_record *r, wb_side side) {
 /* wb_record_pose of row i. */
 static wb_status source_pose(const pose_source *s, size_t i, double p[WB_POSE_N],
                              wb_context *ctx) {
-  if (!s->P) return wb_record_pose(s->r, s->side, i, p, ctx);
-  memcpy(p, s->P + (size_t)WB_POSE_N * i, sizeof(double) * WB_POSE_N);
+  const double *q = s->P       ? s->P + (size_t)WB_POSE_N * i
+                    : s->cache ? cache_pose(s->cache, s->r, s->side, i)
+                               : NULL;
+  if (!q) return wb_record_pose(s->r, s->side, i, p, ctx);
+  memcpy(p, q, sizeof(double) * WB_POSE_N);
   return WB_OK;
 }
 
@@ -474,7 +575,7 @@ wb_status wb_record_pose_at(const wb_record *r, wb_side side, double t,
   wb_status st = check_args(r, side, pose, ctx);
   if (st != WB_OK) return st;
   pose_source src;
-  source_init(&src, r, side);
+  source_init(&src, r, side, NULL);
   return pose_at(&src, t, pose, ctx);
 }
 
@@ -514,17 +615,18 @@ static wb_status pose_lagged(pose_source *src, size_t row, double lag, double po
 
 wb_status wb_record_pose_lagged(const wb_record *r, wb_side side, size_t row, double lag,
                                 double pose[WB_POSE_N], wb_context *ctx) {
-  return wb_record_poses_lagged(r, side, row, 1, lag, pose, ctx);
+  return wb_record_poses_lagged(r, side, row, 1, lag, NULL, pose, ctx);
 }
 
 wb_status wb_record_poses_lagged(const wb_record *r, wb_side side, size_t row0, size_t n,
-                                 double lag, double *poses, wb_context *ctx) {
+                                 double lag, wb_record_pose_cache *c, double *poses,
+                                 wb_context *ctx) {
   if (n == 0) return WB_OK;
   wb_status st = check_row(r, side, row0 + n - 1, poses, ctx);
   if (st != WB_OK) return st;
   if (!isfinite(lag)) return wb_fail(ctx, WB_ERR_NONFINITE, "record pose: lag %g", lag);
   pose_source src;
-  source_init(&src, r, side);
+  source_init(&src, r, side, c);
   for (size_t i = 0; i < n && st == WB_OK; i++)
     st = pose_lagged(&src, row0 + i, lag, poses + (size_t)WB_POSE_N * i, ctx);
   return st;

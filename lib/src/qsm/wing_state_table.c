@@ -613,9 +613,9 @@ enum { LAG_CHUNK = 32 };
  * at t_eq into pe (wb_record_poses_lagged, the numbers of each step's own
  * call); 0 when that failed: the steps' own calls then report why. */
 static int record_lagged(const wst_source *src, wb_side side, int i, int m, double T,
-                         double *pe) {
-  return wb_record_poses_lagged(src->r, side, src->row0 + (size_t)i, (size_t)m, 0.125 * T, pe,
-                                NULL) == WB_OK;
+                         wb_record_pose_cache *c, double *pe) {
+  return wb_record_poses_lagged(src->r, side, src->row0 + (size_t)i, (size_t)m, 0.125 * T, c,
+                                pe, NULL) == WB_OK;
 }
 
 /* The tables of nsides wings (w[k] of side side0 + k) step by step: at
@@ -623,8 +623,8 @@ static int record_lagged(const wst_source *src, wb_side side, int i, int m, doub
  * one at t_eq, so that a joint angle the wings share (the stroke plane, a
  * body at rest, equal waveforms) has its sine and cosine computed once;
  * the numbers are each wing's own (the same angle to the bit). A record's
- * poses at t are copied from its memo of poses (wb_record_poses) when it
- * has one, and those at t_eq read LAG_CHUNK steps at a time. */
+ * poses at t are built for every step at once (wb_record_poses_rows, no
+ * memo kept), and those at t_eq read LAG_CHUNK steps at a time. */
 static wb_status build_wing(struct wb_wing_state_table *const *w, int nsides, wb_side side0,
                             const wst_source *src, const double h[3], int steps, int shift,
                             const unsigned need[QSM_PT_COUNT], const wst_geometry *g,
@@ -633,9 +633,10 @@ static wb_status build_wing(struct wb_wing_state_table *const *w, int nsides, wb
   const double t0 = kin ? src->t0 : 0.0;
   const double T = 1.0 / wst_source_frequency(src);
   const double *rec_t = kin ? src->times : wb_record_column_by_name(src->r, WB_COL_T) + src->row0;
-  const double *P[2] = {NULL, NULL}; /* the record's poses, rows in range */
-  if (!kin && src->row0 + (size_t)steps <= wb_record_rows(src->r))
-    for (int k = 0; k < nsides; k++) P[k] = wb_record_poses(src->r, (wb_side)(side0 + k));
+  double *at_t[2] = {NULL, NULL};
+  for (int k = 0; k < nsides; k++) at_t[side0 + k] = w[k]->pose;
+  wb_record_pose_cache cache; /* the poses at t_eq read beyond them */
+  const int posed = !kin && wb_record_poses_rows(src->r, src->row0, (size_t)steps, at_t, &cache);
   double lagged[2][LAG_CHUNK * WB_POSE_N];
   int lag_ok[2] = {0, 0};
   wb_joint_memo memo[2]; /* at t and at t_eq */
@@ -649,17 +650,14 @@ static wb_status build_wing(struct wb_wing_state_table *const *w, int nsides, wb
     if (!kin && !shift && i % LAG_CHUNK == 0) {
       const int m = steps - i < LAG_CHUNK ? steps - i : LAG_CHUNK;
       for (int k = 0; k < nsides; k++)
-        lag_ok[k] = record_lagged(src, (wb_side)(side0 + k), i, m, T, lagged[k]);
+        lag_ok[k] = record_lagged(src, (wb_side)(side0 + k), i, m, T, &cache, lagged[k]);
     }
     for (int k = 0; k < nsides; k++) {
       const wb_side side = (wb_side)(side0 + k);
       double *pose = w[k]->pose + (size_t)WB_POSE_N * (size_t)i;
       w[k]->t[i] = t;
       wb_status st = WB_OK;
-      if (P[k])
-        memcpy(pose, P[k] + WB_POSE_N * (src->row0 + (size_t)i), sizeof(double) * WB_POSE_N);
-      else
-        st = source_pose(src, side, i, t, T, 0, body, pose, d, ctx);
+      if (!posed) st = source_pose(src, side, i, t, T, 0, body, pose, d, ctx);
       if (st == WB_OK) st = state_at(w[k], side, i, t, h, pose, &memo[0], ctx);
       if (st != WB_OK) return st;
       if (d) step_tangents(w[k], d, side, i, t, pose, 0, &memo[0]);
