@@ -21,21 +21,22 @@
  * at t − T/8 are computed and not a shift of the table (the level hover
  * would have them as a shift: half the states). qsm_record_us_per_step
  * (wb_qsm_eval_record of the record's second wingbeat, on a fresh copy
- * each repeat, so that it includes building the record's splines and its
- * wing states once), qsm_kinematics_us_per_step (wb_qsm_eval), their ratio
- * qsm_record_over_kinematics, qsm_record_again_us_per_step (the same
- * record evaluated again: splines and wing states built) and its ratio
- * qsm_record_again_over_kinematics. Since the first evaluation builds the
- * splines and poses of every row of the record (two wingbeats) and the
- * wing states of the rows it evaluates, qsm_record_us_per_step charges the
- * other wingbeat's splines to this one's steps; qsm_record_whole_us_per_step
- * is the first evaluation of every row of a fresh copy (both wingbeats, one
+ * each repeat, so that it includes building the splines of its rows),
+ * qsm_kinematics_us_per_step (wb_qsm_eval), their ratio
+ * qsm_record_over_kinematics, qsm_record_again_us_per_step (the same rows
+ * evaluated a second time, which keeps the record's poses, splines of
+ * every row, and the wing states of the rows evaluated) and its ratio
+ * qsm_record_again_over_kinematics, and qsm_record_memo_us_per_step (a
+ * third time: the kept wing states copied) and its ratio
+ * qsm_record_memo_over_kinematics. qsm_record_whole_us_per_step is the
+ * first evaluation of every row of a fresh copy (both wingbeats, one
  * wb_qsm_eval_record each, as discovery and `dataset reference` evaluate a
  * record) per row, and qsm_record_whole_over_kinematics its ratio to
- * qsm_kinematics_us_per_step. A first evaluation also writes fresh memory
- * (the record's poses, 216 B per row, and the wing-state memo, 672 B per
- * row evaluated): on a machine where a page fault is slow, the first touch
- * of those pages can cost more than the arithmetic.
+ * qsm_kinematics_us_per_step. A first evaluation keeps nothing with the
+ * record; the second writes fresh memory (the record's poses, 216 B per
+ * row, and the wing-state memo, 672 B per row evaluated): on a machine
+ * where a page fault is slow, the first touch of those pages can cost more
+ * than the arithmetic.
  * Usage: bench_kinematics [repeats] */
 #include <math.h>
 #include <stdlib.h>
@@ -63,6 +64,8 @@ static int qsm_figures(const wb_kinematics *ka, const wb_record *r, int per_beat
   double *ratio = malloc(sizeof(double) * (size_t)repeats);
   double *t_memo = malloc(sizeof(double) * (size_t)repeats);
   double *ratio_memo = malloc(sizeof(double) * (size_t)repeats);
+  double *t_kept = malloc(sizeof(double) * (size_t)repeats);
+  double *ratio_kept = malloc(sizeof(double) * (size_t)repeats);
   double *t_whole = malloc(sizeof(double) * (size_t)repeats);
   double *ratio_whole = malloc(sizeof(double) * (size_t)repeats);
   const size_t rows = wb_record_rows(r);
@@ -80,6 +83,9 @@ static int qsm_figures(const wb_kinematics *ka, const wb_record *r, int per_beat
     if (wb_qsm_eval_record(q, fresh, (size_t)per_beat, per_beat, hinge, NULL, ctx) != WB_OK)
       return 1;
     double t3 = bench_now();
+    if (wb_qsm_eval_record(q, fresh, (size_t)per_beat, per_beat, hinge, NULL, ctx) != WB_OK)
+      return 1;
+    double t3k = bench_now();
     wb_record_destroy(fresh);
     if (!(fresh = wb_record_copy(r, ctx))) return 1;
     double t4 = bench_now();
@@ -92,23 +98,30 @@ static int qsm_figures(const wb_kinematics *ka, const wb_record *r, int per_beat
     t_rec[rep] = (t1 - t0) / per_beat;
     t_kin[rep] = (t2 - t1) / per_beat;
     t_memo[rep] = (t3 - t2) / per_beat;
+    t_kept[rep] = (t3k - t3) / per_beat;
     t_whole[rep] = (t5 - t4) / (double)rows;
     ratio[rep] = t_rec[rep] / t_kin[rep];
     ratio_memo[rep] = t_memo[rep] / t_kin[rep];
+    ratio_kept[rep] = t_kept[rep] / t_kin[rep];
     ratio_whole[rep] = t_whole[rep] / t_kin[rep];
   }
   bench_report_us("kinematics.qsm_record_us_per_step", t_rec, repeats);
   bench_report_us("kinematics.qsm_kinematics_us_per_step", t_kin, repeats);
   bench_report_us("kinematics.qsm_record_again_us_per_step", t_memo, repeats);
+  bench_report_us("kinematics.qsm_record_memo_us_per_step", t_kept, repeats);
   double med, spread;
   bench_stats(ratio, repeats, &med, &spread);
   bench_report("kinematics.qsm_record_over_kinematics", med, "ratio", repeats, spread);
   bench_stats(ratio_memo, repeats, &med, &spread);
   bench_report("kinematics.qsm_record_again_over_kinematics", med, "ratio", repeats, spread);
+  bench_stats(ratio_kept, repeats, &med, &spread);
+  bench_report("kinematics.qsm_record_memo_over_kinematics", med, "ratio", repeats, spread);
   bench_report_us("kinematics.qsm_record_whole_us_per_step", t_whole, repeats);
   bench_stats(ratio_whole, repeats, &med, &spread);
   bench_report("kinematics.qsm_record_whole_over_kinematics", med, "ratio", repeats, spread);
   free(ratio_memo);
+  free(t_kept);
+  free(ratio_kept);
   free(t_whole);
   free(ratio_whole);
   free(t_rec);

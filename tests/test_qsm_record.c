@@ -171,10 +171,11 @@ static eval_copy snapshot(const wb_qsm *q, int steps) {
 }
 
 /* The wing states a record keeps (qsm/wst_record.c) give every output of
- * the per-row path to the last bit: each model, with the Wagner terms on,
- * periodic or not, over rows that start and end inside the memo's blocks;
- * the per-row path is the one a record takes for a hinge beyond the ones
- * it keeps (WST_RECORD_HINGES = 2). */
+ * the path without them to the last bit: each model, with the Wagner terms
+ * on, periodic or not, over rows that start and end inside the memo's
+ * blocks, evaluated a first time (nothing kept), a second (the states
+ * kept) and a third (copied); the path without is the one a record takes
+ * for a hinge beyond the ones it keeps (WST_RECORD_HINGES = 2). */
 static void test_record_memo_bits(void **state) {
   (void)state;
   wb_context *ctx = wb_context_create(5);
@@ -200,13 +201,13 @@ static void test_record_memo_bits(void **state) {
       assert_non_null(q);
       assert_non_null(qm);
       wb_record *r = moving_record(k, rows, per_beat, periodic, ctx);
-      wb_qsm_summary s_row, s_memo, s_again;
+      wb_qsm_summary s_row, s_memo, s_again, s_kept;
       /* the per-row path: two hinges kept, the third one not */
       for (int h = 0; h < 2; h++)
         assert_int_equal(wb_qsm_eval_record(q, r, row0, steps, hinges[h], NULL, ctx), WB_OK);
       assert_int_equal(wb_qsm_eval_record(q, r, row0, steps, hinges[2], &s_row, ctx), WB_OK);
       eval_copy a = snapshot(q, steps);
-      /* the memo: built by the first evaluation of a copy, read by the next */
+      /* the memo: built by the second evaluation of a copy, read by the next */
       wb_record *c = wb_record_copy(r, ctx);
       assert_non_null(c);
       assert_int_equal(wb_qsm_eval_record(qm, c, row0, steps, hinges[2], &s_memo, ctx), WB_OK);
@@ -215,12 +216,18 @@ static void test_record_memo_bits(void **state) {
       assert_int_equal(wb_qsm_eval_record(qm, c, rows - steps, steps, hinges[2], NULL, ctx), WB_OK);
       assert_int_equal(wb_qsm_eval_record(qm, c, row0, steps, hinges[2], &s_again, ctx), WB_OK);
       eval_copy e = snapshot(qm, steps);
+      assert_int_equal(wb_qsm_eval_record(qm, c, rows - steps, steps, hinges[2], NULL, ctx), WB_OK);
+      assert_int_equal(wb_qsm_eval_record(qm, c, row0, steps, hinges[2], &s_kept, ctx), WB_OK);
+      eval_copy f = snapshot(qm, steps);
       assert_int_equal(a.n, b.n);
       assert_int_equal(a.n, e.n);
+      assert_int_equal(a.n, f.n);
       assert_memory_equal(a.v, b.v, a.n);
       assert_memory_equal(a.v, e.v, a.n);
+      assert_memory_equal(a.v, f.v, a.n);
       assert_memory_equal(&s_row, &s_memo, sizeof s_row);
       assert_memory_equal(&s_row, &s_again, sizeof s_row);
+      assert_memory_equal(&s_row, &s_kept, sizeof s_row);
       /* a changed column drops the memo: the next evaluation sees it */
       wb_record_column_data(c, 1)[row0 + 5] += 0.01;
       assert_int_equal(wb_qsm_eval_record(qm, c, row0, steps, hinges[2], &s_again, ctx), WB_OK);
@@ -228,6 +235,7 @@ static void test_record_memo_bits(void **state) {
       free(a.v);
       free(b.v);
       free(e.v);
+      free(f.v);
       wb_record_destroy(c);
       wb_record_destroy(r);
       wb_qsm_destroy(q);

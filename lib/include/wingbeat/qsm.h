@@ -485,14 +485,17 @@ WB_EXPORT const wb_wing_state_table *wb_qsm_state_table(const wb_qsm *q, wb_side
  * hinge NULL: the record's hinge_m metadata (0 when absent). Outputs as for
  * wb_qsm_eval (wb_qsm_output, wb_qsm_features, wb_qsm_jacobian); the summary
  * averages over the rows. Kinematic-parameter derivatives do not apply.
- * The record keeps each row's wing states (at t and at t_eq, and the pivot)
- * once an evaluation has computed them, per block of 32 rows and hinge
- * (for up to 2 hinges; 672 B per row and hinge; dropped where the record's
- * poses are, and by wb_record_set_meta), so that evaluating those rows
- * again costs what parametric kinematics cost without their kinematics
- * (bench_kinematics kinematics.qsm_record_again_us_per_step), with the
- * same numbers to the last bit; several threads may evaluate one record at
- * once (one copy is kept). */
+ * The first evaluation of rows keeps nothing with the record (a record
+ * evaluated once writes no memory of its own; bench_kinematics
+ * kinematics.qsm_record_whole_us_per_step). The second keeps each row's
+ * wing states (at t and at t_eq, and the pivot) and the record's poses
+ * (wb_record_pose), per block of 32 rows and hinge (for up to 2 hinges;
+ * 672 B per row and hinge; dropped where the record's poses are, and by
+ * wb_record_set_meta), so that evaluating those rows a third time and
+ * after costs what parametric kinematics cost without their kinematics
+ * (kinematics.qsm_record_memo_us_per_step), with the same numbers to the
+ * last bit; several threads may evaluate one record at once (one copy is
+ * kept). */
 WB_EXPORT wb_status wb_qsm_eval_record(wb_qsm *q, const wb_record *r, size_t row0,
                                        int steps, const double hinge[3],
                                        wb_qsm_summary *summary, wb_context *ctx) WB_MUST_CHECK;

@@ -312,12 +312,12 @@ enum { WST_RECORD_BLOCK = 32, WST_RECORD_HINGES = 2 };
  * row0 + steps − 1 of r with hinge h into tb's wings (steps ≤ their
  * capacity), the same to the last bit as wst_build_states gives them, from
  * the record's memo (wingbeat/record.h is const to its readers: the memo
- * is built block by block by the first evaluation that needs a block, and
+ * is built block by block by the second evaluation that reads a block, and
  * installed with a compare-and-swap, so that threads evaluating one record
- * share it). 0 when it cannot (a block's rows failed, the record has no
- * memo of poses, out of memory, or it already keeps WST_RECORD_HINGES
- * other hinges): then wst_build builds the rows itself and reports any
- * error. */
+ * share it). 0 when it does not: the first evaluation of a block (which
+ * only marks it), a block's rows failed, the record has no memo of poses,
+ * out of memory, or it already keeps WST_RECORD_HINGES other hinges; then
+ * wst_build builds the rows itself and reports any error. */
 int wst_record_fill(wst_table *tb, const wb_record *r, size_t row0, const double h[3],
                     int steps);
 

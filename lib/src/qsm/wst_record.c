@@ -1,17 +1,21 @@
 /* A record's wing states kept with the record (wst_record_fill,
  * wing_state_table_impl.h). A record does not change while it is evaluated,
- * and the fit and the discovery evaluate the same rows many times, so each
- * row's wing state, pivot and rates at t_eq = t − T/8 (the Wagner
- * terms, App. B and D: a lagged pose interpolated from the record,
- * wb_record_pose_lagged) are computed once, by wst_build_states over
- * WST_RECORD_BLOCK rows, and later evaluations copy them: what parametric
- * kinematics cost per step is then left, the point quantities and the
- * forces.
+ * and a fit evaluates the same rows many times, so each row's wing state,
+ * pivot and rates at t_eq = t − T/8 (the Wagner terms, App. B and D: a
+ * lagged pose interpolated from the record, wb_record_pose_lagged) are
+ * kept, by wst_build_states over WST_RECORD_BLOCK rows, and later
+ * evaluations copy them: what parametric kinematics cost per step is then
+ * left, the point quantities and the forces. A block is kept by the second
+ * evaluation that reads it: the first builds its rows in the evaluator's
+ * own table and writes nothing here but a mark: fresh memory costs a page
+ * fault per 4 KiB (10–20 µs on the virtual machine measured, more than the
+ * arithmetic of the rows it holds), which a record read once (discovery
+ * streams through its records) would pay for nothing.
  *
- * Memory, per row of the blocks evaluated and per hinge (at most
+ * Memory, per row of the blocks evaluated twice and per hinge (at most
  * WST_RECORD_HINGES): for each wing the state (27 doubles), the pivot (3)
  * and the t_eq rates (12), 336 B, so 672 B per row; the poses are the
- * record's own memo (wb_record_poses). */
+ * record's own memo (wb_record_poses), built by the same evaluation. */
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
@@ -31,19 +35,21 @@ typedef struct rec_block {
 /* The block of rows that failed (a pose or a state, or out of memory on the
  * way): their evaluations take wst_build_states, which reports the error. */
 static rec_block FAILED;
+/* A block of rows one evaluation has read (the next one builds it). */
+static rec_block SEEN;
 
 typedef struct rec_memo {
   wb_record_memo base; /* first: the record's list holds &base */
   double hinge[3];
   size_t blocks;
-  _Atomic(rec_block *) block[]; /* NULL until built */
+  _Atomic(rec_block *) block[]; /* NULL until read, &SEEN until built */
 } rec_memo;
 
 static void memo_destroy(wb_record_memo *base) {
   rec_memo *m = (rec_memo *)base;
   for (size_t b = 0; b < m->blocks; b++) {
     rec_block *blk = atomic_load_explicit(&m->block[b], memory_order_relaxed);
-    if (blk != &FAILED) free(blk);
+    if (blk != &FAILED && blk != &SEEN) free(blk);
   }
   free(m);
 }
@@ -126,26 +132,38 @@ static void block_copy(wst_table *tb, const rec_block *blk, const double *t,
   }
 }
 
+/* Marks the blocks of rows [row0, end) that no evaluation has read as
+ * read; 1 when there was one. */
+static int first_reading(rec_memo *m, size_t row0, size_t end) {
+  int first = 0;
+  for (size_t b = row0 / WST_RECORD_BLOCK; b * WST_RECORD_BLOCK < end; b++) {
+    rec_block *none = NULL;
+    first |= atomic_compare_exchange_strong_explicit(&m->block[b], &none, &SEEN,
+                                                     memory_order_acq_rel, memory_order_acquire);
+  }
+  return first;
+}
+
 int wst_record_fill(wst_table *tb, const wb_record *r, size_t row0, const double h[3],
                     int steps) {
   const double *t = wb_record_column_by_name(r, WB_COL_T);
   if (!t || steps < 1 || row0 + (size_t)steps > r->rows) return 0;
+  rec_memo *m = memo_of(r, h);
+  const size_t end = row0 + (size_t)steps;
+  if (!m || first_reading(m, row0, end)) return 0;
   const double *const P[2] = {wb_record_poses(r, WB_RIGHT), wb_record_poses(r, WB_LEFT)};
   if (!P[0] || !P[1]) return 0;
-  rec_memo *m = memo_of(r, h);
-  if (!m) return 0;
   wb_wing_state_table *tmp[2] = {NULL, NULL};
   wb_context *local = NULL; /* a block's failures are not the caller's */
-  const size_t end = row0 + (size_t)steps;
   int ok = 1;
   for (size_t b = row0 / WST_RECORD_BLOCK; ok && b * WST_RECORD_BLOCK < end; b++) {
     rec_block *blk = atomic_load_explicit(&m->block[b], memory_order_acquire);
-    if (!blk) {
+    if (blk == &SEEN) {
       if (!local) local = wb_context_create(0);
       for (int side = 0; side < 2; side++)
         if (!tmp[side]) tmp[side] = wb_wing_state_table_create(WST_RECORD_BLOCK, local);
       blk = tmp[0] && tmp[1] && local ? block_build(r, m->hinge, b, tmp, local) : &FAILED;
-      rec_block *installed = NULL;
+      rec_block *installed = &SEEN;
       if (!atomic_compare_exchange_strong_explicit(&m->block[b], &installed, blk,
                                                    memory_order_acq_rel, memory_order_acquire)) {
         if (blk != &FAILED) free(blk); /* another thread built it first */
