@@ -263,31 +263,22 @@ static void add_left_wing(wb_record *r, wb_context *ctx) {
   free(v);
 }
 
-/* Rows [row0, row0 + steps) of r evaluated by a fresh evaluator. */
-static eval_copy eval_fresh(const wb_model *m, const wb_insect *insect, const wb_record *r,
-                            size_t row0, int steps, const double hinge[3], wb_context *ctx) {
-  wb_qsm *q = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, steps, ctx);
-  assert_non_null(q);
+/* Rows [row0, row0 + steps) of r evaluated by q: what it leaves. */
+static eval_copy eval_rows(wb_qsm *q, const wb_record *r, size_t row0, int steps,
+                           const double hinge[3], wb_context *ctx) {
   wb_qsm_summary s;
   if (wb_qsm_eval_record(q, r, row0, steps, hinge, &s, ctx) != WB_OK)
     fail_msg("rows %zu + %d: %s", row0, steps, wb_context_message(ctx));
   eval_copy c = snapshot(q, steps);
   push(&c, &s, sizeof s);
-  wb_qsm_destroy(q);
   return c;
 }
 
-/* The table of the first evaluation of rows [row0, row0 + steps) of r
- * against the public per-row functions: poses, states and the rates at
- * t_eq. */
-static void check_rows(const wb_model *m, const wb_insect *insect, const wb_record *r,
-                       size_t row0, int steps, const double hinge[3], double lag,
-                       wb_context *ctx) {
-  wb_record *c = wb_record_copy(r, ctx);
-  assert_non_null(c);
-  wb_qsm *q = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, steps, ctx);
-  assert_non_null(q);
-  assert_int_equal(wb_qsm_eval_record(q, c, row0, steps, hinge, NULL, ctx), WB_OK);
+/* The table of q's last evaluation, rows [row0, row0 + steps) of a copy
+ * of r, against the public per-row functions on r: poses, states and the
+ * rates at t_eq. */
+static void check_rows(const wb_qsm *q, const wb_record *r, size_t row0, int steps,
+                       const double hinge[3], double lag, wb_context *ctx) {
   for (int side = 0; side < 2; side++) {
     const wb_wing_state_table *T = wb_qsm_state_table(q, (wb_side)side);
     for (int i = 0; i < steps; i++) {
@@ -307,8 +298,6 @@ static void check_rows(const wb_model *m, const wb_insect *insect, const wb_reco
       assert_memory_equal(te->v_b, se.v_b, 3 * sizeof(double));
     }
   }
-  wb_qsm_destroy(q);
-  wb_record_destroy(c);
 }
 
 static void assert_same(eval_copy a, eval_copy b) {
@@ -347,10 +336,18 @@ static void test_record_first_eval_bits(void **state) {
       WB_OK);
   const double hinge[3] = {-0.002, 0.004, 0.001};
   const double lag = 0.125 / wb_kinematics_frequency(k);
+  /* one evaluator per path, each kept for its path: what one leaves is
+   * not another's */
+  enum { PATHS = 5, MAX_STEPS = 280 };
+  wb_qsm *q[PATHS];
+  for (int i = 0; i < PATHS; i++) {
+    q[i] = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, MAX_STEPS, ctx);
+    assert_non_null(q[i]);
+  }
   /* rows per wingbeat, first row, steps (3 wingbeats) */
   static const struct { int per_beat; size_t row0; int steps; } cases[] = {
       {120, 37, 150}, {120, 0, 150}, {120, 200, 160}, {120, 120, 60},
-      {120, 160, 7},  {120, 64, 96}, {2000, 2100, 400}};
+      {120, 160, 7},  {120, 64, 96}, {2000, 2100, 280}};
   const int ncases = (int)(sizeof cases / sizeof cases[0]);
   for (int periodic = 0; periodic < 2; periodic++)
     for (int rates = 0; rates < 2; rates++)
@@ -370,12 +367,12 @@ static void test_record_first_eval_bits(void **state) {
           double p[WB_POSE_N];
           /* with rate columns no spline reads the row: its pose is kept */
           assert_int_equal(wb_record_pose(bad, WB_RIGHT, far, p, ctx) == WB_OK, rates);
-          eval_copy ref = eval_fresh(m, insect, bad, row0, steps, hinge, ctx);
+          eval_copy ref = eval_rows(q[0], bad, row0, steps, hinge, ctx);
           /* first, second and third evaluation of a copy */
           wb_record *c = wb_record_copy(r, ctx);
           assert_non_null(c);
-          for (int n = 0; n < 3; n++) {
-            eval_copy e = eval_fresh(m, insect, c, row0, steps, hinge, ctx);
+          for (int n = 1; n <= 3; n++) {
+            eval_copy e = eval_rows(q[n], c, row0, steps, hinge, ctx);
             assert_same(ref, e);
             free(e.v);
           }
@@ -383,16 +380,17 @@ static void test_record_first_eval_bits(void **state) {
           wb_record *posed = wb_record_copy(r, ctx);
           assert_non_null(posed);
           assert_int_equal(wb_record_pose(posed, WB_LEFT, rows / 2, p, ctx), WB_OK);
-          eval_copy e = eval_fresh(m, insect, posed, row0, steps, hinge, ctx);
+          eval_copy e = eval_rows(q[4], posed, row0, steps, hinge, ctx);
           assert_same(ref, e);
           free(e.v);
-          check_rows(m, insect, bad, row0, steps, hinge, lag, ctx);
+          check_rows(q[1], bad, row0, steps, hinge, lag, ctx);
           free(ref.v);
           wb_record_destroy(posed);
           wb_record_destroy(c);
           wb_record_destroy(bad);
           wb_record_destroy(r);
         }
+  for (int i = 0; i < PATHS; i++) wb_qsm_destroy(q[i]);
   wb_model_destroy(m);
   wb_kinematics_destroy(k);
   wb_insect_destroy(insect);
