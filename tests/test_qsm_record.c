@@ -171,10 +171,11 @@ static eval_copy snapshot(const wb_qsm *q, int steps) {
 }
 
 /* The wing states a record keeps (qsm/wst_record.c) give every output of
- * the per-row path to the last bit: each model, with the Wagner terms on,
- * periodic or not, over rows that start and end inside the memo's blocks;
- * the per-row path is the one a record takes for a hinge beyond the ones
- * it keeps (WST_RECORD_HINGES = 2). */
+ * the path without them to the last bit: each model, with the Wagner terms
+ * on, periodic or not, over rows that start and end inside the memo's
+ * blocks, evaluated a first time (nothing kept), a second (the states
+ * kept) and a third (copied); the path without is the one a record takes
+ * for a hinge beyond the ones it keeps (WST_RECORD_HINGES = 2). */
 static void test_record_memo_bits(void **state) {
   (void)state;
   wb_context *ctx = wb_context_create(5);
@@ -200,13 +201,13 @@ static void test_record_memo_bits(void **state) {
       assert_non_null(q);
       assert_non_null(qm);
       wb_record *r = moving_record(k, rows, per_beat, periodic, ctx);
-      wb_qsm_summary s_row, s_memo, s_again;
+      wb_qsm_summary s_row, s_memo, s_again, s_kept;
       /* the per-row path: two hinges kept, the third one not */
       for (int h = 0; h < 2; h++)
         assert_int_equal(wb_qsm_eval_record(q, r, row0, steps, hinges[h], NULL, ctx), WB_OK);
       assert_int_equal(wb_qsm_eval_record(q, r, row0, steps, hinges[2], &s_row, ctx), WB_OK);
       eval_copy a = snapshot(q, steps);
-      /* the memo: built by the first evaluation of a copy, read by the next */
+      /* the memo: built by the second evaluation of a copy, read by the next */
       wb_record *c = wb_record_copy(r, ctx);
       assert_non_null(c);
       assert_int_equal(wb_qsm_eval_record(qm, c, row0, steps, hinges[2], &s_memo, ctx), WB_OK);
@@ -215,12 +216,18 @@ static void test_record_memo_bits(void **state) {
       assert_int_equal(wb_qsm_eval_record(qm, c, rows - steps, steps, hinges[2], NULL, ctx), WB_OK);
       assert_int_equal(wb_qsm_eval_record(qm, c, row0, steps, hinges[2], &s_again, ctx), WB_OK);
       eval_copy e = snapshot(qm, steps);
+      assert_int_equal(wb_qsm_eval_record(qm, c, rows - steps, steps, hinges[2], NULL, ctx), WB_OK);
+      assert_int_equal(wb_qsm_eval_record(qm, c, row0, steps, hinges[2], &s_kept, ctx), WB_OK);
+      eval_copy f = snapshot(qm, steps);
       assert_int_equal(a.n, b.n);
       assert_int_equal(a.n, e.n);
+      assert_int_equal(a.n, f.n);
       assert_memory_equal(a.v, b.v, a.n);
       assert_memory_equal(a.v, e.v, a.n);
+      assert_memory_equal(a.v, f.v, a.n);
       assert_memory_equal(&s_row, &s_memo, sizeof s_row);
       assert_memory_equal(&s_row, &s_again, sizeof s_row);
+      assert_memory_equal(&s_row, &s_kept, sizeof s_row);
       /* a changed column drops the memo: the next evaluation sees it */
       wb_record_column_data(c, 1)[row0 + 5] += 0.01;
       assert_int_equal(wb_qsm_eval_record(qm, c, row0, steps, hinges[2], &s_again, ctx), WB_OK);
@@ -228,6 +235,7 @@ static void test_record_memo_bits(void **state) {
       free(a.v);
       free(b.v);
       free(e.v);
+      free(f.v);
       wb_record_destroy(c);
       wb_record_destroy(r);
       wb_qsm_destroy(q);
@@ -239,14 +247,81 @@ static void test_record_memo_bits(void **state) {
   wb_context_destroy(ctx);
 }
 
-/* A record's first evaluation (the record's poses built block by block,
- * the lagged poses read many rows at a time, both wings' states built
- * together into the memo) against the per-row path, to the last bit: a
- * copy with a non-finite value in its last row has no memo of poses, so
- * its evaluation poses every row by its own call, and the table's poses
- * and states equal those of the public per-row functions (wb_record_pose,
- * wb_record_pose_lagged, wb_wing_state_compute). Periodic or not, with
- * spline derivatives or rate columns. */
+/* Left-wing angle columns of their own: the right wing's, scaled and
+ * shifted, so that the sides' poses differ. */
+static void add_left_wing(wb_record *r, wb_context *ctx) {
+  static const char *const right[3] = {WB_COL_RIGHT_POS, WB_COL_RIGHT_ELE, WB_COL_RIGHT_FEA};
+  static const char *const left[3] = {WB_COL_LEFT_POS, WB_COL_LEFT_ELE, WB_COL_LEFT_FEA};
+  const size_t rows = wb_record_rows(r);
+  double *v = malloc(sizeof *v * rows);
+  assert_non_null(v);
+  for (int a = 0; a < 3; a++) {
+    const double *x = wb_record_column_by_name(r, right[a]);
+    for (size_t i = 0; i < rows; i++) v[i] = 0.9 * x[i] + 0.01 * (a + 1);
+    assert_int_equal(wb_record_add_column(r, left[a], v, NULL, ctx), WB_OK);
+  }
+  free(v);
+}
+
+/* Rows [row0, row0 + steps) of r evaluated by q: what it leaves. */
+static eval_copy eval_rows(wb_qsm *q, const wb_record *r, size_t row0, int steps,
+                           const double hinge[3], wb_context *ctx) {
+  wb_qsm_summary s;
+  if (wb_qsm_eval_record(q, r, row0, steps, hinge, &s, ctx) != WB_OK)
+    fail_msg("rows %zu + %d: %s", row0, steps, wb_context_message(ctx));
+  eval_copy c = snapshot(q, steps);
+  push(&c, &s, sizeof s);
+  return c;
+}
+
+/* The table of q's last evaluation, rows [row0, row0 + steps) of a copy
+ * of r, against the public per-row functions on r: poses, states and the
+ * rates at t_eq. */
+static void check_rows(const wb_qsm *q, const wb_record *r, size_t row0, int steps,
+                       const double hinge[3], double lag, wb_context *ctx) {
+  for (int side = 0; side < 2; side++) {
+    const wb_wing_state_table *T = wb_qsm_state_table(q, (wb_side)side);
+    for (int i = 0; i < steps; i++) {
+      double p[WB_POSE_N], pe[WB_POSE_N];
+      wb_wing_state st, se;
+      assert_int_equal(wb_record_pose(r, (wb_side)side, row0 + (size_t)i, p, ctx), WB_OK);
+      assert_int_equal(wb_record_pose_lagged(r, (wb_side)side, row0 + (size_t)i, lag, pe, ctx),
+                       WB_OK);
+      assert_int_equal(wb_wing_state_compute(p, (wb_side)side, hinge, &st), WB_OK);
+      assert_int_equal(wb_wing_state_compute(pe, (wb_side)side, hinge, &se), WB_OK);
+      const wb_wing_state *ts = wb_wing_state_table_state(T, i);
+      const wb_wing_state *te = wb_wing_state_table_state_eq(T, i);
+      assert_memory_equal(wb_wing_state_table_pose(T, i), p, sizeof p);
+      assert_memory_equal(ts, &st, sizeof st);
+      /* at t_eq the table keeps the rates: ω_b,w, ω_b, ω_w and v_b */
+      assert_memory_equal(te->omega_bw, se.omega_bw, 9 * sizeof(double));
+      assert_memory_equal(te->v_b, se.v_b, 3 * sizeof(double));
+    }
+  }
+}
+
+static void assert_same(eval_copy a, eval_copy b) {
+  assert_int_equal(a.n, b.n);
+  assert_memory_equal(a.v, b.v, a.n);
+}
+
+/* A record's evaluations against the per-row path, to the last bit: the
+ * first (no memo: the poses built block by block into the evaluator's
+ * table, those at t_eq read from it and from a few spline blocks built
+ * beyond it), the second (which keeps the wing states and the record's
+ * poses), the third (which copies them) and the first on a copy whose
+ * poses a pose call has kept. The per-row path: a copy with a non-finite
+ * value in a row far from the rows evaluated, posed once beforehand, keeps
+ * a memo of poses that has none (the row's spline failed; with rate
+ * columns the row fails no spline, and the copy's poses are kept), so that
+ * its evaluation poses every row by its own call; and the first
+ * evaluation's table equals what the public per-row functions give
+ * (wb_record_pose, wb_record_pose_lagged, wb_wing_state_compute). Periodic or not, with
+ * spline derivatives or rate columns, with left-wing columns or without,
+ * over rows that start and end on and off the blocks (spline blocks of 40
+ * rows, memo blocks of 32), whose t − T/8 reaches before them or (periodic)
+ * wraps beyond them, and, with 2000 rows a wingbeat, lags beyond the
+ * spline blocks an evaluation keeps. */
 static void test_record_first_eval_bits(void **state) {
   (void)state;
   wb_context *ctx = wb_context_create(5);
@@ -259,54 +334,63 @@ static void test_record_first_eval_bits(void **state) {
   assert_int_equal(
       wb_model_read_coefficients(m, "embedded:coefficients/data-driven-literature.ini", ctx),
       WB_OK);
-  const int per_beat = 120, steps = 150;
-  const size_t rows = 3 * (size_t)per_beat, row0 = 37;
   const double hinge[3] = {-0.002, 0.004, 0.001};
   const double lag = 0.125 / wb_kinematics_frequency(k);
+  /* one evaluator per path, each kept for its path: what one leaves is
+   * not another's */
+  enum { PATHS = 5, MAX_STEPS = 280 };
+  wb_qsm *q[PATHS];
+  for (int i = 0; i < PATHS; i++) {
+    q[i] = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, MAX_STEPS, ctx);
+    assert_non_null(q[i]);
+  }
+  /* rows per wingbeat, first row, steps (3 wingbeats) */
+  static const struct { int per_beat; size_t row0; int steps; } cases[] = {
+      {120, 37, 150}, {120, 0, 150}, {120, 200, 160}, {120, 120, 60},
+      {120, 160, 7},  {120, 64, 96}, {2000, 2100, 280}};
+  const int ncases = (int)(sizeof cases / sizeof cases[0]);
   for (int periodic = 0; periodic < 2; periodic++)
-    for (int rates = 0; rates < 2; rates++) {
-      wb_record *r = moving_record(k, rows, per_beat, periodic, ctx);
-      if (rates) assert_int_equal(wb_record_derive_rates(r, ctx), WB_OK);
-      wb_record *bad = wb_record_copy(r, ctx);
-      assert_non_null(bad);
-      wb_record_column_data(bad, wb_record_find_column(bad, WB_COL_V_LAT))[rows - 1] = NAN;
-      wb_qsm *q = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, steps, ctx);
-      wb_qsm *qb = wb_qsm_create(m, insect->wing, insect->density, insect->viscosity, steps, ctx);
-      assert_non_null(q);
-      assert_non_null(qb);
-      wb_qsm_summary s, sb;
-      assert_int_equal(wb_qsm_eval_record(q, r, row0, steps, hinge, &s, ctx), WB_OK);
-      assert_int_equal(wb_qsm_eval_record(qb, bad, row0, steps, hinge, &sb, ctx), WB_OK);
-      eval_copy a = snapshot(q, steps), b = snapshot(qb, steps);
-      assert_int_equal(a.n, b.n);
-      assert_memory_equal(a.v, b.v, a.n);
-      assert_memory_equal(&s, &sb, sizeof s);
-      for (int side = 0; side < 2; side++) {
-        const wb_wing_state_table *T = wb_qsm_state_table(q, (wb_side)side);
-        for (int i = 0; i < steps; i++) {
-          double p[WB_POSE_N], pe[WB_POSE_N];
-          wb_wing_state st, se;
-          assert_int_equal(wb_record_pose(bad, (wb_side)side, row0 + (size_t)i, p, ctx), WB_OK);
-          assert_int_equal(
-              wb_record_pose_lagged(bad, (wb_side)side, row0 + (size_t)i, lag, pe, ctx), WB_OK);
-          assert_int_equal(wb_wing_state_compute(p, (wb_side)side, hinge, &st), WB_OK);
-          assert_int_equal(wb_wing_state_compute(pe, (wb_side)side, hinge, &se), WB_OK);
-          const wb_wing_state *ts = wb_wing_state_table_state(T, i);
-          const wb_wing_state *te = wb_wing_state_table_state_eq(T, i);
-          assert_memory_equal(wb_wing_state_table_pose(T, i), p, sizeof p);
-          assert_memory_equal(ts, &st, sizeof st);
-          /* at t_eq the table keeps the rates: ω_b,w, ω_b, ω_w and v_b */
-          assert_memory_equal(te->omega_bw, se.omega_bw, 9 * sizeof(double));
-          assert_memory_equal(te->v_b, se.v_b, 3 * sizeof(double));
+    for (int rates = 0; rates < 2; rates++)
+      for (int left = 0; left < 2; left++)
+        for (int cs = 0; cs < ncases; cs++) {
+          const int per_beat = cases[cs].per_beat, steps = cases[cs].steps;
+          const size_t rows = 3 * (size_t)per_beat, row0 = cases[cs].row0;
+          if (per_beat > 120 && (rates || left) && periodic) continue; /* enough cases of it */
+          wb_record *r = moving_record(k, rows, per_beat, periodic, ctx);
+          if (left) add_left_wing(r, ctx);
+          if (rates) assert_int_equal(wb_record_derive_rates(r, ctx), WB_OK);
+          /* the per-row path */
+          wb_record *bad = wb_record_copy(r, ctx);
+          assert_non_null(bad);
+          const size_t far = row0 > rows - (row0 + (size_t)steps) ? 0 : rows - 1;
+          wb_record_column_data(bad, wb_record_find_column(bad, WB_COL_V_LAT))[far] = NAN;
+          double p[WB_POSE_N];
+          /* with rate columns no spline reads the row: its pose is kept */
+          assert_int_equal(wb_record_pose(bad, WB_RIGHT, far, p, ctx) == WB_OK, rates);
+          eval_copy ref = eval_rows(q[0], bad, row0, steps, hinge, ctx);
+          /* first, second and third evaluation of a copy */
+          wb_record *c = wb_record_copy(r, ctx);
+          assert_non_null(c);
+          for (int n = 1; n <= 3; n++) {
+            eval_copy e = eval_rows(q[n], c, row0, steps, hinge, ctx);
+            assert_same(ref, e);
+            free(e.v);
+          }
+          /* the first evaluation after a pose call kept the poses */
+          wb_record *posed = wb_record_copy(r, ctx);
+          assert_non_null(posed);
+          assert_int_equal(wb_record_pose(posed, WB_LEFT, rows / 2, p, ctx), WB_OK);
+          eval_copy e = eval_rows(q[4], posed, row0, steps, hinge, ctx);
+          assert_same(ref, e);
+          free(e.v);
+          check_rows(q[1], bad, row0, steps, hinge, lag, ctx);
+          free(ref.v);
+          wb_record_destroy(posed);
+          wb_record_destroy(c);
+          wb_record_destroy(bad);
+          wb_record_destroy(r);
         }
-      }
-      free(a.v);
-      free(b.v);
-      wb_qsm_destroy(q);
-      wb_qsm_destroy(qb);
-      wb_record_destroy(bad);
-      wb_record_destroy(r);
-    }
+  for (int i = 0; i < PATHS; i++) wb_qsm_destroy(q[i]);
   wb_model_destroy(m);
   wb_kinematics_destroy(k);
   wb_insect_destroy(insect);
