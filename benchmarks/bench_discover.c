@@ -65,7 +65,9 @@
  * BENCH_PCG=K sets the option pcg_max_iterations (0: every later half by
  * Cholesky, the path before conjugate gradients), and the figures include
  * the conjugate-gradient counts summed over the steps. BENCH_LAMBDA_EVERY=K
- * sets lambda_every; BENCH_SURVIVORS=FILE writes the survivors (rank,
+ * sets lambda_every, BENCH_LAMBDA_TRACK=0|1 lambda_track (the figures
+ * count the steps whose λ tracking kept and those where it fell back to
+ * the reduction); BENCH_SURVIVORS=FILE writes the survivors (rank,
  * candidate, importance) and each step's λ.
  *
  * Export layout (little-endian): "WBDISC02", then int64 rows, cols (Θ's
@@ -261,6 +263,7 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   o.progress = getenv("BENCH_PROGRESS") ? stderr : NULL;
   if (getenv("BENCH_PCG")) o.pcg_max_iterations = atoi(getenv("BENCH_PCG"));
   if (getenv("BENCH_LAMBDA_EVERY")) o.lambda_every = atoi(getenv("BENCH_LAMBDA_EVERY"));
+  if (getenv("BENCH_LAMBDA_TRACK")) o.lambda_track = atoi(getenv("BENCH_LAMBDA_TRACK"));
   if (export && !export_problem(export, c, d, &o, 1)) {
     fprintf(stderr, "bench_discover: cannot write %s\n", export);
     return 1;
@@ -281,12 +284,16 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   snprintf(fig, sizeof fig, "eliminate_%ldx%d_to_%d", rows, ncand, keep);
   bench_report(fig, t3 - t2, "s", 1, 0.0);
   bench_report("elimination_steps", r.steps, "steps", 1, 0.0);
-  long pcg[3] = {0, 0, 0};
+  long pcg[3] = {0, 0, 0}, track[2] = {0, 0};
   for (int i = 0; i < r.steps; i++) {
     pcg[0] += r.history[i].pcg_solves;
     pcg[1] += r.history[i].pcg_fallbacks;
     pcg[2] += r.history[i].pcg_iterations;
+    track[0] += r.history[i].lambda_tracked > 0;
+    track[1] += r.history[i].lambda_tracked < 0;
   }
+  bench_report("lambda_tracked", (double)track[0], "steps", 1, 0.0);
+  bench_report("lambda_reduced_after_tracking", (double)track[1], "steps", 1, 0.0);
   bench_report("pcg_solves", (double)pcg[0], "halves", 1, 0.0);
   bench_report("pcg_fallbacks", (double)pcg[1], "halves", 1, 0.0);
   bench_report("pcg_iterations", (double)pcg[2], "iterations", 1, 0.0);

@@ -770,6 +770,69 @@ static void test_lambda_every(void **state) {
   small_free(&s);
 }
 
+/* Steps of r whose λ tracking kept (what 1), fell back from (−1). */
+static int tracked_steps(const wb_discover_result *r, int what) {
+  int t = 0;
+  for (int i = 0; i < r->steps; i++) t += r->history[i].lambda_tracked == what;
+  return t;
+}
+
+/* λ tracking (lambda_track, discover.h "Scale") against the reduction in
+ * every step (lambda_track 0), every step above eig_all_limit. On the
+ * default grid, where λ moves during the run, tracking keeps it in most
+ * steps and falls back to the reduction where it moves: the same
+ * survivors, ranks, eliminations and λ per step, importances and errors to
+ * rounding (assert_same_run: 1e-9 relative; the largest difference is
+ * printed). On the grid {1e-13, 1e-3} the neighbour below 1e-3 is under
+ * the bound at which the factorization could fail (m ≥ 21 columns), so
+ * the guard falls back in every step and the run is the reduction's to
+ * the bit. */
+static void test_lambda_track(void **state) {
+  (void)state;
+  small s;
+  int plant[5] = {12, 47, 70, 101, 113};
+  double coef[5] = {1.0, -0.8, 0.6, 0.9, 0.7};
+  small_make(&s, 120, 40, 50, 5, plant, coef, 0.3, 17);
+  for (int grid = 0; grid < 2; grid++) {
+    wb_discover_result r[2];
+    for (int k = 0; k < 2; k++) {
+      wb_discover_options o;
+      wb_discover_options_default(&o);
+      o.keep = 20;
+      o.eig_all_limit = 0;
+      o.lambda_track = k;
+      if (grid) {
+        o.n_lambda = 2;
+        o.lambda_min = 1e-13;
+        o.lambda_max = 1e-3;
+      }
+      wb_discover *w = wb_discover_create(s.cand, s.data, &o, NULL);
+      assert_non_null(w);
+      assert_int_equal(wb_discover_run(w, 4, &r[k], NULL), WB_OK);
+      wb_discover_destroy(w);
+    }
+    int moves = 0;
+    for (int i = 1; i < r[0].steps; i++) moves += r[0].history[i].lambda != r[0].history[i - 1].lambda;
+    assert_int_equal(tracked_steps(&r[0], 1) + tracked_steps(&r[0], -1), 0);
+    const double worst = assert_same_run(&r[0], &r[1]);
+    print_message("lambda_track (%s): %d steps, λ moved %d times; kept by tracking in %d, "
+                  "fell back in %d; largest relative difference %.1e\n",
+                  grid ? "{1e-13, 1e-3}" : "grid", r[1].steps, moves, tracked_steps(&r[1], 1),
+                  tracked_steps(&r[1], -1), worst);
+    if (grid) {
+      assert_int_equal(tracked_steps(&r[1], -1), r[1].steps);
+      assert_true(worst == 0.0);
+    } else {
+      assert_true(moves > 0);
+      assert_true(tracked_steps(&r[1], 1) > r[1].steps / 2);
+      assert_true(tracked_steps(&r[1], -1) >= moves);
+      assert_int_equal(tracked_steps(&r[1], 1) + tracked_steps(&r[1], -1), r[1].steps);
+    }
+    for (int k = 0; k < 2; k++) wb_discover_result_free(&r[k]);
+  }
+  small_free(&s);
+}
+
 /* Rows from the parametric QSM path. */
 static void test_qsm_rows(void **state) {
   (void)state;
@@ -1478,7 +1541,7 @@ int main(void) {
       cmocka_unit_test(test_ridge_direct), cmocka_unit_test(test_schedule),
       cmocka_unit_test(test_planted),      cmocka_unit_test(test_reproducible),
       cmocka_unit_test(test_cholesky_halves), cmocka_unit_test(test_pcg_halves),
-      cmocka_unit_test(test_lambda_every),
+      cmocka_unit_test(test_lambda_every), cmocka_unit_test(test_lambda_track),
       cmocka_unit_test(test_spread),
       cmocka_unit_test(test_qsm_rows),     cmocka_unit_test(test_record_rows),
       cmocka_unit_test(test_export),       cmocka_unit_test(test_lagged_library),

@@ -95,6 +95,31 @@
  * discover") k = 10 kept λ = 2.8e-3 where selection moved it to 4.6e-5
  * (1,621 candidates), and the survivors from rank 5 on differ. Hence
  * not the default.
+ * λ tracking (lambda_track = 1, the default) makes a selecting step above
+ * eig_all_limit cheaper without changing its choice where it can tell:
+ * the first half is solved by Cholesky at the last selected λ = λ_k and
+ * at its grid neighbours λ_k±1 (three factorizations of n³/3 flops as
+ * matrix-matrix products, against the reduction's 4n³/3, half of them
+ * matrix-vector products: 0.27 s against 4.4 s at 3,000 columns on the
+ * shared 2-core machine). λ_k is kept when its validation error is below
+ * both neighbours' by 1e-6 relative (the two paths' errors at one λ
+ * agreed to 1.5e-13 at 30,000 rows × 1,500 candidates), every
+ * factorization succeeds and λ_k−1 lies above the bound at which the
+ * factorization could fail (below it the reduction may skip a λ that
+ * Cholesky takes, or the reverse); the half's β, errors and the factor
+ * for the later halves are then those of the lambda_every path at λ_k.
+ * Otherwise -- λ has moved, or the check cannot tell -- the step selects
+ * by the reduction as with lambda_track = 0. The check is local: it shows
+ * that λ_k is still a local minimum of the validation error on the grid,
+ * not that no farther λ is smaller. Measured on the reduction path, the
+ * first half's errors over the grid had one local minimum in every step
+ * above 800 columns (falling from the smallest λ to it, rising after):
+ * 30,000 rows × 1,500 candidates (44 steps, λ = 2.8e-3 throughout, the
+ * neighbours' mean squared errors at least 2.3e-3 relative above its)
+ * and full size (README "wingbeat discover"). test_discover runs a
+ * problem where λ moves 37 times in 101 steps against lambda_track = 0:
+ * the same λ in every step, the same survivors in the same order,
+ * importances and errors to 1e-9 relative (9.4e-13 seen).
  * Memory: groups × n (n + 1) / 2 doubles for the group Grams (their
  * upper triangles, packed), n² more during the Gram pass (a group's Gram
  * as dsyrk forms it), 3 n² for the working matrices.
@@ -230,6 +255,12 @@ typedef struct wb_discover_options {
                           steps between, the first half is solved at the
                           last selected λ by Cholesky and its factor
                           preconditions the later halves (see top) */
+  int lambda_track;    /* 1 (default): above eig_all_limit, a step that
+                          selects λ first tries the last selected λ and its
+                          two grid neighbours by Cholesky and keeps it when
+                          it is still the smallest of the three, else
+                          selects by the reduction (see top); 0: the
+                          reduction in every such step */
 } wb_discover_options;
 
 /* The defaults above. */
@@ -321,6 +352,9 @@ typedef struct wb_discover_step {
   int pcg_fallbacks;   /* later halves whose iterations did not converge
                           (then solved by Cholesky) */
   int pcg_iterations;  /* iterations of both */
+  int lambda_tracked;  /* 1: λ kept by tracking (lambda_track), −1: tracking
+                          could not keep it and the reduction selected, 0:
+                          not tried */
 } wb_discover_step;
 
 typedef struct wb_discover_result {

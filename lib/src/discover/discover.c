@@ -293,6 +293,7 @@ void wb_discover_options_default(wb_discover_options *o) {
   o->eig_all_limit = 800;
   o->pcg_max_iterations = 40;
   o->lambda_every = 1;
+  o->lambda_track = 1;
   o->block_rows = 1024;
   o->data_seed = 1;
   o->progress = NULL;
@@ -509,11 +510,11 @@ static wb_status build_buffer(gram_build *b, size_t n, wb_context *ctx) {
 static wb_status check_options(const wb_discover_options *o, wb_context *ctx) {
   if (o->groups < 2 || o->groups % 2 || o->groups > 256 || o->n_ave < 1 || o->n_lambda < 1 ||
       o->keep < 1 || o->block_rows < 1 || o->pcg_max_iterations < 0 || o->lambda_every < 1 ||
-      !(o->lambda_min > 0) ||
+      o->lambda_track < 0 || o->lambda_track > 1 || !(o->lambda_min > 0) ||
       !(o->lambda_max >= o->lambda_min))
     return wb_fail(ctx, WB_ERR_DOMAIN, "discover: invalid options (groups even in [2, 256], n_ave, "
                                        "n_lambda, keep, block_rows, lambda_every ≥ 1, "
-                                       "pcg_max_iterations ≥ 0, "
+                                       "pcg_max_iterations ≥ 0, lambda_track 0 or 1, "
                                        "0 < lambda_min ≤ lambda_max)");
   return WB_OK;
 }
@@ -1148,24 +1149,30 @@ static void half_errors(wb_discover *w, half *h, double *etrain, double *eval) {
   }
 }
 
+/* h->beta = (R + λI)⁻¹ b by Cholesky, R ← its factor U (R + λI = UᵀU).
+ * Returns 0, or 1 when R + λI is not positive definite (R is then partly
+ * overwritten: to be rebuilt from A by correlation_from_gram). */
+static int chol_at(wb_discover *w, half *h, double lambda) {
+  const int m = h->na;
+  for (int j = 0; j < m; j++) w->R[(size_t)j * m + j] += lambda;
+  if (LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'U', m, w->R, m) != 0) return 1;
+  memcpy(h->beta, h->b, sizeof *h->beta * (size_t)m);
+  /* dpotrs fails on bad arguments only, which dpotrf has accepted */
+  LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'U', m, 1, w->R, m, h->beta, m);
+  return 0;
+}
+
 /* Cholesky solve at λ (moved up the grid while R + λI is not positive
  * definite). R is overwritten. */
 static wb_status solve_chol(wb_discover *w, half *h, double *lambda, double *etrain,
                             double *eval, wb_context *ctx) {
-  const int m = h->na;
   int l = 0;
   while (l < w->opt.n_lambda && w->lambdas[l] < *lambda * (1.0 - 1e-12)) l++;
   for (; l < w->opt.n_lambda; l++) {
-    /* a failed factorization leaves R partly overwritten: it is rebuilt
-     * from A (rare: λ below the rounding level of R's eigenvalues) */
-    const double lam = w->lambdas[l];
-    for (int j = 0; j < m; j++) w->R[(size_t)j * m + j] += lam;
-    lapack_int info = LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'U', m, w->R, m);
-    if (info == 0) {
-      memcpy(h->beta, h->b, sizeof *h->beta * (size_t)m);
-      info = LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'U', m, 1, w->R, m, h->beta, m);
-      if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "discover: dpotrs failed");
-      *lambda = lam;
+    /* a failed factorization is rebuilt from A (rare: λ below the
+     * rounding level of R's eigenvalues) */
+    if (chol_at(w, h, w->lambdas[l]) == 0) {
+      *lambda = w->lambdas[l];
       half_errors(w, h, etrain, eval);
       return WB_OK;
     }
@@ -1236,6 +1243,48 @@ static void keep_factor(wb_discover *w, const half *h, double lambda) {
   w->pre_m = m;
   w->pre_chol = 1;
   w->pre_lambda = lambda;
+}
+
+/* 1 when the Cholesky factorization of R + λI cannot fail, R an m × m
+ * correlation matrix (semidefinite up to rounding): λ > 2 m (m + 1) u
+ * (1 + λ), u the unit round-off (Higham Thm. 10.7; discover.h). */
+static int chol_safe(int m, double lambda) {
+  return lambda > 2.0 * m * (m + 1.0) * (DBL_EPSILON / 2) * (1.0 + lambda);
+}
+
+/* Relative margin by which the tracked λ's validation error must stay
+ * below its grid neighbours' (track_lambda), so that rounding -- the
+ * Cholesky path's errors against the reduction's -- cannot reverse the
+ * comparison (measured, discover.h: 1.5e-13 relative). */
+static const double TRACK_MARGIN = 1e-6;
+
+/* λ selection by tracking (discover.h "Scale"): the last selected λ = λ_k
+ * and its grid neighbours λ_k±1 solved by Cholesky. λ_k is kept when its
+ * validation error is below both neighbours' by TRACK_MARGIN, λ_k−1 is
+ * above chol_safe's bound and every factorization succeeds; then h->beta,
+ * the errors and the kept factor (keep_factor) are solve_chol's at λ_k, and
+ * 1 is returned. Otherwise 0: the step selects by the reduction (R to be
+ * rebuilt). h->z keeps β(λ_k) meanwhile. */
+static int track_lambda(wb_discover *w, half *h, double lambda, double *etrain,
+                        double *eval) {
+  const int m = h->na, nl = w->opt.n_lambda;
+  int k = 0;
+  while (k < nl && w->lambdas[k] != lambda) k++;
+  if (k == 0 || k == nl || !chol_safe(m, w->lambdas[k - 1]) || chol_at(w, h, lambda)) return 0;
+  keep_factor(w, h, lambda);
+  double ek, ej;
+  half_errors(w, h, NULL, &ek); /* before the training error, which reuses Sv and Tv */
+  memcpy(h->z, h->beta, sizeof *h->z * (size_t)m);
+  for (int j = k - 1; j <= k + 1 && j < nl; j += 2) {
+    correlation_from_gram(w, h);
+    if (chol_at(w, h, w->lambdas[j])) return 0;
+    half_errors(w, h, NULL, &ej);
+    if (!(ek < ej * (1.0 - TRACK_MARGIN))) return 0;
+  }
+  memcpy(h->beta, h->z, sizeof *h->beta * (size_t)m);
+  half_errors(w, h, etrain, NULL);
+  *eval = ek;
+  return 1;
 }
 
 /* Column j's kept floats (keep_reduction, keep_factor). */
@@ -1314,10 +1363,7 @@ enum { PCG_PROBE = 5 };
  * converged. Vectors: h's λ-selection ones. */
 static int solve_pcg(wb_discover *w, half *h, double lambda, wb_discover_step *step) {
   const int m = h->na, maxit = w->opt.pcg_max_iterations;
-  const double u = DBL_EPSILON / 2;
-  if (maxit < 1 || w->pre_m != m || w->pre_lambda != lambda ||
-      !(lambda > 2.0 * m * (m + 1.0) * u * (1.0 + lambda)))
-    return 0;
+  if (maxit < 1 || w->pre_m != m || w->pre_lambda != lambda || !chol_safe(m, lambda)) return 0;
   double *x = h->beta, *r = h->c, *z = h->z, *p = h->td, *q = h->te;
   const double bn = cblas_dnrm2(m, h->b, 1), hn = w->pre_norm;
   memcpy(x, w->pre + 3 * (size_t)m, sizeof *x * (size_t)m);
@@ -1540,17 +1586,25 @@ static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const i
     half h;
     half_setup(w, &h, na, cols, train, l > 0 && validation_by_total(w, na));
     double lam = lam0, et = 0.0, ev = 0.0;
-    wb_status st;
-    const int chol = l == 0 && !select && na > w->opt.eig_all_limit;
-    if (chol) st = solve_chol(w, &h, &lam, &et, &ev, ctx);
-    else if (l == 0 || na <= w->opt.eig_all_limit) st = select_tridiag(w, &h, &lam, &et, &ev, ctx);
-    else st = solve_later(w, &h, &lam, &et, &ev, step, ctx);
+    wb_status st = WB_OK;
+    const int above = na > w->opt.eig_all_limit, chol = l == 0 && !select && above,
+              track = l == 0 && select && above && w->opt.lambda_track;
+    const int tracked = track && track_lambda(w, &h, lam, &et, &ev);
+    if (track) step->lambda_tracked = tracked ? 1 : -1;
+    if (chol) {
+      st = solve_chol(w, &h, &lam, &et, &ev, ctx);
+    } else if (!tracked && (l == 0 || !above)) {
+      if (track) correlation_from_gram(w, &h); /* R, which the factorizations overwrote */
+      st = select_tridiag(w, &h, &lam, &et, &ev, ctx);
+    } else if (!tracked) {
+      st = solve_later(w, &h, &lam, &et, &ev, step, ctx);
+    }
     if (st != WB_OK) return st;
     if (l == 0) {
       if (chol) {
         keep_factor(w, &h, lam);
       } else {
-        keep_reduction(w, &h, lam);
+        if (!tracked) keep_reduction(w, &h, lam); /* tracking has kept its factor */
         *kept = lam;
       }
       lam0 = lam;
