@@ -114,9 +114,11 @@
  * not that no farther λ is smaller. Measured on the reduction path, the
  * first half's errors over the grid had one local minimum in every step
  * above 800 columns (falling from the smallest λ to it, rising after):
- * 30,000 rows × 1,500 candidates (44 steps, λ = 2.8e-3 throughout, the
+ * 30,000 rows × 1,500 candidates (45 steps, λ = 2.8e-3 throughout, the
  * neighbours' mean squared errors at least 2.3e-3 relative above its)
- * and full size (README "wingbeat discover"). test_discover runs a
+ * and full size (111 steps; λ moved 13 times, always to the next grid
+ * value, 2.8e-3 ↔ 4.6e-5, the neighbours at least 5.7e-5 above; README
+ * "wingbeat discover" for the tracked run against it). test_discover runs a
  * problem where λ moves 37 times in 101 steps against lambda_track = 0:
  * the same λ in every step, the same survivors in the same order,
  * importances and errors to 1e-9 relative (9.4e-13 seen).
