@@ -100,9 +100,10 @@
  * the first half is solved by Cholesky at the last selected λ = λ_k and
  * at its grid neighbours λ_k±1 (three factorizations of n³/3 flops as
  * matrix-matrix products, against the reduction's 4n³/3, half of them
- * matrix-vector products: 0.27 s against 4.4 s at 3,000 columns on the
- * shared 2-core machine). λ_k is kept when its validation error is below
- * both neighbours' by 1e-6 relative (the two paths' errors at one λ
+ * matrix-vector products: 0.27 s against 4.4 s at 3,000 columns, 2
+ * threads, on the shared 2-core machine with a build running). λ_k is
+ * kept when its validation error is below both neighbours' by 1e-6
+ * relative (the two paths' errors at one λ
  * agreed to 1.5e-13 at 30,000 rows × 1,500 candidates), every
  * factorization succeeds and λ_k−1 lies above the bound at which the
  * factorization could fail (below it the reduction may skip a λ that
