@@ -666,6 +666,29 @@ static double assert_same_run(const wb_discover_result *a, const wb_discover_res
   return worst;
 }
 
+/* The planted problem of the solver comparisons below: 120 candidates,
+ * five of them planted, and their options: 20 kept, every step above
+ * eig_all_limit. */
+static void small_above_limit(small *s) {
+  int plant[5] = {12, 47, 70, 101, 113};
+  double coef[5] = {1.0, -0.8, 0.6, 0.9, 0.7};
+  small_make(s, 120, 40, 50, 5, plant, coef, 0.3, 17);
+}
+
+static void above_limit_options(wb_discover_options *o) {
+  wb_discover_options_default(o);
+  o->keep = 20;
+  o->eig_all_limit = 0;
+}
+
+/* One run of 4 seeds on s with o into r. */
+static void run_above_limit(const small *s, const wb_discover_options *o, wb_discover_result *r) {
+  wb_discover *w = wb_discover_create(s->cand, s->data, o, NULL);
+  assert_non_null(w);
+  assert_int_equal(wb_discover_run(w, 4, r, NULL), WB_OK);
+  wb_discover_destroy(w);
+}
+
 /* The later halves' conjugate gradients (discover.h "Scale") against the
  * Cholesky path (pcg_max_iterations 0), every step above eig_all_limit:
  * the same survivors, ranks, eliminations and λ per step, importances and
@@ -676,26 +699,19 @@ static double assert_same_run(const wb_discover_result *a, const wb_discover_res
 static void test_pcg_halves(void **state) {
   (void)state;
   small s;
-  int plant[5] = {12, 47, 70, 101, 113};
-  double coef[5] = {1.0, -0.8, 0.6, 0.9, 0.7};
-  small_make(&s, 120, 40, 50, 5, plant, coef, 0.3, 17);
+  small_above_limit(&s);
   const int limits[3] = {0, 40, 3}; /* Cholesky, default, short */
   for (int tiny = 0; tiny < 2; tiny++) {
     wb_discover_result r[3];
     for (int k = 0; k < 3; k++) {
       wb_discover_options o;
-      wb_discover_options_default(&o);
-      o.keep = 20;
-      o.eig_all_limit = 0;
+      above_limit_options(&o);
       o.pcg_max_iterations = limits[k];
       if (tiny) { /* one λ, below 2 m(m + 1) u (1 + λ) at m ≥ 21 columns */
         o.n_lambda = 1;
         o.lambda_min = o.lambda_max = 1e-13;
       }
-      wb_discover *w = wb_discover_create(s.cand, s.data, &o, NULL);
-      assert_non_null(w);
-      assert_int_equal(wb_discover_run(w, 4, &r[k], NULL), WB_OK);
-      wb_discover_destroy(w);
+      run_above_limit(&s, &o, &r[k]);
     }
     const int halves = (10 - 1) * r[0].steps; /* n_ave 10 */
     print_message("pcg (%s): %d later halves; limit 40: %d solved in %d iterations, %d fell "
@@ -734,25 +750,18 @@ static void test_pcg_halves(void **state) {
 static void test_lambda_every(void **state) {
   (void)state;
   small s;
-  int plant[5] = {12, 47, 70, 101, 113};
-  double coef[5] = {1.0, -0.8, 0.6, 0.9, 0.7};
-  small_make(&s, 120, 40, 50, 5, plant, coef, 0.3, 17);
+  small_above_limit(&s);
   for (int grid = 0; grid < 2; grid++) {
     wb_discover_result r[2];
     for (int k = 0; k < 2; k++) {
       wb_discover_options o;
-      wb_discover_options_default(&o);
-      o.keep = 20;
-      o.eig_all_limit = 0;
+      above_limit_options(&o);
       o.lambda_every = k ? 4 : 1;
       if (!grid) {
         o.n_lambda = 1;
         o.lambda_min = o.lambda_max = 1e-3;
       }
-      wb_discover *w = wb_discover_create(s.cand, s.data, &o, NULL);
-      assert_non_null(w);
-      assert_int_equal(wb_discover_run(w, 4, &r[k], NULL), WB_OK);
-      wb_discover_destroy(w);
+      run_above_limit(&s, &o, &r[k]);
     }
     if (grid) {
       for (int i = 0; i < r[1].steps; i++)
@@ -791,26 +800,19 @@ static int tracked_steps(const wb_discover_result *r, int what) {
 static void test_lambda_track(void **state) {
   (void)state;
   small s;
-  int plant[5] = {12, 47, 70, 101, 113};
-  double coef[5] = {1.0, -0.8, 0.6, 0.9, 0.7};
-  small_make(&s, 120, 40, 50, 5, plant, coef, 0.3, 17);
+  small_above_limit(&s);
   for (int grid = 0; grid < 2; grid++) {
     wb_discover_result r[2];
     for (int k = 0; k < 2; k++) {
       wb_discover_options o;
-      wb_discover_options_default(&o);
-      o.keep = 20;
-      o.eig_all_limit = 0;
+      above_limit_options(&o);
       o.lambda_track = k;
       if (grid) {
         o.n_lambda = 2;
         o.lambda_min = 1e-13;
         o.lambda_max = 1e-3;
       }
-      wb_discover *w = wb_discover_create(s.cand, s.data, &o, NULL);
-      assert_non_null(w);
-      assert_int_equal(wb_discover_run(w, 4, &r[k], NULL), WB_OK);
-      wb_discover_destroy(w);
+      run_above_limit(&s, &o, &r[k]);
     }
     int moves = 0;
     for (int i = 1; i < r[0].steps; i++) moves += r[0].history[i].lambda != r[0].history[i - 1].lambda;
