@@ -74,13 +74,17 @@ static const char DISCOVER_DETAILS[] =
     "(\"export\") name each one left out, the one it twins and their\n"
     "correlation. The same rule merges twins into classes for the seed\n"
     "stability (\"survivor_classes_kept_by_every_seed\").\n"
+    "run.json (\"seed_exports\") lists every seed's exported survivors, so that\n"
+    "the seeds' models can be compared by what they predict as well as by their\n"
+    "membership; --export-seeds also writes seed K's model file beside FILE,\n"
+    "named FILE with \".seedK\" before its extension (K = 2..N).\n"
     "\n"
     "Exit status: 0 success, 1 failure, 2 bad usage.";
 
 typedef struct options {
   const char *model, *data, *insect, *keep, *seeds, *out, *exportf, *synthetic, *maxc,
       *steps, *baseline, *plant, *groups, *max_corr;
-  int signed_importance, quiet, lagged, plant_lagged, split_rows;
+  int signed_importance, quiet, lagged, plant_lagged, split_rows, export_seeds;
 } options;
 
 /* The planted lagged mechanism of --plant-lagged: the rotational Wagner
@@ -203,7 +207,7 @@ typedef struct export_set {
 static wb_status export_select(const wb_discover *w, int nc, const wb_discover_result *res,
                                double max_r, export_set *e, wb_context *ctx) {
   const int m = res->count;
-  int *cols = malloc(sizeof *cols * (size_t)(m + 1));
+  int *cols = calloc((size_t)m + 1, sizeof *cols); /* calloc: m may be 0 */
   e->by = malloc(sizeof *e->by * (size_t)(m + 1));
   e->r = malloc(sizeof *e->r * (size_t)(m + 1));
   wb_status st = cols && e->by && e->r ? WB_OK : wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
@@ -223,6 +227,101 @@ static wb_status export_select(const wb_discover *w, int nc, const wb_discover_r
 static void export_free(export_set *e) {
   free(e->by);
   free(e->r);
+}
+
+/* Every seed's survivors on rank 0 (res[s].survivor and count), sent by
+ * the rank that ran the seed (seed s + 1 on rank s mod ranks); collective.
+ * The importances and histories stay on their ranks. */
+static wb_status gather_survivors(int seeds, wb_discover_result *res, wb_context *ctx) {
+  const int rank = wb_cli_mpi_rank(), ranks = wb_cli_mpi_size();
+  wb_status st = WB_OK;
+  for (int s = 0; s < seeds; s++) {
+    const int from = s % ranks;
+    if (from == 0 || (rank != 0 && rank != from)) continue;
+    if (rank == from) {
+      wb_cli_mpi_send(res[s].survivor, sizeof *res[s].survivor * (size_t)res[s].count, 0);
+      continue;
+    }
+    size_t n = 0;
+    int *v = wb_cli_mpi_receive(from, &n); /* every message is received, even after a failure */
+    if (!v) {
+      st = wb_fail(ctx, WB_ERR_NOMEM, "out of memory");
+      continue;
+    }
+    free(res[s].survivor);
+    res[s].survivor = v;
+    res[s].count = (int)(n / sizeof *v);
+  }
+  return wb_cli_mpi_agree(st, ctx);
+}
+
+/* FILE with ".seedK" before its extension (the last '.' of its last path
+ * component, not a leading one), or at its end. */
+static wb_status seed_path(const char *file, int seed, char *buf, size_t size, wb_context *ctx) {
+  const char *base = strrchr(file, '/');
+  base = base ? base + 1 : file;
+  const char *dot = strrchr(base, '.');
+  if (!dot || dot == base) dot = file + strlen(file);
+  const int n = snprintf(buf, size, "%.*s.seed%d%s", (int)(dot - file), file, seed, dot);
+  return n >= 0 && (size_t)n < size ? WB_OK
+                                    : wb_fail(ctx, WB_ERR_IO, "--export %s: path too long", file);
+}
+
+/* The model file of an export: the starting model's sections (its file, or
+ * [model] for a shipped one) and an [extra_terms] section of the n
+ * candidates cand at the discovery point. */
+static wb_status write_export(const char *path, const char *model_path, const wb_model *model,
+                              const wb_candidates *C, int n, const int *cand, const double point[3],
+                              wb_context *ctx) {
+  char line[512];
+  wb_output *out = wb_output_open(path, ctx);
+  if (!out) return wb_context_status(ctx);
+  FILE *f = wb_output_stream(out), *src = NULL;
+  if (strncmp(model_path, "embedded:", 9) != 0) src = fopen(model_path, "r");
+  if (src) {
+    while (fgets(line, sizeof line, src)) fputs(line, f);
+    fclose(src);
+  } else {
+    fprintf(f, "[model]\nkind = %s\nname = %s+discovered\n",
+            wb_model_kind_name(wb_model_kind_of(model)), wb_model_name(model));
+    if (wb_model_lift_drag(model)) fprintf(f, "force = lift_drag\n");
+    fprintf(f, "centre_of_pressure = %s\n", wb_model_centre_of_pressure(model));
+    if (strcmp(wb_model_added_mass(model), "app_b") != 0)
+      fprintf(f, "added_mass = %s\n", wb_model_added_mass(model));
+  }
+  wb_status st = wb_extra_terms_write(f, C, n, cand, point, ctx);
+  if (st == WB_OK) return wb_output_commit(out, ctx);
+  wb_output_abort(out);
+  return st;
+}
+
+/* Every seed's export (rank 0, after gather_survivors): the ids into
+ * run.json ("seed_exports"), and with files set each seed's model file
+ * from seed 2 on (seed 1's is --export FILE itself). */
+static wb_status seed_exports(const wb_discover *w, int nc, int seeds, const wb_discover_result *res,
+                              double max_r, const wb_candidates *C, cJSON *json, const char *file,
+                              const char *model_path, const wb_model *model, const double point[3],
+                              wb_context *ctx) {
+  cJSON *arr = cJSON_AddArrayToObject(json, "seed_exports");
+  wb_status st = WB_OK;
+  for (int s = 0; st == WB_OK && s < seeds; s++) {
+    export_set ex = {0, -1, {0}, NULL, NULL};
+    st = export_select(w, nc, &res[s], max_r, &ex, ctx);
+    if (st == WB_OK) {
+      cJSON *e = cJSON_CreateObject();
+      cJSON_AddNumberToObject(e, "seed", s + 1);
+      cJSON *ids = cJSON_AddArrayToObject(e, "ids");
+      for (int i = 0; i < ex.n; i++)
+        cJSON_AddItemToArray(ids, cJSON_CreateNumber((double)wb_candidates_id(C, ex.cand[i])));
+      cJSON_AddItemToArray(arr, e);
+    }
+    char path[1024];
+    if (st == WB_OK && file && s > 0) st = seed_path(file, s + 1, path, sizeof path, ctx);
+    if (st == WB_OK && file && s > 0)
+      st = write_export(path, model_path, model, C, ex.n, ex.cand, point, ctx);
+    export_free(&ex);
+  }
+  return st;
 }
 
 /* Seed stability by survivor class: the candidates kept by some seed --
@@ -480,6 +579,8 @@ int wb_cmd_discover(int argc, char **argv) {
       {"baseline", "K", "random models of conventional + 24 candidates (default 20)", &o.baseline, NULL},
       {"out", "DIR", "output directory (default discover-out)", &o.out, NULL},
       {"export", "FILE", "model file with the top survivors as extra terms", &o.exportf, NULL},
+      {"export-seeds", NULL, "with --export FILE: also every other seed's model (FILE.seedK)",
+       NULL, &o.export_seeds},
       {"export-max-correlation", "R",
        "leave out survivors with |r| >= R to a better exported one (0 < R <= 1, default 0.95)",
        &o.max_corr, NULL},
@@ -610,6 +711,7 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
   if (!(max_r > 0.0 && max_r <= 1.0))
     return wb_cli_usage_error(&cmd, "--export-max-correlation: %s is not in (0, 1]", o.max_corr);
   if (!o.data == !o.synthetic) return wb_cli_usage_error(&cmd, "give --data FILES or --synthetic N");
+  if (o.export_seeds && !o.exportf) return wb_cli_usage_error(&cmd, "--export-seeds needs --export FILE");
   if (o.plant_lagged && (!o.synthetic || !o.lagged))
     return wb_cli_usage_error(&cmd, "--plant-lagged needs --synthetic and --lagged");
   const char *dir = o.out ? o.out : "discover-out";
@@ -712,6 +814,7 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
   }
   st = wb_cli_mpi_agree(st, ctx);
   if (st == WB_OK) wb_cli_mpi_sum(kept, ncand);
+  if (st == WB_OK) st = gather_survivors(seeds, res, ctx);
   clock[3] = wb_cli_now();
   int classes = 0, classes_every = 0;
   if (st == WB_OK)
@@ -860,6 +963,8 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
     cJSON_AddBoolToObject(json, "lagged_candidates", o.lagged);
     equation_json(json, &eq, data, C);
     export_json(json, &ex, &res[0], max_r, C);
+    st = seed_exports(w, nc, seeds, res, max_r, C, json, o.export_seeds ? o.exportf : NULL,
+                      model_path, model, wb_discover_data_point(data), ctx);
     cJSON *surv = cJSON_AddArrayToObject(json, "survivors");
     for (int i = 0; i < res[0].count; i++) {
       cJSON *e = cJSON_CreateObject();
@@ -872,32 +977,14 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
       cJSON_AddItemToArray(surv, e);
     }
     snprintf(path, sizeof path, "%s/run.json", dir);
-    st = wb_cli_write_json(path, json, ctx);
-    json = NULL; /* deleted by wb_cli_write_json */
-  }
-  if (st == WB_OK && o.exportf) {
-    char line[512];
-    wb_output *out = wb_output_open(o.exportf, ctx);
-    if (!out) st = wb_context_status(ctx);
-    else {
-      FILE *f = wb_output_stream(out), *src = NULL;
-      if (strncmp(model_path, "embedded:", 9) != 0) src = fopen(model_path, "r");
-      if (src) {
-        while (fgets(line, sizeof line, src)) fputs(line, f);
-        fclose(src);
-      } else {
-        fprintf(f, "[model]\nkind = %s\nname = %s+discovered\n",
-                wb_model_kind_name(wb_model_kind_of(model)), wb_model_name(model));
-        if (wb_model_lift_drag(model)) fprintf(f, "force = lift_drag\n");
-        fprintf(f, "centre_of_pressure = %s\n", wb_model_centre_of_pressure(model));
-        if (strcmp(wb_model_added_mass(model), "app_b") != 0)
-          fprintf(f, "added_mass = %s\n", wb_model_added_mass(model));
-      }
-      st = wb_extra_terms_write(f, C, nexport, ex.cand, wb_discover_data_point(data), ctx);
-      if (st == WB_OK) st = wb_output_commit(out, ctx);
-      else wb_output_abort(out);
+    if (st == WB_OK) {
+      st = wb_cli_write_json(path, json, ctx);
+      json = NULL; /* deleted by wb_cli_write_json */
     }
   }
+  if (st == WB_OK && o.exportf)
+    st = write_export(o.exportf, model_path, model, C, nexport, ex.cand,
+                      wb_discover_data_point(data), ctx);
   if (st == WB_OK) st = wb_output_commit_all(ctx);
   if (st == WB_OK) {
     printf("discover: %ld rows, %d candidates + %d conventional columns, %d survivors, %d seeds",

@@ -5,7 +5,8 @@
 # 10 over 3 seeds. Checks the ranked CSV (columns rank, id, name,
 # importance, stability), the JSON run record, the error-against-count table
 # (the schedule of wingbeat/discover.h), --signed, --export-max-correlation
-# (twins left out of the export, classes of the stability), usage errors (exit 2)
+# (twins left out of the export, classes of the stability), every seed's
+# export (--export-seeds), usage errors (exit 2)
 # and bad data files (exit 1, FILE:LINE:FIELD, no outputs written, earlier
 # outputs left alone). The CSV and JSON checks need python3; without it
 # they are skipped (with a note, tests/cli_lib.sh).
@@ -149,6 +150,32 @@ assert d["export"]["ids"] == [s["id"] for s in d["survivors"]][:24]
 assert d["survivor_classes"] == 30
 assert d["survivor_classes_kept_by_every_seed"] == d["survivors_kept_by_every_seed"]
 PY
+
+# every seed's export: run.json's seed_exports (seed 1's is the export);
+# --export-seeds writes seeds 2..N beside FILE, each the seed's own screen
+expect 0 "$wb" discover --data ref.csv "${run[@]}" --keep 30 --export-max-correlation 0.9 \
+  --out seeds --export seeds.model.ini --export-seeds
+for k in 2 3; do [ -s "seeds.model.seed$k.ini" ] || fail "missing seeds.model.seed$k.ini"; done
+[ ! -e seeds.model.seed1.ini ] && [ ! -e seeds.model.seed4.ini ] || fail "--export-seeds: seed files 1 or 4"
+cmp -s seeds.model.ini screened.ini || fail "--export-seeds changed seed 1's export"
+json_check "--export-seeds" <<'PY'
+import json, re
+j = json.load(open("seeds/run.json"))
+se = j["seed_exports"]
+assert [e["seed"] for e in se] == [1, 2, 3], se
+assert se[0]["ids"] == j["export"]["ids"], (se[0], j["export"]["ids"])
+for e in se:
+    assert 0 < len(e["ids"]) <= 24 and len(set(e["ids"])) == len(e["ids"]), e
+    path = "seeds.model.ini" if e["seed"] == 1 else "seeds.model.seed%d.ini" % e["seed"]
+    ini = [int(m.group(1)) for m in re.finditer(r"^e(\d+) = ", open(path).read(), re.M)]
+    assert ini == e["ids"], (path, ini, e["ids"])
+assert se[1]["ids"] != se[0]["ids"] or se[2]["ids"] != se[0]["ids"], "the seeds agree exactly"
+d = json.load(open("res/run.json"))
+assert [e["seed"] for e in d["seed_exports"]] == [1, 2, 3]  # without --export-seeds too
+PY
+expect 2 "$wb" discover --synthetic 4 --export-seeds --out usage
+grep -q -- "--export-seeds needs --export FILE" "$tmp/err" || fail "--export-seeds alone: message"
+[ ! -e usage ] || fail "usage error wrote output: --export-seeds"
 
 # usage errors: exit 2, nothing written
 for bad in 0 1.5 -0.5 abc nan; do

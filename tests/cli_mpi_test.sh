@@ -99,7 +99,7 @@ for n in 2 3; do
 done
 
 # discovery on them: the serial ranking, stability (by survivor and by twin
-# class) and errors
+# class), every seed's export and errors
 disc=(--max-candidates 120 --keep 10 --seeds 3 --baseline 2 --quiet)
 expect 0 "$wb" discover --data ref/*.csv "${disc[@]}" --out d1
 for n in 2 3; do
@@ -133,6 +133,9 @@ for n in (2, 3):
         [x["id"] for x in m["export"]["screened_out"]] == [x["id"] for x in s["export"]["screened_out"]])
     for k in ("survivor_classes", "survivor_classes_kept_by_every_seed"):
         assert m[k] == s[k], (n, k, m[k], s[k])
+    # every seed's export, its survivors sent to rank 0 by the rank that ran it
+    assert [e["seed"] for e in m["seed_exports"]] == [1, 2, 3], (n, m["seed_exports"])
+    assert m["seed_exports"] == s["seed_exports"], (n, m["seed_exports"], s["seed_exports"])
 PY
 cmp d1/ranked.csv d2/ranked.csv || fail "2 ranks: ranked.csv differs (9 digits)"
 
