@@ -1815,6 +1815,82 @@ static void test_kernel_matches_dispatch(void **state) {
   wb_context_destroy(r);
 }
 
+/* F_z, M_x, M_y and the term parts of the β sums over the terms with a β ≠
+ * 0 (the plan's live terms) against f_Re (0 + Σ β φ) summed over every term
+ * in model order (Eq. new_QSM as written), bit for bit: random terms with
+ * all their β 0 (or −0), random Reynolds factors, both models, mirrored
+ * and two-wing tables. */
+static void test_zero_beta_sums(void **state) {
+  (void)state;
+  enum { STEPS = 14 };
+  wb_context *r = wb_context_create(67);
+  wb_wing *w = test_wing();
+  for (int trial = 0; trial < 8; trial++) {
+    wb_model *m = random_full_model(r, (wb_model_kind)(trial % 2), 1);
+    const int nt = wb_model_term_count(m), nb = wb_model_beta_count(m);
+    double b[QSM_MAX_BETA];
+    int zero[QSM_MAX_TERMS], nz = 0;
+    memcpy(b, wb_model_beta(m), sizeof(double) * (size_t)nb);
+    for (int t = 0; t < nt; t++) {
+      int n, j0 = wb_model_term_beta(m, t, &n);
+      zero[t] = wb_uniform(r, 0, 1) < 0.6;
+      for (int j = 0; zero[t] && j < n; j++) b[j0 + j] = j % 2 ? -0.0 : 0.0;
+      nz += zero[t];
+    }
+    assert_int_equal(wb_model_set_beta(m, b, NULL), WB_OK);
+    wb_qsm *q = make_qsm(m, w, STEPS);
+    const wb_model *md = wb_qsm_model_const(q);
+    qsm_plan pl;
+    wb_qsm_plan_init(q, &pl);
+    assert_int_equal(pl.nterm, nt);
+    assert_int_equal(pl.ndead, nz);
+    assert_int_equal(pl.nlive, nt - nz);
+    for (int k = 0; k < pl.ndead; k++) assert_true(zero[pl.term[pl.dead[k]].t]);
+    for (int k = 0; k < pl.nlive; k++) {
+      assert_false(zero[pl.term[pl.live[k]].t]);
+      if (k) assert_true(pl.live[k] > pl.live[k - 1]);
+    }
+    wb_kinematics *k = random_kinematics_all(r, trial / 2 % 2, trial / 4);
+    const double hinge[3] = {0.0011, 0.0029, -0.0004};
+    eval_ok(q, k, hinge, 0.007, STEPS, NULL);
+    assert_int_equal(q->table.wing[WB_RIGHT].mirrored, trial / 2 % 2 == 0 && trial / 4 == 0);
+    const int ng = md->group_count;
+    for (int side = 0; side < 2; side++) {
+      const qsm_wing_buf *o = &q->wing_buf[side];
+      for (int i = 0; i < STEPS; i++) {
+        const double *phi[3] = {o->phi + i * nb, o->phi_mx + i * nb, o->phi_my + i * nb};
+        const double *re = o->re + i * ng;
+        double sum[3] = {0.0, 0.0, 0.0};
+        for (int t = 0; t < nt; t++) {
+          const int g = md->terms[t].group;
+          const double f = g < 0 ? 1.0
+                                 : qsm_factor_eval(md->groups[g].factor, md->gamma[2 * g],
+                                                   md->gamma[2 * g + 1], re[g], NULL);
+          int n, j0 = wb_model_term_beta(md, t, &n);
+          for (int c = 0; c < 3; c++) {
+            double st = 0.0;
+            for (int j = j0; j < j0 + n; j++) st += md->beta[j] * phi[c][j];
+            sum[c] += f * st;
+            if (c == 0 && memcmp(&o->term[i * nt + t], &(double){f * st}, sizeof st))
+              fail_msg("trial %d side %d step %d term %s: %.17g != %.17g", trial, side, i,
+                       wb_model_term_name(md, t), o->term[i * nt + t], f * st);
+          }
+        }
+        const double got[3] = {o->Fz[i], o->M[3 * i], o->M[3 * i + 1]};
+        for (int c = 0; c < 3; c++)
+          if (memcmp(&got[c], &sum[c], sizeof sum[c]))
+            fail_msg("trial %d side %d step %d output %d: %.17g != %.17g", trial, side, i, c,
+                     got[c], sum[c]);
+      }
+    }
+    wb_kinematics_destroy(k);
+    wb_qsm_destroy(q);
+    wb_model_destroy(m);
+  }
+  wb_wing_destroy(w);
+  wb_context_destroy(r);
+}
+
 /* The t_eq states' reduced wing state (ω, v_b only) against the full one,
  * bit for bit, for random poses of a body at rest and of a tilted, turning
  * body with an off-centre pivot, both wings; non-finite input fails. */
@@ -3943,6 +4019,7 @@ int main(void) {
       cmocka_unit_test(test_representative_vs_blade_element),
       cmocka_unit_test(test_exact_mechanisms_agree),
       cmocka_unit_test(test_kernel_matches_dispatch),
+      cmocka_unit_test(test_zero_beta_sums),
       cmocka_unit_test(test_hawkmoth_hover_lift),
       cmocka_unit_test(test_model_files),
       cmocka_unit_test(test_coefficient_sigma),

@@ -196,6 +196,18 @@ void wb_qsm_plan_init(const wb_qsm *q, qsm_plan *pl) {
                                             md->term_nbeta[t], d->group, need.point,
                                             d->group >= 0 ? d->group : QSM_FG_ONE};
   }
+  /* a term whose β are all 0 adds f (0 + 0 φ) = ±0 to F_z, M_x, M_y (φ
+   * finite), which leaves them as they are: they start at +0, and a sum is
+   * −0 only of two −0s; its part is f × 0 */
+  for (int k = 0; k < pl->nterm; k++) {
+    const qsm_term_plan *tp = &pl->term[k];
+    int live = 0;
+    for (int j = tp->j0; j < tp->j0 + tp->n; j++) live |= md->beta[j] != 0.0;
+    if (live)
+      pl->live[pl->nlive++] = k;
+    else
+      pl->dead[pl->ndead++] = k;
+  }
   pl->kernel = pl->fused ? qsm_kernel_of(md) : QSM_KERNEL_NONE;
 }
 
@@ -383,12 +395,16 @@ static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wi
       if (term) term[t] = 0.0;
     }
   /* F_z = β0 + Σ_g f_Re,g Σ β_j φ_j (Eq. conventional_QSM / new_QSM), the
-   * enabled terms in model order (wb_qsm_plan_init), so that F, M_x, M_y
-   * sum in the same order as over all terms */
+   * enabled terms with a β ≠ 0 in model order (wb_qsm_plan_init), so that
+   * F, M_x, M_y are the same to the bit as summed over all terms */
   double F = 0.0, Mx = 0.0, My = 0.0;
   const double *of = o.f, *omx = o.mx, *omy = o.my;
-  for (int k = 0; k < pl->nterm; k++) {
-    const qsm_term_plan *tp = &pl->term[k];
+  for (int k = 0; term && k < pl->ndead; k++) {
+    const qsm_term_plan *tp = &pl->term[pl->dead[k]];
+    term[tp->t] = sv->fg[tp->fg] * 0.0;
+  }
+  for (int k = 0; k < pl->nlive; k++) {
+    const qsm_term_plan *tp = &pl->term[pl->live[k]];
     const int j0 = tp->j0;
     const double f = sv->fg[tp->fg];
     double sum = 0.0 + beta[j0] * of[j0], smx = 0.0 + beta[j0] * omx[j0],

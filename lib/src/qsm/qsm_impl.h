@@ -296,6 +296,11 @@ typedef struct qsm_plan {
   int any_custom;                 /* a term of its own operations (wb_model_add_term) */
   double xc, yc;                  /* area centroid M10/M00, M01/M00 */
   qsm_term_plan term[QSM_MAX_TERMS];
+  /* the β sums of a step (qsm_eval.c step_outputs), from the model's β at
+   * plan time: the planned terms with a β ≠ 0 (live, indices into term[]
+   * in model order) and the others, whose finite features add exact zeros */
+  int nlive, ndead;
+  int live[QSM_MAX_TERMS], dead[QSM_MAX_TERMS];
 } qsm_plan;
 
 enum { QSM_FG_ONE = QSM_MAX_GROUPS };
