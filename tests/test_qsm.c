@@ -1818,8 +1818,8 @@ static void test_kernel_matches_dispatch(void **state) {
 /* F_z, M_x, M_y and the term parts of the β sums over the terms with a β ≠
  * 0 (the plan's live terms) against f_Re (0 + Σ β φ) summed over every term
  * in model order (Eq. new_QSM as written), bit for bit: random terms with
- * all their β 0 (or −0), random Reynolds factors, both models, mirrored
- * and two-wing tables. */
+ * all their β 0 (or −0), random Reynolds factors (some groups with γ = 0,
+ * which the plan leaves at 1), both models, mirrored and two-wing tables. */
 static void test_zero_beta_sums(void **state) {
   (void)state;
   enum { STEPS = 14 };
@@ -1838,17 +1838,30 @@ static void test_zero_beta_sums(void **state) {
       nz += zero[t];
     }
     assert_int_equal(wb_model_set_beta(m, b, NULL), WB_OK);
+    /* random groups with γ1 = γ2 = 0: the factor is 1 without evaluating it */
+    double gam[QSM_MAX_GAMMA];
+    int fixed[QSM_MAX_GROUPS], nfixed = 0;
+    const int ngr = wb_model_gamma_count(m) / 2;
+    memcpy(gam, wb_model_gamma(m), sizeof(double) * (size_t)(2 * ngr));
+    for (int gr = 0; gr < ngr; gr++) {
+      fixed[gr] = wb_uniform(r, 0, 1) < 0.5;
+      if (fixed[gr]) gam[2 * gr] = gam[2 * gr + 1] = 0.0;
+      nfixed += fixed[gr];
+    }
+    assert_int_equal(wb_model_set_gamma(m, gam, NULL), WB_OK);
     wb_qsm *q = make_qsm(m, w, STEPS);
     const wb_model *md = wb_qsm_model_const(q);
     qsm_plan pl;
     wb_qsm_plan_init(q, &pl);
+    assert_int_equal(pl.nfg_live, ngr - nfixed);
+    for (int k = 0; k < pl.nfg_live; k++) assert_false(fixed[pl.fg_live[k]]);
     assert_int_equal(pl.nterm, nt);
     assert_int_equal(pl.ndead, nz);
     assert_int_equal(pl.nlive, nt - nz);
-    for (int k = 0; k < pl.ndead; k++) assert_true(zero[pl.term[pl.dead[k]].t]);
+    for (int k = 0; k < pl.ndead; k++) assert_true(zero[pl.dead[k].t]);
     for (int k = 0; k < pl.nlive; k++) {
-      assert_false(zero[pl.term[pl.live[k]].t]);
-      if (k) assert_true(pl.live[k] > pl.live[k - 1]);
+      assert_false(zero[pl.live[k].t]);
+      if (k) assert_true(pl.live[k].t > pl.live[k - 1].t);
     }
     wb_kinematics *k = random_kinematics_all(r, trial / 2 % 2, trial / 4);
     const double hinge[3] = {0.0011, 0.0029, -0.0004};

@@ -172,7 +172,9 @@ void wb_qsm_plan_init(const wb_qsm *q, qsm_plan *pl) {
   for (int g = 0; g < md->group_count; g++) {
     const qsm_group_desc *gd = &md->groups[g];
     pl->group_point[g] = gd->point;
+    pl->group_re[g] = gd->re;
     pl->point[gd->point] |= QSM_NEED_V | (QSM_NEED_RE << gd->re);
+    if (md->gamma[2 * g] != 0.0 || md->gamma[2 * g + 1] != 0.0) pl->fg_live[pl->nfg_live++] = g;
   }
   /* the enabled terms in model order, each with its operations and what
    * it reads (qsm_terms.h) */
@@ -203,10 +205,11 @@ void wb_qsm_plan_init(const wb_qsm *q, qsm_plan *pl) {
     const qsm_term_plan *tp = &pl->term[k];
     int live = 0;
     for (int j = tp->j0; j < tp->j0 + tp->n; j++) live |= md->beta[j] != 0.0;
+    const qsm_term_sum ts = {tp->t, tp->j0, tp->n, tp->fg};
     if (live)
-      pl->live[pl->nlive++] = k;
+      pl->live[pl->nlive++] = ts;
     else
-      pl->dead[pl->ndead++] = k;
+      pl->dead[pl->ndead++] = ts;
   }
   pl->kernel = pl->fused ? qsm_kernel_of(md) : QSM_KERNEL_NONE;
 }
@@ -287,12 +290,12 @@ void wb_qsm_step_shared(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state
   if (q->model->cop) cop_integrals(&q->mom, s, sv->cop);
   /* Reynolds factors at the groups' representative points (App. B) */
   const wb_model *md = q->model;
-  for (int g = 0; g < md->group_count; g++) {
-    const qsm_group_desc *gd = &md->groups[g];
-    sv->fg[g] = qsm_factor_eval(gd->factor, md->gamma[2 * g], md->gamma[2 * g + 1],
-                                pt[gd->point].re[gd->re], NULL);
+  for (int g = 0; g <= QSM_FG_ONE; g++) sv->fg[g] = 1.0;
+  for (int k = 0; k < pl->nfg_live; k++) {
+    const int g = pl->fg_live[k];
+    sv->fg[g] = qsm_factor_eval(md->groups[g].factor, md->gamma[2 * g], md->gamma[2 * g + 1],
+                                pt[pl->group_point[g]].re[pl->group_re[g]], NULL);
   }
-  sv->fg[QSM_FG_ONE] = 1.0;
 }
 
 void wb_qsm_step_values(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state *s,
@@ -370,8 +373,7 @@ static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wi
   const wb_model *md = q->model;
   const double *beta = md->beta;
   if (re)
-    for (int g = 0; g < md->group_count; g++)
-      re[g] = sv->pt[md->groups[g].point].re[md->groups[g].re];
+    for (int g = 0; g < md->group_count; g++) re[g] = sv->pt[pl->group_point[g]].re[pl->group_re[g]];
   /* features of every enabled term, by β slot, into the outputs (or here) */
   double lf[QSM_MAX_BETA], lmx[QSM_MAX_BETA], lmy[QSM_MAX_BETA];
   const qsm_feat_out o = {phi ? phi : lf, phi_mx ? phi_mx : lmx, phi_my ? phi_my : lmy};
@@ -399,17 +401,15 @@ static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wi
    * F, M_x, M_y are the same to the bit as summed over all terms */
   double F = 0.0, Mx = 0.0, My = 0.0;
   const double *of = o.f, *omx = o.mx, *omy = o.my;
-  for (int k = 0; term && k < pl->ndead; k++) {
-    const qsm_term_plan *tp = &pl->term[pl->dead[k]];
-    term[tp->t] = sv->fg[tp->fg] * 0.0;
-  }
+  for (int k = 0; term && k < pl->ndead; k++) term[pl->dead[k].t] = sv->fg[pl->dead[k].fg] * 0.0;
   for (int k = 0; k < pl->nlive; k++) {
-    const qsm_term_plan *tp = &pl->term[pl->live[k]];
-    const int j0 = tp->j0;
-    const double f = sv->fg[tp->fg];
-    double sum = 0.0 + beta[j0] * of[j0], smx = 0.0 + beta[j0] * omx[j0],
-           smy = 0.0 + beta[j0] * omy[j0];
-    for (int j = j0 + 1; j < j0 + tp->n; j++) {
+    const qsm_term_sum *ts = &pl->live[k];
+    const int j0 = ts->j0;
+    const double f = sv->fg[ts->fg];
+    /* 0 + makes a −0 sum +0 for the term's part; M_x, M_y (never −0) do
+     * not see the sign of a zero */
+    double sum = 0.0 + beta[j0] * of[j0], smx = beta[j0] * omx[j0], smy = beta[j0] * omy[j0];
+    for (int j = j0 + 1; j < j0 + ts->n; j++) {
       sum += beta[j] * of[j];
       smx += beta[j] * omx[j];
       smy += beta[j] * omy[j];
@@ -417,7 +417,7 @@ static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wi
     F += f * sum;
     Mx += f * smx;
     My += f * smy;
-    if (term) term[tp->t] = f * sum;
+    if (term) term[ts->t] = f * sum;
   }
   if (md->extra_count) {
     const qsm_extra_sum e = wb_qsm_extra_step(q, s, s_eq, phi, phi_mx, phi_my, term);

@@ -285,10 +285,20 @@ typedef struct qsm_term_plan {
  * per term. */
 enum { QSM_KERNEL_NONE = -1, QSM_KERNEL_CONVENTIONAL = 0, QSM_KERNEL_DATA_DRIVEN = 1 };
 
+/* A planned term as the step's β sums read it (qsm_plan live, dead). */
+typedef struct qsm_term_sum {
+  int t, j0, n, fg; /* as qsm_term_plan */
+} qsm_term_sum;
+
 typedef struct qsm_plan {
   unsigned point[QSM_PT_COUNT];
   unsigned quad[2];               /* bit 1 << qsm_part per direction */
   int group_point[QSM_MAX_GROUPS]; /* the group's point (qsm_point) */
+  int group_re[QSM_MAX_GROUPS];    /* and Reynolds number (qsm_re) */
+  /* the groups whose factor is not the constant 1 (γ1 = γ2 = 0 is exactly
+   * 1 at any Re: qsm_factor_eval), from the model's γ at plan time */
+  int nfg_live;
+  int fg_live[QSM_MAX_GROUPS];
   int nterm;                      /* enabled terms, in model order */
   int any_disabled;
   int kernel;                     /* QSM_KERNEL_* */
@@ -297,10 +307,10 @@ typedef struct qsm_plan {
   double xc, yc;                  /* area centroid M10/M00, M01/M00 */
   qsm_term_plan term[QSM_MAX_TERMS];
   /* the β sums of a step (qsm_eval.c step_outputs), from the model's β at
-   * plan time: the planned terms with a β ≠ 0 (live, indices into term[]
-   * in model order) and the others, whose finite features add exact zeros */
+   * plan time: the planned terms with a β ≠ 0 (live, in model order) and
+   * the others, whose finite features add exact zeros */
   int nlive, ndead;
-  int live[QSM_MAX_TERMS], dead[QSM_MAX_TERMS];
+  qsm_term_sum live[QSM_MAX_TERMS], dead[QSM_MAX_TERMS];
 } qsm_plan;
 
 enum { QSM_FG_ONE = QSM_MAX_GROUPS };
