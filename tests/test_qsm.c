@@ -1855,8 +1855,11 @@ static void test_zero_beta_sums(void **state) {
     wb_qsm_plan_init(q, &pl);
     assert_int_equal(pl.nfg_live, ngr - nfixed);
     for (int k = 0; k < pl.nfg_live; k++) assert_false(fixed[pl.fg_live[k]]);
+    int nzf = 0; /* of those, the terms with a varying factor */
+    for (int t = 0; t < nt; t++)
+      nzf += zero[t] && md->terms[t].group >= 0 && !fixed[md->terms[t].group];
     assert_int_equal(pl.nterm, nt);
-    assert_int_equal(pl.ndead, nz);
+    assert_int_equal(pl.ndead, nzf);
     assert_int_equal(pl.nlive, nt - nz);
     for (int k = 0; k < pl.ndead; k++) assert_true(zero[pl.dead[k].t]);
     for (int k = 0; k < pl.nlive; k++) {

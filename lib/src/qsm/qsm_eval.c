@@ -200,7 +200,9 @@ void wb_qsm_plan_init(const wb_qsm *q, qsm_plan *pl) {
   }
   /* a term whose β are all 0 adds f (0 + 0 φ) = ±0 to F_z, M_x, M_y (φ
    * finite), which leaves them as they are: they start at +0, and a sum is
-   * −0 only of two −0s; its part is f × 0 */
+   * −0 only of two −0s; its part is f × 0, +0 for a constant factor */
+  int fg_live[QSM_FG_ONE + 1] = {0};
+  for (int k = 0; k < pl->nfg_live; k++) fg_live[pl->fg_live[k]] = 1;
   for (int k = 0; k < pl->nterm; k++) {
     const qsm_term_plan *tp = &pl->term[k];
     int live = 0;
@@ -208,7 +210,7 @@ void wb_qsm_plan_init(const wb_qsm *q, qsm_plan *pl) {
     const qsm_term_sum ts = {tp->t, tp->j0, tp->n, tp->fg};
     if (live)
       pl->live[pl->nlive++] = ts;
-    else
+    else if (fg_live[tp->fg])
       pl->dead[pl->ndead++] = ts;
   }
   pl->kernel = pl->fused ? qsm_kernel_of(md) : QSM_KERNEL_NONE;
@@ -401,23 +403,26 @@ static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wi
    * F, M_x, M_y are the same to the bit as summed over all terms */
   double F = 0.0, Mx = 0.0, My = 0.0;
   const double *of = o.f, *omx = o.mx, *omy = o.my;
-  for (int k = 0; term && k < pl->ndead; k++) term[pl->dead[k].t] = sv->fg[pl->dead[k].fg] * 0.0;
+  double lterm[QSM_MAX_TERMS];
+  double *const tt = term ? term : lterm;
+  for (int t = 0; t < md->term_count; t++) tt[t] = 0.0;
+  for (int k = 0; k < pl->ndead; k++) tt[pl->dead[k].t] = sv->fg[pl->dead[k].fg] * 0.0;
   for (int k = 0; k < pl->nlive; k++) {
     const qsm_term_sum *ts = &pl->live[k];
-    const int j0 = ts->j0;
+    const double *b = beta + ts->j0, *pf = of + ts->j0, *px = omx + ts->j0, *py = omy + ts->j0;
     const double f = sv->fg[ts->fg];
     /* 0 + makes a −0 sum +0 for the term's part; M_x, M_y (never −0) do
-     * not see the sign of a zero */
-    double sum = 0.0 + beta[j0] * of[j0], smx = beta[j0] * omx[j0], smy = beta[j0] * omy[j0];
-    for (int j = j0 + 1; j < j0 + ts->n; j++) {
-      sum += beta[j] * of[j];
-      smx += beta[j] * omx[j];
-      smy += beta[j] * omy[j];
+     * not see the sign of a zero. A term has one or two β (qsm_coef). */
+    double sum = 0.0 + b[0] * pf[0], smx = b[0] * px[0], smy = b[0] * py[0];
+    if (ts->n == 2) {
+      sum += b[1] * pf[1];
+      smx += b[1] * px[1];
+      smy += b[1] * py[1];
     }
     F += f * sum;
     Mx += f * smx;
     My += f * smy;
-    if (term) term[ts->t] = f * sum;
+    tt[ts->t] = f * sum;
   }
   if (md->extra_count) {
     const qsm_extra_sum e = wb_qsm_extra_step(q, s, s_eq, phi, phi_mx, phi_my, term);

@@ -308,7 +308,8 @@ typedef struct qsm_plan {
   qsm_term_plan term[QSM_MAX_TERMS];
   /* the β sums of a step (qsm_eval.c step_outputs), from the model's β at
    * plan time: the planned terms with a β ≠ 0 (live, in model order) and
-   * the others, whose finite features add exact zeros */
+   * those of the others with a factor not constant (dead): finite features
+   * of β = 0 add exact zeros */
   int nlive, ndead;
   qsm_term_sum live[QSM_MAX_TERMS], dead[QSM_MAX_TERMS];
 } qsm_plan;
