@@ -656,7 +656,11 @@ static void mirror_left(wb_qsm *q, int steps) {
   const qsm_wing_buf *r = &q->wing_buf[WB_RIGHT];
   qsm_wing_buf *l = &q->wing_buf[WB_LEFT];
   buf_views(q, l, r->mem, &q->table.wing[WB_LEFT]);
-  for (size_t i = 0; i < 3 * (size_t)steps; i++) l->F[i] = i % 3 == 1 ? -r->F[i] : r->F[i];
+  for (size_t i = 0; i < 3 * (size_t)steps; i += 3) {
+    l->F[i] = r->F[i];
+    l->F[i + 1] = -r->F[i + 1];
+    l->F[i + 2] = r->F[i + 2];
+  }
   l->steps = r->steps;
 }
 
