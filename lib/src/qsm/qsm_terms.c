@@ -965,7 +965,11 @@ static const kernel_term KERNEL_DATA_DRIVEN[] = {
     {QSM_MECH_AM, 0, QSM_PART_ALL}, DD_SIDE(1)};
 #undef DD_SIDE
 
-static inline void kernel_dd_side(const qsm_rep_in *c, int sp, const qsm_feat_out *o, int j) {
+/* inlined with sp a constant: the points and moments of either direction
+ * are then fixed offsets (data-driven hover, 100 steps, callgrind: 180
+ * fewer instructions per wing step) */
+static WB_ALWAYS_INLINE void kernel_dd_side(const qsm_rep_in *c, int sp, const qsm_feat_out *o,
+                                            int j) {
   double k[2];
   tc_coef(c, sp, k);
   const double kd = td_coef(c, sp);
