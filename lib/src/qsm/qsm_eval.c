@@ -375,7 +375,8 @@ static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wi
   const wb_model *md = q->model;
   const double *beta = md->beta;
   if (re)
-    for (int g = 0; g < md->group_count; g++) re[g] = sv->pt[pl->group_point[g]].re[pl->group_re[g]];
+    for (int g = 0; g < md->group_count; g++)
+      re[g] = sv->pt[pl->group_point[g]].re[pl->group_re[g]];
   /* features of every enabled term, by β slot, into the outputs (or here) */
   double lf[QSM_MAX_BETA], lmx[QSM_MAX_BETA], lmy[QSM_MAX_BETA];
   const qsm_feat_out o = {phi ? phi : lf, phi_mx ? phi_mx : lmx, phi_my ? phi_my : lmy};
