@@ -172,7 +172,9 @@ void wb_qsm_plan_init(const wb_qsm *q, qsm_plan *pl) {
   for (int g = 0; g < md->group_count; g++) {
     const qsm_group_desc *gd = &md->groups[g];
     pl->group_point[g] = gd->point;
+    pl->group_re[g] = gd->re;
     pl->point[gd->point] |= QSM_NEED_V | (QSM_NEED_RE << gd->re);
+    if (md->gamma[2 * g] != 0.0 || md->gamma[2 * g + 1] != 0.0) pl->fg_live[pl->nfg_live++] = g;
   }
   /* the enabled terms in model order, each with its operations and what
    * it reads (qsm_terms.h) */
@@ -195,6 +197,21 @@ void wb_qsm_plan_init(const wb_qsm *q, qsm_plan *pl) {
     pl->term[pl->nterm++] = (qsm_term_plan){d,        ops,      t, md->term_beta[t],
                                             md->term_nbeta[t], d->group, need.point,
                                             d->group >= 0 ? d->group : QSM_FG_ONE};
+  }
+  /* a term whose β are all 0 adds f (0 + 0 φ) = ±0 to F_z, M_x, M_y (φ
+   * finite), which leaves them as they are: they start at +0, and a sum is
+   * −0 only of two −0s; its part is f × 0, +0 for a constant factor */
+  int fg_live[QSM_FG_ONE + 1] = {0};
+  for (int k = 0; k < pl->nfg_live; k++) fg_live[pl->fg_live[k]] = 1;
+  for (int k = 0; k < pl->nterm; k++) {
+    const qsm_term_plan *tp = &pl->term[k];
+    int live = 0;
+    for (int j = tp->j0; j < tp->j0 + tp->n; j++) live |= md->beta[j] != 0.0;
+    const qsm_term_sum ts = {tp->t, tp->j0, tp->n, tp->fg};
+    if (live)
+      pl->live[pl->nlive++] = ts;
+    else if (fg_live[tp->fg])
+      pl->dead[pl->ndead++] = ts;
   }
   pl->kernel = pl->fused ? qsm_kernel_of(md) : QSM_KERNEL_NONE;
 }
@@ -275,12 +292,12 @@ void wb_qsm_step_shared(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state
   if (q->model->cop) cop_integrals(&q->mom, s, sv->cop);
   /* Reynolds factors at the groups' representative points (App. B) */
   const wb_model *md = q->model;
-  for (int g = 0; g < md->group_count; g++) {
-    const qsm_group_desc *gd = &md->groups[g];
-    sv->fg[g] = qsm_factor_eval(gd->factor, md->gamma[2 * g], md->gamma[2 * g + 1],
-                                pt[gd->point].re[gd->re], NULL);
+  for (int g = 0; g <= QSM_FG_ONE; g++) sv->fg[g] = 1.0;
+  for (int k = 0; k < pl->nfg_live; k++) {
+    const int g = pl->fg_live[k];
+    sv->fg[g] = qsm_factor_eval(md->groups[g].factor, md->gamma[2 * g], md->gamma[2 * g + 1],
+                                pt[pl->group_point[g]].re[pl->group_re[g]], NULL);
   }
-  sv->fg[QSM_FG_ONE] = 1.0;
 }
 
 void wb_qsm_step_values(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state *s,
@@ -359,7 +376,7 @@ static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wi
   const double *beta = md->beta;
   if (re)
     for (int g = 0; g < md->group_count; g++)
-      re[g] = sv->pt[md->groups[g].point].re[md->groups[g].re];
+      re[g] = sv->pt[pl->group_point[g]].re[pl->group_re[g]];
   /* features of every enabled term, by β slot, into the outputs (or here) */
   double lf[QSM_MAX_BETA], lmx[QSM_MAX_BETA], lmy[QSM_MAX_BETA];
   const qsm_feat_out o = {phi ? phi : lf, phi_mx ? phi_mx : lmx, phi_my ? phi_my : lmy};
@@ -383,25 +400,30 @@ static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wi
       if (term) term[t] = 0.0;
     }
   /* F_z = β0 + Σ_g f_Re,g Σ β_j φ_j (Eq. conventional_QSM / new_QSM), the
-   * enabled terms in model order (wb_qsm_plan_init), so that F, M_x, M_y
-   * sum in the same order as over all terms */
+   * enabled terms with a β ≠ 0 in model order (wb_qsm_plan_init), so that
+   * F, M_x, M_y are the same to the bit as summed over all terms */
   double F = 0.0, Mx = 0.0, My = 0.0;
   const double *of = o.f, *omx = o.mx, *omy = o.my;
-  for (int k = 0; k < pl->nterm; k++) {
-    const qsm_term_plan *tp = &pl->term[k];
-    const int j0 = tp->j0;
-    const double f = sv->fg[tp->fg];
-    double sum = 0.0 + beta[j0] * of[j0], smx = 0.0 + beta[j0] * omx[j0],
-           smy = 0.0 + beta[j0] * omy[j0];
-    for (int j = j0 + 1; j < j0 + tp->n; j++) {
-      sum += beta[j] * of[j];
-      smx += beta[j] * omx[j];
-      smy += beta[j] * omy[j];
+  double lterm[QSM_MAX_TERMS];
+  double *const tt = term ? term : lterm;
+  for (int t = 0; t < md->term_count; t++) tt[t] = 0.0;
+  for (int k = 0; k < pl->ndead; k++) tt[pl->dead[k].t] = sv->fg[pl->dead[k].fg] * 0.0;
+  for (int k = 0; k < pl->nlive; k++) {
+    const qsm_term_sum *ts = &pl->live[k];
+    const double *b = beta + ts->j0, *pf = of + ts->j0, *px = omx + ts->j0, *py = omy + ts->j0;
+    const double f = sv->fg[ts->fg];
+    /* 0 + makes a −0 sum +0 for the term's part; M_x, M_y (never −0) do
+     * not see the sign of a zero. A term has one or two β (qsm_coef). */
+    double sum = 0.0 + b[0] * pf[0], smx = b[0] * px[0], smy = b[0] * py[0];
+    if (ts->n == 2) {
+      sum += b[1] * pf[1];
+      smx += b[1] * px[1];
+      smy += b[1] * py[1];
     }
     F += f * sum;
     Mx += f * smx;
     My += f * smy;
-    if (term) term[tp->t] = f * sum;
+    tt[ts->t] = f * sum;
   }
   if (md->extra_count) {
     const qsm_extra_sum e = wb_qsm_extra_step(q, s, s_eq, phi, phi_mx, phi_my, term);
@@ -635,7 +657,11 @@ static void mirror_left(wb_qsm *q, int steps) {
   const qsm_wing_buf *r = &q->wing_buf[WB_RIGHT];
   qsm_wing_buf *l = &q->wing_buf[WB_LEFT];
   buf_views(q, l, r->mem, &q->table.wing[WB_LEFT]);
-  for (size_t i = 0; i < 3 * (size_t)steps; i++) l->F[i] = i % 3 == 1 ? -r->F[i] : r->F[i];
+  for (size_t i = 0; i < 3 * (size_t)steps; i += 3) {
+    l->F[i] = r->F[i];
+    l->F[i + 1] = -r->F[i + 1];
+    l->F[i + 2] = r->F[i + 2];
+  }
   l->steps = r->steps;
 }
 
