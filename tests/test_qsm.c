@@ -1964,6 +1964,173 @@ static void test_pose_columns(void **state) {
   wb_context_destroy(r);
 }
 
+/* wb_kinematics_pose_columns_pair against a call of
+ * wb_kinematics_pose_columns per wing: every wing's pose, selected columns,
+ * live flags and ∂pose/∂t the same to the bit, for random kinematics
+ * (symmetric, asymmetric with different wings, asymmetric with some left
+ * angles equal to the right ones; body at rest or moving) and random
+ * parameter subsets (some with the left wing's or the body's parameters),
+ * with and without ∂pose/∂t. */
+static void test_pose_columns_pair(void **state) {
+  (void)state;
+  wb_context *r = wb_context_create(53);
+  enum { MAXD = 16 };
+  int compared = 0;
+  for (int trial = 0; trial < 80; trial++) {
+    wb_kinematics *k = random_kinematics_all(r, trial % 3 != 0, trial % 4 >= 2);
+    if (trial % 3 == 2) /* some left angles equal to the right ones */
+      for (int a = 0; a < 3; a++)
+        if (a == (trial / 3) % 3 || wb_rand_u64(r) % 2 != 0)
+          assert_int_equal(wb_kinematics_set_angle(k, WB_LEFT, (wb_wing_angle)a,
+                                                   wb_kinematics_angle(k, WB_RIGHT,
+                                                                       (wb_wing_angle)a),
+                                                   NULL),
+                           WB_OK);
+    const unsigned shared = wb_kinematics_shared_angles(k);
+    if (trial % 3 == 2) assert_true(shared != 0u);
+    const int np = wb_kinematics_param_count(k);
+    int params[MAXD], nd = 1 + (int)(wb_rand_u64(r) % MAXD);
+    for (int j = 0; j < nd; j++) params[j] = (int)(wb_rand_u64(r) % (uint64_t)np);
+    if (trial % 4 == 0) params[0] = 0; /* the frequency */
+    double *work = malloc(sizeof(double) * 3 * (size_t)np);
+    assert_non_null(work);
+    for (int e = 0; e < 4; e++) {
+      const double t = wb_uniform(r, -0.05, 0.05);
+      const int with_pt = e % 2;
+      double pose[2][WB_POSE_N], dpose[2][WB_POSE_N * MAXD], pt[2][WB_POSE_N];
+      int live[2][WB_POSE_N];
+      double *pp[2] = {pose[0], pose[1]}, *dp[2] = {dpose[0], dpose[1]};
+      double *ptp[2] = {with_pt ? pt[0] : NULL, with_pt ? pt[1] : NULL};
+      int *lp[2] = {live[0], live[1]};
+      wb_kinematics_pose_columns_pair(k, t, shared, params, nd, pp, dp, lp, ptp, work);
+      for (int side = 0; side < 2; side++) {
+        double p1[WB_POSE_N], d1[WB_POSE_N * MAXD], t1[WB_POSE_N];
+        int l1[WB_POSE_N];
+        wb_kinematics_pose_columns(k, (wb_side)side, t, params, nd, p1, d1, l1,
+                                   with_pt ? t1 : NULL, work);
+        assert_memory_equal(pose[side], p1, sizeof p1);
+        assert_memory_equal(dpose[side], d1, sizeof(double) * WB_POSE_N * (size_t)nd);
+        assert_memory_equal(live[side], l1, sizeof l1);
+        if (with_pt) assert_memory_equal(pt[side], t1, sizeof t1);
+        compared++;
+      }
+    }
+    free(work);
+    wb_kinematics_destroy(k);
+  }
+  assert_int_equal(compared, 80 * 4 * 2);
+  wb_context_destroy(r);
+}
+
+/* Both wings of asymmetric flight (different wings, some angles equal, body
+ * at rest or moving; steps with and without the t_eq shift): the
+ * evaluator's tables, value and derivative builds, against each wing
+ * computed alone -- wb_kinematics_pose (value) or wb_kinematics_pose_columns
+ * of that wing, the sample-time term of the frequency, wb_wing_state_compute
+ * and wb_qsm_state_tangents -- to the bit: poses, states at t and t_eq, and
+ * the state tangents with their live masks. */
+static void test_two_wing_tables(void **state) {
+  (void)state;
+  wb_context *r = wb_context_create(59);
+  wb_context *ctx = wb_context_create(0);
+  wb_wing *w = test_wing();
+  enum { MAXD = 12, MAXS = 24 };
+  wb_model *m = random_full_model(r, WB_MODEL_DATA_DRIVEN, 1);
+  wb_qsm *q = make_qsm(m, w, MAXS);
+  int checked = 0;
+  for (int trial = 0; trial < 12; trial++) {
+    wb_kinematics *k = random_kinematics_all(r, 1, trial % 2);
+    if (trial % 3 == 1)
+      assert_int_equal(wb_kinematics_set_angle(k, WB_LEFT, (wb_wing_angle)(trial % 3),
+                                               wb_kinematics_angle(k, WB_RIGHT,
+                                                                   (wb_wing_angle)(trial % 3)),
+                                               NULL),
+                       WB_OK);
+    const int steps = trial % 4 < 2 ? 16 : 12, np = wb_kinematics_param_count(k);
+    int params[MAXD], nd = 2 + (int)(wb_rand_u64(r) % (MAXD - 1));
+    for (int j = 0; j < nd; j++) params[j] = (int)(wb_rand_u64(r) % (uint64_t)np);
+    params[trial % nd] = 0; /* the frequency: the sample times move with it */
+    double hinge[3];
+    random_hinge(r, hinge);
+    const double t0 = wb_uniform(r, 0, 0.02), f = wb_kinematics_frequency(k), T = 1.0 / f;
+    double *work = malloc(sizeof(double) * 3 * (size_t)np);
+    assert_non_null(work);
+    for (int pass = 0; pass < 2; pass++) { /* each table over the last trial's */
+      const int deriv = pass == 0;
+      if (deriv)
+        assert_int_equal(
+            wb_qsm_eval_derivatives(q, k, hinge, t0, steps, params, nd, NULL, NULL, ctx), WB_OK);
+      else
+        assert_int_equal(wb_qsm_eval(q, k, hinge, t0, steps, NULL, ctx), WB_OK);
+      for (int side = 0; side < 2; side++) {
+        const struct wb_wing_state_table *W = &q->table.wing[side];
+        assert_false(W->mirrored);
+        for (int i = 0; i < steps; i++) {
+          const double t = t0 + i * T / steps;
+          for (int e = 0; e < 2; e++) {
+            if (e && W->shift) continue;
+            const double te = e ? t - 0.125 * T : t;
+            double pose[WB_POSE_N], D[WB_POSE_N * MAXD], pt[WB_POSE_N];
+            int live[WB_POSE_N];
+            if (deriv) {
+              wb_kinematics_pose_columns(k, (wb_side)side, te, params, nd, pose, D, live, pt,
+                                         work);
+            } else {
+              wb_kinematics_pose(k, (wb_side)side, te, pose, NULL);
+            }
+            wb_wing_state st;
+            assert_int_equal(wb_wing_state_compute(pose, (wb_side)side, hinge, &st), WB_OK);
+            const wb_wing_state *got = e ? &W->state_eq[i] : &W->state[i];
+            if (e) { /* the rates at t_eq */
+              assert_memory_equal(got->omega, st.omega, sizeof st.omega);
+              assert_memory_equal(got->v_b, st.v_b, sizeof st.v_b);
+            } else {
+              assert_memory_equal(W->pose + (size_t)WB_POSE_N * i, pose, sizeof pose);
+              assert_memory_equal(got, &st, sizeof st);
+            }
+            if (!deriv) continue;
+            /* the sample times move with f (qsm.h): ∂pose/∂t · dt/df */
+            const double dtdf = -(te - t0) / f;
+            for (int j = 0; j < nd; j++)
+              for (int row = 0; params[j] == 0 && row < WB_POSE_N; row++)
+                if (pt[row] * dtdf != 0.0) {
+                  D[row * nd + j] += pt[row] * dtdf;
+                  live[row] = 1;
+                }
+            double out[QSM_TS_N * MAXD], scratch[QSM_CHAIN_SCRATCH * MAXD], hw[3];
+            wb_qsm_state_tangents(pose, D, live, nd, (wb_side)side, hinge, scratch, out, hw);
+            const double *rows = W->dstate + (size_t)QSM_TS_N * nd * i;
+            const unsigned lv = W->tlive[i];
+            for (int b = 0; b < (e ? 2 : 6); b++) {
+              /* ω and v_b at t_eq: rows QSM_TS_WE, _VBE of the table */
+              const int src = e ? (b ? QSM_TS_VB : QSM_TS_W) : 3 * b;
+              const int dst = e ? (b ? QSM_TS_VBE : QSM_TS_WE) : 3 * b;
+              int zero = 1;
+              for (int c = 0; c < 3 * nd; c++) zero &= out[src * nd + c] == 0.0;
+              if (!(lv & QSM_TS_LIVE(dst))) {
+                assert_true(zero);
+                continue;
+              }
+              assert_memory_equal(rows + (size_t)dst * nd, out + (size_t)src * nd,
+                                  sizeof(double) * 3 * (size_t)nd);
+            }
+            if (!e) assert_memory_equal(W->hw + 3 * i, hw, sizeof hw);
+            checked++;
+          }
+        }
+      }
+    }
+    free(work);
+    wb_kinematics_destroy(k);
+  }
+  assert_true(checked > 12 * 2 * 12);
+  wb_qsm_destroy(q);
+  wb_model_destroy(m);
+  wb_wing_destroy(w);
+  wb_context_destroy(ctx);
+  wb_context_destroy(r);
+}
+
 /* The local gradients of one step (wb_qsm_step_gradient) against central
  * differences of wb_qsm_step in each of the 18 state scalars, at random
  * states, for both models in both modes. */
@@ -3950,6 +4117,8 @@ int main(void) {
       cmocka_unit_test(test_state_rates),
       cmocka_unit_test(test_state_tangents),
       cmocka_unit_test(test_pose_columns),
+      cmocka_unit_test(test_pose_columns_pair),
+      cmocka_unit_test(test_two_wing_tables),
       cmocka_unit_test(test_step_gradient),
       cmocka_unit_test(test_kinematic_derivatives),
       cmocka_unit_test(test_body_speed_kink),

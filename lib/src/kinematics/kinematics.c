@@ -672,21 +672,13 @@ static double signal_jerk(const wb_signal *sig, double t) {
 }
 
 /* Rows r < nr of one block in dpose (row r at dst + r · stride · nd, nd
- * columns): column j gets scale[r] · d[r * nc + params[j] − first] when
- * params[j] is one of the block's nc parameters, 0 otherwise (all 0 for
- * d = NULL, no parameter of the block selected); live[r · stride] whether
- * any is non-zero. Every row of dpose belongs to one block. The rows are
- * zeroed, then only the selected columns written. */
+ * columns, zero on entry): column j gets scale[r] · d[r * nc + params[j] −
+ * first] when params[j] is one of the block's nc parameters; live[r ·
+ * stride] |= whether any is non-zero. Every row of dpose belongs to one
+ * block, so only the selected columns are written. */
 static void block_rows(const double *d, int nc, int nr, const double *scale,
                        const int *params, int nd, int first, double *dst, int stride,
                        int *live) {
-  if (stride == 1)
-    memset(dst, 0, sizeof(double) * (size_t)nr * (size_t)nd);
-  else
-    for (int r = 0; r < nr; r++)
-      memset(dst + (size_t)r * (size_t)stride * (size_t)nd, 0, sizeof(double) * (size_t)nd);
-  for (int r = 0; r < nr; r++) live[r * stride] = 0;
-  if (!d) return;
   for (int j = 0; j < nd; j++) {
     const int i = params[j] - first;
     if (i < 0 || i >= nc) continue;
@@ -708,73 +700,186 @@ static int block_selected(const int *params, int nd, int first, int count, int p
   return 0;
 }
 
+/* The selected parameters of one evaluation: the block layout, whether the
+ * frequency (parameter 0) is among them, and ω, s at t. */
+typedef struct col_sel {
+  const int *params;
+  int nd, pmin, pmax, freq;
+  block blocks[MAX_BLOCKS];
+  int first[MAX_BLOCKS], nb;
+  double t, omega, s;
+} col_sel;
+
+/* One wing's output of wb_kinematics_pose_columns. */
+typedef struct col_out {
+  double *pose, *dpose, *pt;
+  int *live;
+} col_out;
+
+static int col_block_selected(const col_sel *c, int b) {
+  return block_selected(c->params, c->nd, c->first[b], c->blocks[b].count, c->pmin, c->pmax);
+}
+
+/* Angle block b's rows from its waveform's g (g, g', g'', g‴ at s) and, when
+ * the block is selected, its parameter derivatives dw (wb_waveform_eval):
+ * the jet, the selected columns, ∂/∂f and ∂pose/∂t. */
+static void angle_rows(const col_sel *c, int b, const double g[4], const double *dw,
+                       const col_out *o) {
+  const int slot = 3 * c->blocks[b].which, nd = c->nd;
+  const double omega = c->omega, s = c->s, t = c->t;
+  const double scale[3] = {1.0, omega, omega * omega};
+  for (int r = 0; r < 3; r++) o->pose[slot + r] = scale[r] * g[r];
+  if (dw)
+    block_rows(dw, c->blocks[b].count, 3, scale, c->params, nd, c->first[b],
+               o->dpose + slot * nd, 1, o->live + slot);
+  if (c->freq) { /* ∂/∂f through ω = 2πf and s = 2πf t (wb_kinematics_pose) */
+    const double df[3] = {g[1] * WB_TWO_PI * t, WB_TWO_PI * (g[1] + g[2] * s),
+                          WB_TWO_PI * omega * (2.0 * g[2] + g[3] * s)};
+    for (int j = 0; j < nd; j++)
+      if (c->params[j] == 0)
+        for (int r = 0; r < 3; r++) {
+          o->dpose[(size_t)(slot + r) * nd + j] = df[r];
+          o->live[slot + r] |= df[r] != 0.0;
+        }
+  }
+  if (o->pt) {
+    o->pt[slot] = o->pose[slot + 1];
+    o->pt[slot + 1] = o->pose[slot + 2];
+    o->pt[slot + 2] = omega * omega * omega * g[3];
+  }
+}
+
+/* Body signal block b (velocity or angle channel) into o. */
+static void body_rows(const col_sel *c, int b, double *work, const col_out *o) {
+  const block *bl = &c->blocks[b];
+  const int nd = c->nd;
+  double *dw = col_block_selected(c, b) ? work : NULL;
+  if (bl->which <= WB_BODY_VERTICAL) {
+    const int ch = bl->which;
+    const double scale[2] = {vel_sign[ch], vel_sign[ch]};
+    velocity_channel(bl->s, ch, c->t, o->pose, dw);
+    if (dw)
+      block_rows(dw, bl->count, 2, scale, c->params, nd, c->first[b],
+                 o->dpose + (WB_POSE_VEL + ch) * nd, 3, o->live + WB_POSE_VEL + ch);
+    if (o->pt) {
+      double y[3] = {0, 0, 0};
+      if (wb_signal_kind_of(bl->s) != WB_SIGNAL_CONSTANT) wb_signal_eval(bl->s, c->t, y, NULL);
+      o->pt[WB_POSE_VEL + ch] = o->pose[WB_POSE_ACC + ch];
+      o->pt[WB_POSE_ACC + ch] = vel_sign[ch] * y[2];
+    }
+    return;
+  }
+  const int slot = body_angle_slot(bl->which);
+  const double one[3] = {1.0, 1.0, 1.0};
+  wb_signal_eval(bl->s, c->t, o->pose + slot, dw);
+  if (dw) block_rows(dw, bl->count, 3, one, c->params, nd, c->first[b], o->dpose + slot * nd, 1,
+                     o->live + slot);
+  if (o->pt) {
+    o->pt[slot] = o->pose[slot + 1];
+    o->pt[slot + 1] = o->pose[slot + 2];
+    o->pt[slot + 2] = signal_jerk(bl->s, c->t);
+  }
+}
+
+/* The pose columns of the wings with o[side] not NULL (side as
+ * wb_kinematics_pose_columns takes it): the parameter layout, sin s, cos s
+ * and the body channels once; each wing's angles from its own waveforms,
+ * except that the left wing takes the right wing's g (and, for symmetric
+ * kinematics, where both are the same block, its derivatives) for the
+ * angles in `shared` (wb_kinematics_shared_angles) whose left block is not
+ * selected. The numbers are each wing's own to the bit. */
+static void pose_columns_of(const wb_kinematics *k, double t, unsigned shared, const int *params,
+                            int nd, const col_out *const o[2], double *work) {
+  col_sel c;
+  c.params = params;
+  c.nd = nd;
+  c.t = t;
+  c.nb = block_count(k);
+  block_list(k, c.blocks, c.first);
+  c.omega = WB_TWO_PI * k->frequency;
+  c.s = c.omega * t;
+  c.pmin = nd > 0 ? params[0] : 0;
+  c.pmax = -1;
+  for (int j = 0; j < nd; j++) {
+    c.pmin = params[j] < c.pmin ? params[j] : c.pmin;
+    c.pmax = params[j] > c.pmax ? params[j] : c.pmax;
+  }
+  c.freq = c.pmin == 0; /* the frequency is parameter 0 */
+  const int lw = k->symmetric ? WB_RIGHT : WB_LEFT;
+  /* one sin s, cos s for the wings' angles, as pose_values */
+  const int paper[2] = {o[WB_RIGHT] && wing_phase_harmonic(k, WB_RIGHT),
+                        o[WB_LEFT] && wing_phase_harmonic(k, lw)};
+  const int any = paper[0] || paper[1];
+  const double sc[2] = {any ? sin(c.s) : 0.0, any ? cos(c.s) : 0.0};
+  const int first_side = o[WB_RIGHT] ? WB_RIGHT : WB_LEFT;
+  /* zero rows: the angles' and the body's apart (below the size at which
+   * glibc's memset turns to rep stosb, which callgrind counts per byte) */
+  for (int side = 0; side < 2; side++) {
+    if (!o[side]) continue;
+    memset(o[side]->dpose, 0, sizeof(double) * WB_POSE_SP * (size_t)nd);
+    memset(o[side]->dpose + (size_t)WB_POSE_SP * nd, 0,
+           sizeof(double) * (WB_POSE_N - WB_POSE_SP) * (size_t)nd);
+    memset(o[side]->live, 0, sizeof(int) * WB_POSE_N);
+  }
+
+  /* the body channels into the first wing's output, copied to the other */
+  int body_sel = 0;
+  for (int b = 0; b < c.nb; b++) {
+    if (c.blocks[b].kind != BLOCK_SIGNAL) continue;
+    body_rows(&c, b, work, o[first_side]);
+    body_sel |= col_block_selected(&c, b);
+  }
+  if (o[WB_RIGHT] && o[WB_LEFT]) {
+    const col_out *a = o[WB_RIGHT], *z = o[WB_LEFT];
+    const size_t nb = WB_POSE_N - WB_POSE_SP;
+    memcpy(z->pose + WB_POSE_SP, a->pose + WB_POSE_SP, sizeof(double) * nb);
+    memcpy(z->live + WB_POSE_SP, a->live + WB_POSE_SP, sizeof(int) * nb);
+    if (a->pt) memcpy(z->pt + WB_POSE_SP, a->pt + WB_POSE_SP, sizeof(double) * nb);
+    if (body_sel)
+      memcpy(z->dpose + (size_t)WB_POSE_SP * nd, a->dpose + (size_t)WB_POSE_SP * nd,
+             sizeof(double) * nb * (size_t)nd);
+  }
+
+  /* the angles: block 1 + a of the right wing, 1 + lw·3 + a of the wing used for the left */
+  for (int a = 0; a < N_ANGLES; a++) {
+    double g[4], *dw = NULL;
+    int have = 0;
+    for (int side = 0; side < 2; side++) {
+      if (!o[side]) continue;
+      const int wing = side == WB_LEFT ? lw : WB_RIGHT, b = 1 + N_ANGLES * wing + a;
+      const int sel = col_block_selected(&c, b);
+      /* the right wing's numbers serve the left: the same block (symmetric),
+       * or the same waveform with no left parameter selected */
+      if (have && (wing == WB_RIGHT || ((shared >> a) & 1u && !sel))) {
+        angle_rows(&c, b, g, wing == WB_RIGHT ? dw : NULL, o[side]);
+        continue;
+      }
+      dw = sel ? work : NULL;
+      if (paper[side])
+        wb_waveform_eval_sc_d(c.blocks[b].w, c.s, sc[0], sc[1], g, dw);
+      else
+        wb_waveform_eval(c.blocks[b].w, c.s, g, dw);
+      angle_rows(&c, b, g, dw, o[side]);
+      have = 1;
+    }
+  }
+}
+
 void wb_kinematics_pose_columns(const wb_kinematics *k, wb_side side, double t,
                                 const int *params, int nd, double pose[WB_POSE_N],
                                 double *dpose, int live[WB_POSE_N], double pt[WB_POSE_N],
                                 double *work) {
-  const int wing = k->symmetric || side != WB_LEFT ? WB_RIGHT : WB_LEFT;
-  block blocks[MAX_BLOCKS];
-  int first[MAX_BLOCKS];
-  const int nb = block_count(k);
-  block_list(k, blocks, first);
-  const double omega = WB_TWO_PI * k->frequency, s = omega * t;
-  /* one sin s, cos s for the wing's angles, as pose_values */
-  const int paper = wing_phase_harmonic(k, wing);
-  const double sc[2] = {paper ? sin(s) : 0.0, paper ? cos(s) : 0.0};
-  int pmin = nd > 0 ? params[0] : 0, pmax = -1;
-  for (int j = 0; j < nd; j++) {
-    pmin = params[j] < pmin ? params[j] : pmin;
-    pmax = params[j] > pmax ? params[j] : pmax;
-  }
-  const int freq = pmin == 0; /* the frequency is parameter 0 */
-  for (int b = 0; b < nb; b++) {
-    const block *bl = &blocks[b];
-    const int sel = block_selected(params, nd, first[b], bl->count, pmin, pmax);
-    double *dw = sel ? work : NULL;
-    if (bl->kind == BLOCK_WAVEFORM && bl->side == wing) {
-      const int slot = 3 * bl->which;
-      const double scale[3] = {1.0, omega, omega * omega};
-      double g[4];
-      angle_channel(bl->w, omega, s, paper ? sc : NULL, pose + slot, g, dw);
-      block_rows(dw, bl->count, 3, scale, params, nd, first[b], dpose + slot * nd, 1,
-                 live + slot);
-      if (freq) { /* ∂/∂f through ω = 2πf and s = 2πf t (wb_kinematics_pose) */
-        const double df[3] = {g[1] * WB_TWO_PI * t, WB_TWO_PI * (g[1] + g[2] * s),
-                              WB_TWO_PI * omega * (2.0 * g[2] + g[3] * s)};
-        for (int j = 0; j < nd; j++)
-          if (params[j] == 0)
-            for (int r = 0; r < 3; r++) {
-              dpose[(size_t)(slot + r) * nd + j] = df[r];
-              live[slot + r] |= df[r] != 0.0;
-            }
-      }
-      if (pt) {
-        pt[slot] = pose[slot + 1];
-        pt[slot + 1] = pose[slot + 2];
-        pt[slot + 2] = omega * omega * omega * g[3];
-      }
-    } else if (bl->kind == BLOCK_SIGNAL && bl->which <= WB_BODY_VERTICAL) {
-      const int c = bl->which;
-      const double scale[2] = {vel_sign[c], vel_sign[c]};
-      velocity_channel(bl->s, c, t, pose, dw);
-      block_rows(dw, bl->count, 2, scale, params, nd, first[b], dpose + (WB_POSE_VEL + c) * nd,
-                 3, live + WB_POSE_VEL + c);
-      if (pt) {
-        double y[3] = {0, 0, 0};
-        if (wb_signal_kind_of(bl->s) != WB_SIGNAL_CONSTANT) wb_signal_eval(bl->s, t, y, NULL);
-        pt[WB_POSE_VEL + c] = pose[WB_POSE_ACC + c];
-        pt[WB_POSE_ACC + c] = vel_sign[c] * y[2];
-      }
-    } else if (bl->kind == BLOCK_SIGNAL) {
-      const int slot = body_angle_slot(bl->which);
-      const double one[3] = {1.0, 1.0, 1.0};
-      wb_signal_eval(bl->s, t, pose + slot, dw);
-      block_rows(dw, bl->count, 3, one, params, nd, first[b], dpose + slot * nd, 1, live + slot);
-      if (pt) {
-        pt[slot] = pose[slot + 1];
-        pt[slot + 1] = pose[slot + 2];
-        pt[slot + 2] = signal_jerk(bl->s, t);
-      }
-    }
-  }
+  const col_out out = {pose, dpose, pt, live};
+  const col_out *o[2] = {NULL, NULL};
+  o[side == WB_LEFT ? WB_LEFT : WB_RIGHT] = &out;
+  pose_columns_of(k, t, 0u, params, nd, o, work);
+}
+
+void wb_kinematics_pose_columns_pair(const wb_kinematics *k, double t, unsigned shared,
+                                     const int *params, int nd, double *const pose[2],
+                                     double *const dpose[2], int *const live[2],
+                                     double *const pt[2], double *work) {
+  const col_out out[2] = {{pose[0], dpose[0], pt[0], live[0]}, {pose[1], dpose[1], pt[1], live[1]}};
+  const col_out *o[2] = {&out[0], &out[1]};
+  pose_columns_of(k, t, shared, params, nd, o, work);
 }

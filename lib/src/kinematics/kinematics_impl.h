@@ -24,6 +24,18 @@ void wb_kinematics_pose_columns(const wb_kinematics *k, wb_side side, double t,
                                 double *dpose, int live[WB_POSE_N], double pt[WB_POSE_N],
                                 double *work);
 
+/* wb_kinematics_pose_columns of both wings at t, each array indexed by side
+ * and each wing's numbers those of its own call to the last bit (pt[0] and
+ * pt[1] both NULL or neither), with what they share computed once: the
+ * parameter layout, sin s and cos s, the body channels (values, columns,
+ * ∂/∂t), and the waveform values of the angles in `shared`
+ * (wb_kinematics_shared_angles) whose left-wing parameters are not
+ * selected. work as there. */
+void wb_kinematics_pose_columns_pair(const wb_kinematics *k, double t, unsigned shared,
+                                     const int *params, int nd, double *const pose[2],
+                                     double *const dpose[2], int *const live[2],
+                                     double *const pt[2], double *work);
+
 /* 1 when the left wing is the right wing's mirror image about the body's
  * x-z plane, and stays so along the parameter directions params[0..nd)
  * (NULL: the first nd parameters; nd = 0: none) (kinematics.c): symmetric

@@ -592,11 +592,11 @@ void wb_qsm_deriv_pass(wb_qsm *q, qsm_dsel *d, const qsm_plan *pl, int steps) {
 
 /* ---- workspace, driver, access ---------------------------------------------- */
 
-/* q->dwork: the selected pose directions (WB_POSE_N rows), the chain
- * scratch and the summary sums, rows of nd ≤ max_params values, then one
- * step's gradients gterm (QSM_MAX_TERMS × QSM_G_N) after max_params-long
- * rows. */
-enum { DWORK_ROWS = WB_POSE_N + QSM_CHAIN_SCRATCH + WB_QSM_FIGURE_COUNT };
+/* q->dwork: the selected pose directions of each wing (2 × WB_POSE_N
+ * rows), the chain scratch and the summary sums, rows of nd ≤ max_params
+ * values, then one step's gradients gterm (QSM_MAX_TERMS × QSM_G_N) after
+ * max_params-long rows. */
+enum { DWORK_ROWS = 2 * WB_POSE_N + QSM_CHAIN_SCRATCH + WB_QSM_FIGURE_COUNT };
 
 static double *gterm_scratch(const wb_qsm *q) {
   return q->dwork + (size_t)DWORK_ROWS * (size_t)q->max_params;
@@ -699,8 +699,9 @@ wb_status wb_qsm_eval_derivatives(wb_qsm *q, const wb_kinematics *k,
   tn->f = wb_kinematics_frequency(k);
   tn->hinge = hinge;
   tn->work = q->pose_work;
-  tn->dpose = q->dwork;
-  tn->scratch = tn->dpose + WB_POSE_N * n;
+  tn->dpose[0] = q->dwork;
+  tn->dpose[1] = tn->dpose[0] + WB_POSE_N * n;
+  tn->scratch = tn->dpose[1] + WB_POSE_N * n;
   d.acc = tn->scratch + QSM_CHAIN_SCRATCH * n;
   d.gterm = gterm_scratch(q);
   memset(d.acc, 0, sizeof(double) * WB_QSM_FIGURE_COUNT * n);

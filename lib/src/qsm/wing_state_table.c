@@ -319,19 +319,20 @@ const wb_kinematics *wst_source_kinematics_of(const wst_source *src) {
   return src->kind == WST_SOURCE_KINEMATICS ? src->k : NULL;
 }
 
-/* Pose of step i at time t (lagged: at t_eq = t − T/8, App. D), with the
- * selected parameter derivatives into d when d is not NULL (parametric
+/* Pose of step i at time t (lagged: at t_eq = t − T/8, App. D) of one
+ * wing (k: its place in the build, 0 or 1), with the selected parameter
+ * derivatives into d's rows of that wing when d is not NULL (parametric
  * sources only). */
-static wb_status source_pose(const wst_source *src, wb_side side, int i, double t, double T,
-                             int lagged, const double *body, double pose[WB_POSE_N],
+static wb_status source_pose(const wst_source *src, wb_side side, int k, int i, double t,
+                             double T, int lagged, const double *body, double pose[WB_POSE_N],
                              wst_tangents *d, wb_context *ctx) {
   if (src->kind == WST_SOURCE_KINEMATICS) {
     const double tp = lagged ? t - 0.125 * T : t;
     if (!d && side == WB_RIGHT)
       wb_kinematics_pose_pair(src->k, tp, 0u, body, pose, NULL);
     else if (d)
-      wb_kinematics_pose_columns(src->k, side, tp, d->params, d->nd, pose, d->dpose, d->live,
-                                 d->jf >= 0 ? d->pt : NULL, d->work);
+      wb_kinematics_pose_columns(src->k, side, tp, d->params, d->nd, pose, d->dpose[k],
+                                 d->live[k], d->jf >= 0 ? d->pt[k] : NULL, d->work);
     else
       wb_kinematics_pose(src->k, side, tp, pose, NULL);
     return WB_OK;
@@ -339,6 +340,36 @@ static wb_status source_pose(const wst_source *src, wb_side side, int i, double 
   size_t row = src->row0 + (size_t)i;
   return lagged ? wb_record_pose_lagged(src->r, side, row, 0.125 * T, pose, ctx)
                 : wb_record_pose(src->r, side, row, pose, ctx);
+}
+
+/* The poses of step i of the nsides wings from side0 (source_pose), those
+ * with skip[k] set left as they are. Both wings of parametric kinematics
+ * come from one call (wb_kinematics_pose_pair, _columns_pair: what they
+ * share, the body channels above all, computed once; shared as
+ * wb_kinematics_shared_angles), each the numbers of its own. */
+static wb_status source_poses(const wst_source *src, int nsides, wb_side side0, unsigned shared,
+                              int i, double t, double T, int lagged, const double *body,
+                              double *const pose[2], const int skip[2], wst_tangents *d,
+                              wb_context *ctx) {
+  if (src->kind == WST_SOURCE_KINEMATICS && nsides == 2) {
+    const double tp = lagged ? t - 0.125 * T : t;
+    if (d) {
+      int *live[2] = {d->live[0], d->live[1]};
+      double *pt[2] = {d->jf >= 0 ? d->pt[0] : NULL, d->jf >= 0 ? d->pt[1] : NULL};
+      wb_kinematics_pose_columns_pair(src->k, tp, shared, d->params, d->nd, pose, d->dpose, live,
+                                      pt, d->work);
+    } else {
+      wb_kinematics_pose_pair(src->k, tp, shared, body, pose[0], pose[1]);
+    }
+    return WB_OK;
+  }
+  for (int k = 0; k < nsides; k++) {
+    if (skip[k]) continue;
+    wb_status st =
+        source_pose(src, (wb_side)(side0 + k), k, i, t, T, lagged, body, pose[k], d, ctx);
+    if (st != WB_OK) return st;
+  }
+  return WB_OK;
 }
 
 /* Body attitude R_g,b = R3(yaw) R2(pitch) R1(roll) of a pose, in the
@@ -394,19 +425,20 @@ static int source_mirror(const wst_source *src, const wst_tangents *d) {
 /* ---- state tangents of one step ----------------------------------------------- */
 
 /* The state tangents of step i's pose at t (whose selected pose columns
- * are in d) into the wing's rows (QSM_TS_* layout, stride nd), hw and
- * tlive; eq = 1: the pose at t_eq, of which only ω and v_b are written
- * (QSM_TS_WE, _VBE). memo: the joint memo the state at that time was
- * computed with. */
-static void step_tangents(struct wb_wing_state_table *w, wst_tangents *d, wb_side side, int i,
-                          double t, const double pose[WB_POSE_N], int eq, wb_joint_memo *memo) {
+ * are d's rows of the build's wing k) into the wing's rows (QSM_TS_*
+ * layout, stride nd), hw and tlive; eq = 1: the pose at t_eq, of which
+ * only ω and v_b are written (QSM_TS_WE, _VBE). memo: the joint memo the
+ * state at that time was computed with. */
+static void step_tangents(struct wb_wing_state_table *w, wst_tangents *d, int k, wb_side side,
+                          int i, double t, const double pose[WB_POSE_N], int eq,
+                          wb_joint_memo *memo) {
   const int nd = d->nd;
   const int *par = d->params;
-  double *D = d->dpose;
-  int *live = d->live;
+  double *D = d->dpose[k];
+  int *live = d->live[k];
   /* The sample times move with f (qsm.h): add ∂pose/∂t · dt/df. */
   if (d->jf >= 0) {
-    const double *pt = d->pt;
+    const double *pt = d->pt[k];
     const double dtdf = -(t - d->t0) / d->f;
     for (int j = 0; j < nd; j++) {
       if (par[j] != d->jf) continue;
@@ -626,9 +658,11 @@ static int record_lagged(const wst_source *src, wb_side side, int i, int m, doub
  * each time the right wing, then the left, through one joint memo at t and
  * one at t_eq, so that a joint angle the wings share (the stroke plane, a
  * body at rest, equal waveforms) has its sine and cosine computed once;
- * the numbers are each wing's own (the same angle to the bit). A record's
- * poses at t are built for every step at once (wb_record_poses_rows, no
- * memo kept), and those at t_eq read LAG_CHUNK steps at a time. */
+ * the numbers are each wing's own (the same angle to the bit). Both wings'
+ * poses of parametric kinematics at a time come from one call
+ * (source_poses). A record's poses at t are built for every step at once
+ * (wb_record_poses_rows, no memo kept), and those at t_eq read LAG_CHUNK
+ * steps at a time. */
 static wb_status build_wing(struct wb_wing_state_table *const *w, int nsides, wb_side side0,
                             const wst_source *src, const double h[3], int steps, int shift,
                             const unsigned need[QSM_PT_COUNT], const wst_geometry *g,
@@ -648,6 +682,7 @@ static wb_status build_wing(struct wb_wing_state_table *const *w, int nsides, wb
   wb_joint_memo_init(&memo[1]);
   double bp[WB_POSE_N];
   const double *body = body_template(src, bp);
+  const unsigned shared = kin ? wb_kinematics_shared_angles(src->k) : 0u;
   for (int k = 0; k < nsides; k++) w[k]->shift = shift;
   for (int i = 0; i < steps; i++) {
     double t = rec_t ? rec_t[i] : t0 + i * T / steps;
@@ -656,25 +691,30 @@ static wb_status build_wing(struct wb_wing_state_table *const *w, int nsides, wb
       for (int k = 0; k < nsides; k++)
         lag_ok[k] = record_lagged(src, (wb_side)(side0 + k), i, m, T, &cache, lagged[k]);
     }
-    for (int k = 0; k < nsides; k++) {
-      const wb_side side = (wb_side)(side0 + k);
-      double *pose = w[k]->pose + (size_t)WB_POSE_N * (size_t)i;
-      w[k]->t[i] = t;
-      wb_status st = WB_OK;
-      if (!posed) st = source_pose(src, side, i, t, T, 0, body, pose, d, ctx);
-      if (st == WB_OK) st = state_at(w[k], side, i, t, h, pose, &memo[0], ctx);
-      if (st != WB_OK) return st;
-      if (d) step_tangents(w[k], d, side, i, t, pose, 0, &memo[0]);
-      if (!shift) {
-        double own[WB_POSE_N], *pe = own;
-        if (lag_ok[k])
-          pe = lagged[k] + (size_t)WB_POSE_N * (size_t)(i % LAG_CHUNK);
-        else
-          st = source_pose(src, side, i, t, T, 1, body, own, d, ctx);
-        if (st == WB_OK) st = state_eq_at(w[k], side, i, t - 0.125 * T, h, pe, &memo[1], ctx);
-        if (st != WB_OK) return st;
-        if (d) step_tangents(w[k], d, side, i, t - 0.125 * T, pe, 1, &memo[1]);
+    /* e = 0: the states at t; e = 1: at t_eq (Wagner terms, App. D) */
+    for (int e = 0; e <= !shift; e++) {
+      const double te = e ? t - 0.125 * T : t;
+      double own[2][WB_POSE_N], *pose[2] = {own[0], own[1]};
+      int skip[2] = {1, 1}, todo = 0;
+      for (int k = 0; k < nsides; k++) {
+        if (!e) {
+          w[k]->t[i] = t;
+          pose[k] = w[k]->pose + (size_t)WB_POSE_N * (size_t)i;
+        } else if (lag_ok[k]) {
+          pose[k] = lagged[k] + (size_t)WB_POSE_N * (size_t)(i % LAG_CHUNK);
+        }
+        skip[k] = e ? lag_ok[k] : posed;
+        todo |= !skip[k];
       }
+      wb_status st = WB_OK;
+      if (todo) st = source_poses(src, nsides, side0, shared, i, t, T, e, body, pose, skip, d, ctx);
+      for (int k = 0; k < nsides && st == WB_OK; k++) {
+        const wb_side side = (wb_side)(side0 + k);
+        st = e ? state_eq_at(w[k], side, i, te, h, pose[k], &memo[1], ctx)
+               : state_at(w[k], side, i, te, h, pose[k], &memo[0], ctx);
+        if (st == WB_OK && d) step_tangents(w[k], d, k, side, i, te, pose[k], e, &memo[e]);
+      }
+      if (st != WB_OK) return st;
     }
   }
   for (int k = 0; k < nsides; k++) wing_points(w[k], steps, need, g);

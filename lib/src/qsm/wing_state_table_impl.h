@@ -221,9 +221,11 @@ typedef struct wst_tangents {
   double t0, f;
   const double *hinge;
   double *work;       /* 3 × np_full, wb_kinematics_pose_columns */
-  double *dpose;      /* WB_POSE_N × nd, the selected columns */
-  int live[WB_POSE_N];
-  double pt[WB_POSE_N]; /* ∂pose/∂t when jf ≥ 0 */
+  /* per wing of the build (the right one first), as both wings' poses of
+   * a step are formed together: */
+  double *dpose[2];      /* WB_POSE_N × nd, the selected columns */
+  int live[2][WB_POSE_N];
+  double pt[2][WB_POSE_N]; /* ∂pose/∂t when jf ≥ 0 */
   double *scratch;    /* QSM_CHAIN_SCRATCH × nd */
 } wst_tangents;
 
