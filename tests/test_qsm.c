@@ -1964,14 +1964,15 @@ static void test_pose_columns(void **state) {
   wb_context_destroy(r);
 }
 
-/* wb_kinematics_pose_columns_pair against a call of
- * wb_kinematics_pose_columns per wing: every wing's pose, selected columns,
+/* wb_kinematics_pose_sides of both wings against a call of
+ * wb_kinematics_pose_columns per wing (test_pose_columns: against
+ * wb_kinematics_pose): every wing's pose, selected columns,
  * live flags and ∂pose/∂t the same to the bit, for random kinematics
  * (symmetric, asymmetric with different wings, asymmetric with some left
  * angles equal to the right ones; body at rest or moving) and random
  * parameter subsets (some with the left wing's or the body's parameters),
  * with and without ∂pose/∂t. */
-static void test_pose_columns_pair(void **state) {
+static void test_pose_sides(void **state) {
   (void)state;
   wb_context *r = wb_context_create(53);
   enum { MAXD = 16 };
@@ -1994,6 +1995,8 @@ static void test_pose_columns_pair(void **state) {
     if (trial % 4 == 0) params[0] = 0; /* the frequency */
     double *work = malloc(sizeof(double) * 3 * (size_t)np);
     assert_non_null(work);
+    wb_pose_plan plan;
+    wb_kinematics_pose_plan(k, params, nd, &plan);
     for (int e = 0; e < 4; e++) {
       const double t = wb_uniform(r, -0.05, 0.05);
       const int with_pt = e % 2;
@@ -2002,7 +2005,7 @@ static void test_pose_columns_pair(void **state) {
       double *pp[2] = {pose[0], pose[1]}, *dp[2] = {dpose[0], dpose[1]};
       double *ptp[2] = {with_pt ? pt[0] : NULL, with_pt ? pt[1] : NULL};
       int *lp[2] = {live[0], live[1]};
-      wb_kinematics_pose_columns_pair(k, t, shared, params, nd, pp, dp, lp, ptp, work);
+      wb_kinematics_pose_sides(k, &plan, t, shared, pp, dp, lp, ptp, work);
       for (int side = 0; side < 2; side++) {
         double p1[WB_POSE_N], d1[WB_POSE_N * MAXD], t1[WB_POSE_N];
         int l1[WB_POSE_N];
@@ -4117,7 +4120,7 @@ int main(void) {
       cmocka_unit_test(test_state_rates),
       cmocka_unit_test(test_state_tangents),
       cmocka_unit_test(test_pose_columns),
-      cmocka_unit_test(test_pose_columns_pair),
+      cmocka_unit_test(test_pose_sides),
       cmocka_unit_test(test_two_wing_tables),
       cmocka_unit_test(test_step_gradient),
       cmocka_unit_test(test_kinematic_derivatives),

@@ -62,23 +62,30 @@ static int block_count(const wb_kinematics *k) {
   return 1 + N_ANGLES * (k->symmetric ? 1 : 2) + WB_BODY_CHANNEL_COUNT;
 }
 
-static block block_at(const wb_kinematics *k, int b) {
+/* Block b with count 0 for a waveform or signal (block_at sets it). */
+static block block_shape(const wb_kinematics *k, int b) {
   block r = {BLOCK_FREQUENCY, 0, 0, NULL, NULL, 1};
   int n_wave = N_ANGLES * (k->symmetric ? 1 : 2);
   if (b == 0) return r;
   b -= 1;
+  r.count = 0;
   if (b < n_wave) {
     r.kind = BLOCK_WAVEFORM;
     r.side = b / N_ANGLES;
     r.which = b % N_ANGLES;
     r.w = k->angle[r.side][r.which];
-    r.count = wb_waveform_param_count(r.w);
     return r;
   }
   r.kind = BLOCK_SIGNAL;
   r.which = b - n_wave;
   r.s = k->body[r.which];
-  r.count = wb_signal_param_count(r.s);
+  return r;
+}
+
+static block block_at(const wb_kinematics *k, int b) {
+  block r = block_shape(k, b);
+  if (r.kind == BLOCK_WAVEFORM) r.count = wb_waveform_param_count(r.w);
+  if (r.kind == BLOCK_SIGNAL) r.count = wb_signal_param_count(r.s);
   return r;
 }
 
@@ -671,16 +678,38 @@ static double signal_jerk(const wb_signal *sig, double t) {
   return 0.0;
 }
 
-/* Rows r < nr of one block in dpose (row r at dst + r · stride · nd, nd
+_Static_assert((int)MAX_BLOCKS == (int)WB_POSE_PLAN_BLOCKS, "wb_pose_plan holds every block");
+
+void wb_kinematics_pose_plan(const wb_kinematics *k, const int *params, int nd,
+                             wb_pose_plan *plan) {
+  block blocks[MAX_BLOCKS];
+  plan->params = params;
+  plan->nd = nd;
+  plan->nb = block_count(k);
+  block_list(k, blocks, plan->first);
+  for (int b = 0; b < plan->nb; b++) {
+    plan->count[b] = blocks[b].count;
+    plan->jlo[b] = nd;
+    plan->jhi[b] = -1;
+  }
+  for (int j = 0; j < nd; j++)
+    for (int b = 0; b < plan->nb; b++)
+      if (params[j] >= plan->first[b] && params[j] < plan->first[b] + plan->count[b]) {
+        plan->jlo[b] = j < plan->jlo[b] ? j : plan->jlo[b];
+        plan->jhi[b] = j > plan->jhi[b] ? j : plan->jhi[b];
+      }
+}
+
+/* Rows r < nr of block b in dpose (row r at dst + r · stride · nd, nd
  * columns, zero on entry): column j gets scale[r] · d[r * nc + params[j] −
  * first] when params[j] is one of the block's nc parameters; live[r ·
  * stride] |= whether any is non-zero. Every row of dpose belongs to one
  * block, so only the selected columns are written. */
-static void block_rows(const double *d, int nc, int nr, const double *scale,
-                       const int *params, int nd, int first, double *dst, int stride,
-                       int *live) {
-  for (int j = 0; j < nd; j++) {
-    const int i = params[j] - first;
+static void block_rows(const double *d, const wb_pose_plan *p, int b, int nr,
+                       const double *scale, double *dst, int stride, int *live) {
+  const int nc = p->count[b], nd = p->nd;
+  for (int j = p->jlo[b]; j <= p->jhi[b]; j++) {
+    const int i = p->params[j] - p->first[b];
     if (i < 0 || i >= nc) continue;
     for (int r = 0; r < nr; r++) {
       const double v = scale[r] * d[r * nc + i];
@@ -690,23 +719,11 @@ static void block_rows(const double *d, int nc, int nr, const double *scale,
   }
 }
 
-/* Some parameter first .. first + count − 1 is selected; pmin, pmax: the
- * smallest and largest selected. */
-static int block_selected(const int *params, int nd, int first, int count, int pmin,
-                          int pmax) {
-  if (first > pmax || first + count <= pmin) return 0;
-  for (int j = 0; j < nd; j++)
-    if (params[j] >= first && params[j] < first + count) return 1;
-  return 0;
-}
+static int plan_selected(const wb_pose_plan *p, int b) { return p->jlo[b] <= p->jhi[b]; }
 
-/* The selected parameters of one evaluation: the block layout, whether the
- * frequency (parameter 0) is among them, and ω, s at t. */
+/* One evaluation time: the plan, t, ω and s = ω t. */
 typedef struct col_sel {
-  const int *params;
-  int nd, pmin, pmax, freq;
-  block blocks[MAX_BLOCKS];
-  int first[MAX_BLOCKS], nb;
+  const wb_pose_plan *p;
   double t, omega, s;
 } col_sel;
 
@@ -716,27 +733,22 @@ typedef struct col_out {
   int *live;
 } col_out;
 
-static int col_block_selected(const col_sel *c, int b) {
-  return block_selected(c->params, c->nd, c->first[b], c->blocks[b].count, c->pmin, c->pmax);
-}
-
-/* Angle block b's rows from its waveform's g (g, g', g'', g‴ at s) and, when
- * the block is selected, its parameter derivatives dw (wb_waveform_eval):
- * the jet, the selected columns, ∂/∂f and ∂pose/∂t. */
-static void angle_rows(const col_sel *c, int b, const double g[4], const double *dw,
+/* Angle `which`'s rows (block b) from its waveform's g (g, g', g'', g‴ at
+ * s) and, when the block is selected, its parameter derivatives dw
+ * (wb_waveform_eval): the jet, the selected columns, ∂/∂f and ∂pose/∂t. */
+static void angle_rows(const col_sel *c, int b, int which, const double g[4], const double *dw,
                        const col_out *o) {
-  const int slot = 3 * c->blocks[b].which, nd = c->nd;
+  const wb_pose_plan *p = c->p;
+  const int slot = 3 * which, nd = p->nd;
   const double omega = c->omega, s = c->s, t = c->t;
   const double scale[3] = {1.0, omega, omega * omega};
   for (int r = 0; r < 3; r++) o->pose[slot + r] = scale[r] * g[r];
-  if (dw)
-    block_rows(dw, c->blocks[b].count, 3, scale, c->params, nd, c->first[b],
-               o->dpose + slot * nd, 1, o->live + slot);
-  if (c->freq) { /* ∂/∂f through ω = 2πf and s = 2πf t (wb_kinematics_pose) */
+  if (dw) block_rows(dw, p, b, 3, scale, o->dpose + slot * nd, 1, o->live + slot);
+  if (plan_selected(p, 0)) { /* ∂/∂f through ω = 2πf and s = 2πf t (wb_kinematics_pose) */
     const double df[3] = {g[1] * WB_TWO_PI * t, WB_TWO_PI * (g[1] + g[2] * s),
                           WB_TWO_PI * omega * (2.0 * g[2] + g[3] * s)};
-    for (int j = 0; j < nd; j++)
-      if (c->params[j] == 0)
+    for (int j = p->jlo[0]; j <= p->jhi[0]; j++)
+      if (p->params[j] == 0)
         for (int r = 0; r < 3; r++) {
           o->dpose[(size_t)(slot + r) * nd + j] = df[r];
           o->live[slot + r] |= df[r] != 0.0;
@@ -749,63 +761,49 @@ static void angle_rows(const col_sel *c, int b, const double g[4], const double 
   }
 }
 
-/* Body signal block b (velocity or angle channel) into o. */
-static void body_rows(const col_sel *c, int b, double *work, const col_out *o) {
-  const block *bl = &c->blocks[b];
-  const int nd = c->nd;
-  double *dw = col_block_selected(c, b) ? work : NULL;
-  if (bl->which <= WB_BODY_VERTICAL) {
-    const int ch = bl->which;
-    const double scale[2] = {vel_sign[ch], vel_sign[ch]};
-    velocity_channel(bl->s, ch, c->t, o->pose, dw);
+/* Body signal block b (velocity or angle channel `which`) into o. */
+static void body_rows(const col_sel *c, int b, const wb_signal *sig, int which, double *work,
+                      const col_out *o) {
+  const wb_pose_plan *p = c->p;
+  const int nd = p->nd;
+  double *dw = plan_selected(p, b) ? work : NULL;
+  if (which <= WB_BODY_VERTICAL) {
+    const double scale[2] = {vel_sign[which], vel_sign[which]};
+    velocity_channel(sig, which, c->t, o->pose, dw);
     if (dw)
-      block_rows(dw, bl->count, 2, scale, c->params, nd, c->first[b],
-                 o->dpose + (WB_POSE_VEL + ch) * nd, 3, o->live + WB_POSE_VEL + ch);
+      block_rows(dw, p, b, 2, scale, o->dpose + (WB_POSE_VEL + which) * nd, 3,
+                 o->live + WB_POSE_VEL + which);
     if (o->pt) {
       double y[3] = {0, 0, 0};
-      if (wb_signal_kind_of(bl->s) != WB_SIGNAL_CONSTANT) wb_signal_eval(bl->s, c->t, y, NULL);
-      o->pt[WB_POSE_VEL + ch] = o->pose[WB_POSE_ACC + ch];
-      o->pt[WB_POSE_ACC + ch] = vel_sign[ch] * y[2];
+      if (wb_signal_kind_of(sig) != WB_SIGNAL_CONSTANT) wb_signal_eval(sig, c->t, y, NULL);
+      o->pt[WB_POSE_VEL + which] = o->pose[WB_POSE_ACC + which];
+      o->pt[WB_POSE_ACC + which] = vel_sign[which] * y[2];
     }
     return;
   }
-  const int slot = body_angle_slot(bl->which);
+  const int slot = body_angle_slot(which);
   const double one[3] = {1.0, 1.0, 1.0};
-  wb_signal_eval(bl->s, c->t, o->pose + slot, dw);
-  if (dw) block_rows(dw, bl->count, 3, one, c->params, nd, c->first[b], o->dpose + slot * nd, 1,
-                     o->live + slot);
+  wb_signal_eval(sig, c->t, o->pose + slot, dw);
+  if (dw) block_rows(dw, p, b, 3, one, o->dpose + slot * nd, 1, o->live + slot);
   if (o->pt) {
     o->pt[slot] = o->pose[slot + 1];
     o->pt[slot + 1] = o->pose[slot + 2];
-    o->pt[slot + 2] = signal_jerk(bl->s, c->t);
+    o->pt[slot + 2] = signal_jerk(sig, c->t);
   }
 }
 
-/* The pose columns of the wings with o[side] not NULL (side as
- * wb_kinematics_pose_columns takes it): the parameter layout, sin s, cos s
- * and the body channels once; each wing's angles from its own waveforms,
- * except that the left wing takes the right wing's g (and, for symmetric
- * kinematics, where both are the same block, its derivatives) for the
- * angles in `shared` (wb_kinematics_shared_angles) whose left block is not
- * selected. The numbers are each wing's own to the bit. */
-static void pose_columns_of(const wb_kinematics *k, double t, unsigned shared, const int *params,
-                            int nd, const col_out *const o[2], double *work) {
-  col_sel c;
-  c.params = params;
-  c.nd = nd;
-  c.t = t;
-  c.nb = block_count(k);
-  block_list(k, c.blocks, c.first);
-  c.omega = WB_TWO_PI * k->frequency;
-  c.s = c.omega * t;
-  c.pmin = nd > 0 ? params[0] : 0;
-  c.pmax = -1;
-  for (int j = 0; j < nd; j++) {
-    c.pmin = params[j] < c.pmin ? params[j] : c.pmin;
-    c.pmax = params[j] > c.pmax ? params[j] : c.pmax;
-  }
-  c.freq = c.pmin == 0; /* the frequency is parameter 0 */
-  const int lw = k->symmetric ? WB_RIGHT : WB_LEFT;
+void wb_kinematics_pose_sides(const wb_kinematics *k, const wb_pose_plan *plan, double t,
+                              unsigned shared, double *const pose[2], double *const dpose[2],
+                              int *const live[2], double *const pt[2], double *work) {
+  const col_sel c = {plan, t, WB_TWO_PI * k->frequency, WB_TWO_PI * k->frequency * t};
+  const int nd = plan->nd, lw = k->symmetric ? WB_RIGHT : WB_LEFT;
+  col_out out[2];
+  const col_out *o[2] = {NULL, NULL};
+  for (int side = 0; side < 2; side++)
+    if (pose[side]) {
+      out[side] = (col_out){pose[side], dpose[side], pt[side], live[side]};
+      o[side] = &out[side];
+    }
   /* one sin s, cos s for the wings' angles, as pose_values */
   const int paper[2] = {o[WB_RIGHT] && wing_phase_harmonic(k, WB_RIGHT),
                         o[WB_LEFT] && wing_phase_harmonic(k, lw)};
@@ -822,12 +820,13 @@ static void pose_columns_of(const wb_kinematics *k, double t, unsigned shared, c
     memset(o[side]->live, 0, sizeof(int) * WB_POSE_N);
   }
 
-  /* the body channels into the first wing's output, copied to the other */
+  /* the body channels (the last blocks) into the first wing's output,
+   * copied to the other */
   int body_sel = 0;
-  for (int b = 0; b < c.nb; b++) {
-    if (c.blocks[b].kind != BLOCK_SIGNAL) continue;
-    body_rows(&c, b, work, o[first_side]);
-    body_sel |= col_block_selected(&c, b);
+  for (int ch = 0; ch < WB_BODY_CHANNEL_COUNT; ch++) {
+    const int b = plan->nb - WB_BODY_CHANNEL_COUNT + ch;
+    body_rows(&c, b, k->body[ch], ch, work, o[first_side]);
+    body_sel |= plan_selected(plan, b);
   }
   if (o[WB_RIGHT] && o[WB_LEFT]) {
     const col_out *a = o[WB_RIGHT], *z = o[WB_LEFT];
@@ -840,26 +839,27 @@ static void pose_columns_of(const wb_kinematics *k, double t, unsigned shared, c
              sizeof(double) * nb * (size_t)nd);
   }
 
-  /* the angles: block 1 + a of the right wing, 1 + lw·3 + a of the wing used for the left */
+  /* the angles: block 1 + a of the right wing, 1 + 3 lw + a of the waveform
+   * of the left */
   for (int a = 0; a < N_ANGLES; a++) {
     double g[4], *dw = NULL;
     int have = 0;
     for (int side = 0; side < 2; side++) {
       if (!o[side]) continue;
       const int wing = side == WB_LEFT ? lw : WB_RIGHT, b = 1 + N_ANGLES * wing + a;
-      const int sel = col_block_selected(&c, b);
+      const int sel = plan_selected(plan, b);
       /* the right wing's numbers serve the left: the same block (symmetric),
        * or the same waveform with no left parameter selected */
       if (have && (wing == WB_RIGHT || ((shared >> a) & 1u && !sel))) {
-        angle_rows(&c, b, g, wing == WB_RIGHT ? dw : NULL, o[side]);
+        angle_rows(&c, b, a, g, wing == WB_RIGHT ? dw : NULL, o[side]);
         continue;
       }
       dw = sel ? work : NULL;
       if (paper[side])
-        wb_waveform_eval_sc_d(c.blocks[b].w, c.s, sc[0], sc[1], g, dw);
+        wb_waveform_eval_sc_d(k->angle[wing][a], c.s, sc[0], sc[1], g, dw);
       else
-        wb_waveform_eval(c.blocks[b].w, c.s, g, dw);
-      angle_rows(&c, b, g, dw, o[side]);
+        wb_waveform_eval(k->angle[wing][a], c.s, g, dw);
+      angle_rows(&c, b, a, g, dw, o[side]);
       have = 1;
     }
   }
@@ -869,17 +869,14 @@ void wb_kinematics_pose_columns(const wb_kinematics *k, wb_side side, double t,
                                 const int *params, int nd, double pose[WB_POSE_N],
                                 double *dpose, int live[WB_POSE_N], double pt[WB_POSE_N],
                                 double *work) {
-  const col_out out = {pose, dpose, pt, live};
-  const col_out *o[2] = {NULL, NULL};
-  o[side == WB_LEFT ? WB_LEFT : WB_RIGHT] = &out;
-  pose_columns_of(k, t, 0u, params, nd, o, work);
-}
-
-void wb_kinematics_pose_columns_pair(const wb_kinematics *k, double t, unsigned shared,
-                                     const int *params, int nd, double *const pose[2],
-                                     double *const dpose[2], int *const live[2],
-                                     double *const pt[2], double *work) {
-  const col_out out[2] = {{pose[0], dpose[0], pt[0], live[0]}, {pose[1], dpose[1], pt[1], live[1]}};
-  const col_out *o[2] = {&out[0], &out[1]};
-  pose_columns_of(k, t, shared, params, nd, o, work);
+  wb_pose_plan plan;
+  wb_kinematics_pose_plan(k, params, nd, &plan);
+  const int s = side == WB_LEFT ? WB_LEFT : WB_RIGHT;
+  double *ps[2] = {NULL, NULL}, *ds[2] = {NULL, NULL}, *ts[2] = {NULL, NULL};
+  int *ls[2] = {NULL, NULL};
+  ps[s] = pose;
+  ds[s] = dpose;
+  ts[s] = pt;
+  ls[s] = live;
+  wb_kinematics_pose_sides(k, &plan, t, 0u, ps, ds, ls, ts, work);
 }

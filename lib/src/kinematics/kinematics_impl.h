@@ -24,17 +24,33 @@ void wb_kinematics_pose_columns(const wb_kinematics *k, wb_side side, double t,
                                 double *dpose, int live[WB_POSE_N], double pt[WB_POSE_N],
                                 double *work);
 
-/* wb_kinematics_pose_columns of both wings at t, each array indexed by side
- * and each wing's numbers those of its own call to the last bit (pt[0] and
- * pt[1] both NULL or neither), with what they share computed once: the
- * parameter layout, sin s and cos s, the body channels (values, columns,
- * ∂/∂t), and the waveform values of the angles in `shared`
+/* The parameter layout of wb_kinematics_pose_columns for the directions
+ * params[0..nd) (kept, not copied): each block's first parameter and
+ * count, and the range of columns j whose params[j] fall in it
+ * (kinematics.c: block 0 the frequency, then the wing waveforms, then the
+ * body signals). Valid while k's waveform families and signal kinds, and
+ * so its parameter layout, stay as they were. */
+enum { WB_POSE_PLAN_BLOCKS = 14 };
+typedef struct wb_pose_plan {
+  const int *params;
+  int nd, nb;
+  int first[WB_POSE_PLAN_BLOCKS], count[WB_POSE_PLAN_BLOCKS];
+  int jlo[WB_POSE_PLAN_BLOCKS], jhi[WB_POSE_PLAN_BLOCKS]; /* jlo > jhi: none selected */
+} wb_pose_plan;
+
+void wb_kinematics_pose_plan(const wb_kinematics *k, const int *params, int nd,
+                             wb_pose_plan *plan);
+
+/* wb_kinematics_pose_columns of the wings with pose[side] not NULL at t
+ * (arrays indexed by side; pt[side] NULL: not wanted), each wing's numbers
+ * those of its own call to the last bit, with what both share computed
+ * once: sin s and cos s, the body channels (values, columns, ∂/∂t), and
+ * the waveform values of the angles in `shared`
  * (wb_kinematics_shared_angles) whose left-wing parameters are not
- * selected. work as there. */
-void wb_kinematics_pose_columns_pair(const wb_kinematics *k, double t, unsigned shared,
-                                     const int *params, int nd, double *const pose[2],
-                                     double *const dpose[2], int *const live[2],
-                                     double *const pt[2], double *work);
+ * selected; the layout from plan. work as there. */
+void wb_kinematics_pose_sides(const wb_kinematics *k, const wb_pose_plan *plan, double t,
+                              unsigned shared, double *const pose[2], double *const dpose[2],
+                              int *const live[2], double *const pt[2], double *work);
 
 /* 1 when the left wing is the right wing's mirror image about the body's
  * x-z plane, and stays so along the parameter directions params[0..nd)

@@ -328,13 +328,19 @@ static wb_status source_pose(const wst_source *src, wb_side side, int k, int i, 
                              wst_tangents *d, wb_context *ctx) {
   if (src->kind == WST_SOURCE_KINEMATICS) {
     const double tp = lagged ? t - 0.125 * T : t;
-    if (!d && side == WB_RIGHT)
+    if (!d && side == WB_RIGHT) {
       wb_kinematics_pose_pair(src->k, tp, 0u, body, pose, NULL);
-    else if (d)
-      wb_kinematics_pose_columns(src->k, side, tp, d->params, d->nd, pose, d->dpose[k],
-                                 d->live[k], d->jf >= 0 ? d->pt[k] : NULL, d->work);
-    else
+    } else if (d) {
+      double *ps[2] = {NULL, NULL}, *ds[2] = {NULL, NULL}, *ts[2] = {NULL, NULL};
+      int *ls[2] = {NULL, NULL};
+      ps[side] = pose;
+      ds[side] = d->dpose[k];
+      ls[side] = d->live[k];
+      ts[side] = d->jf >= 0 ? d->pt[k] : NULL;
+      wb_kinematics_pose_sides(src->k, &d->plan, tp, 0u, ps, ds, ls, ts, d->work);
+    } else {
       wb_kinematics_pose(src->k, side, tp, pose, NULL);
+    }
     return WB_OK;
   }
   size_t row = src->row0 + (size_t)i;
@@ -344,7 +350,7 @@ static wb_status source_pose(const wst_source *src, wb_side side, int k, int i, 
 
 /* The poses of step i of the nsides wings from side0 (source_pose), those
  * with skip[k] set left as they are. Both wings of parametric kinematics
- * come from one call (wb_kinematics_pose_pair, _columns_pair: what they
+ * come from one call (wb_kinematics_pose_pair, _pose_sides: what they
  * share, the body channels above all, computed once; shared as
  * wb_kinematics_shared_angles), each the numbers of its own. */
 static wb_status source_poses(const wst_source *src, int nsides, wb_side side0, unsigned shared,
@@ -356,8 +362,7 @@ static wb_status source_poses(const wst_source *src, int nsides, wb_side side0, 
     if (d) {
       int *live[2] = {d->live[0], d->live[1]};
       double *pt[2] = {d->jf >= 0 ? d->pt[0] : NULL, d->jf >= 0 ? d->pt[1] : NULL};
-      wb_kinematics_pose_columns_pair(src->k, tp, shared, d->params, d->nd, pose, d->dpose, live,
-                                      pt, d->work);
+      wb_kinematics_pose_sides(src->k, &d->plan, tp, shared, pose, d->dpose, live, pt, d->work);
     } else {
       wb_kinematics_pose_pair(src->k, tp, shared, body, pose[0], pose[1]);
     }
@@ -850,6 +855,7 @@ wb_status wst_build(wst_table *tb, const wst_source *src, const double hinge[3],
   if (!wb_all_finite(h, 3)) return wb_fail(ctx, WB_ERR_NONFINITE, "wb_qsm_eval: hinge not finite");
   const int shift = source_shift(src, steps);
   const int mirror = source_mirror(src, d);
+  if (d) wb_kinematics_pose_plan(src->k, d->params, d->nd, &d->plan);
   if (kin && !d && !src->times) {
     wb_status st = build_wings(tb, src, mirror ? 1 : 2, h, steps, shift, need, g, ctx);
     if (st != WB_OK) return st;

@@ -221,6 +221,7 @@ typedef struct wst_tangents {
   double t0, f;
   const double *hinge;
   double *work;       /* 3 × np_full, wb_kinematics_pose_columns */
+  wb_pose_plan plan;  /* of params, set by wst_build */
   /* per wing of the build (the right one first), as both wings' poses of
    * a step are formed together: */
   double *dpose[2];      /* WB_POSE_N × nd, the selected columns */
