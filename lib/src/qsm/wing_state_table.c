@@ -66,6 +66,15 @@ static void tv_init(tvec *x, double *mem, int nd, double v0, double v1, double v
   memset(mem, 0, sizeof(double) * 3 * (size_t)nd);
 }
 
+/* Forced inline into the chain (GCC 12 kept calls to both): 4.46 → 4.34
+ * million instructions per two-wing conventional wingbeat, 10 directions
+ * (callgrind, hawkmoth, 100 steps). */
+#if defined(__GNUC__)
+#define TV_INLINE __attribute__((always_inline)) inline
+#else
+#define TV_INLINE inline
+#endif
+
 /* x ← Q_kᵀ x with d(Qᵀx) = Qᵀ dx + (Qᵀx) × e_a dφ. R_a(φ) maps e_j → c e_j
  * + s e_l, e_l → −s e_j + c e_l for the cyclic successors j, l of a. */
 static inline void tv_joint(tvec *x, const tjoint *q, int nd) {
@@ -94,7 +103,7 @@ static inline void tv_joint(tvec *x, const tjoint *q, int nd) {
 
 /* The Ψ part of tv_rates: Ψ ← QᵀΨ + (QᵀΩ) × φ̇ e_a + φ̈ e_a, with W already
  * turned (QᵀΩ) and not yet incremented. */
-static void tv_psi(tvec *P, const tvec *W, const tjoint *q, int nd) {
+static TV_INLINE void tv_psi(tvec *P, const tvec *W, const tjoint *q, int nd) {
   const int a = q->axis, j = q->j, l = q->l;
   tv_joint(P, q, nd);
   const double r = q->rate, wj = W->v[j], wl = W->v[l];
@@ -130,7 +139,7 @@ static void tv_psi(tvec *P, const tvec *W, const tjoint *q, int nd) {
 /* One step of the angular velocity / acceleration recursion (frames.c):
  * Ω ← QᵀΩ + φ̇ e_a, Ψ ← QᵀΨ + (QᵀΩ) × φ̇ e_a + φ̈ e_a, with tangents; Ω
  * alone for P = NULL. */
-static void tv_rates(tvec *W, tvec *P, const tjoint *q, int nd) {
+static TV_INLINE void tv_rates(tvec *W, tvec *P, const tjoint *q, int nd) {
   const int a = q->axis;
   tv_joint(W, q, nd);
   if (P) tv_psi(P, W, q, nd);
@@ -252,25 +261,30 @@ static unsigned state_tangents(const double pose[WB_POSE_N], const double *dpose
     if (out) tv_joint(&A, &q[k], nd);
   }
 
-  /* pivot h_w = R_b,wᵀ h (the left wing's hinge is the mirror image: the
-   * same body-frame numbers in the mirrored world, as frames.c) */
-  tvec H;
+  /* Body rates (wing components): v_b = v_g + ω_b × h_w, a_b = a_g + ψ_b ×
+   * h_w + ω_b × (ω_b × h_w) (frames.c), only when the body turns. */
   const double h0 = hinge ? hinge[0] : 0.0, h1 = hinge ? hinge[1] : 0.0,
                h2 = hinge ? hinge[2] : 0.0;
-  tv_init(&H, out ? out + QSM_TS_HW * (size_t)nd : scratch + 2 * n3, nd, h0, h1, h2);
-  for (int k = BODY_JOINTS; k < ALL_JOINTS; k++) tv_joint(&H, &q[k], nd);
+  int body = 0;
+  for (int k = 0; k < BODY_JOINTS; k++)
+    body |= q[k].rate != 0.0 || q[k].acc != 0.0 || q[k].drate || q[k].dacc;
+  body = body && (h0 != 0.0 || h1 != 0.0 || h2 != 0.0);
+
+  /* pivot h_w = R_b,wᵀ h (the left wing's hinge is the mirror image: the
+   * same body-frame numbers in the mirrored world, as frames.c); not needed
+   * for the rates alone of a body that does not turn */
+  tvec H = {{h0, h1, h2}, NULL, 0};
+  if (out || hw || body) {
+    tv_init(&H, out ? out + QSM_TS_HW * (size_t)nd : scratch + 2 * n3, nd, h0, h1, h2);
+    for (int k = BODY_JOINTS; k < ALL_JOINTS; k++) tv_joint(&H, &q[k], nd);
+  }
   if (hw) {
     hw[0] = H.v[0];
     hw[1] = H.v[1];
     hw[2] = H.v[2];
   }
 
-  /* Body rates (wing components): v_b = v_g + ω_b × h_w, a_b = a_g + ψ_b ×
-   * h_w + ω_b × (ω_b × h_w) (frames.c), only when the body turns. */
-  int body = 0;
-  for (int k = 0; k < BODY_JOINTS; k++)
-    body |= q[k].rate != 0.0 || q[k].acc != 0.0 || q[k].drate || q[k].dacc;
-  if (body && (h0 != 0.0 || h1 != 0.0 || h2 != 0.0)) {
+  if (body) {
     tvec Wb, Pb, X;
     tv_init(&Wb, scratch, nd, 0, 0, 0);
     if (out) {
@@ -445,7 +459,8 @@ static void step_tangents(struct wb_wing_state_table *w, wst_tangents *d, int k,
   if (d->jf >= 0) {
     const double *pt = d->pt[k];
     const double dtdf = -(t - d->t0) / d->f;
-    for (int j = 0; j < nd; j++) {
+    /* the frequency is the plan's block 0 */
+    for (int j = d->plan.jlo[0]; j <= d->plan.jhi[0]; j++) {
       if (par[j] != d->jf) continue;
       for (int r = 0; r < WB_POSE_N; r++) {
         const double v = pt[r] * dtdf;
