@@ -5,6 +5,7 @@
 #include "test_util.h"
 
 #include "base/wb_math.h"
+#include "kinematics/kinematics_impl.h"
 #include "wingbeat/frames.h"
 
 enum { N_PATHS = 150, N_TANGENT = 200, N_SINES = 2, N_PLAIN = 2000 };
@@ -360,6 +361,63 @@ static void test_plain_state_matches_dual(void **state) {
   wb_context_destroy(ctx);
 }
 
+/* A body frame made from one pose carries on to the wing joints of any
+ * other pose with the same body slots: wb_wing_state_framed must give
+ * wb_wing_state_compute's (and, rates only, wb_wing_state_rates') state
+ * bit for bit, signs of zeros included, with and without a joint memo, for
+ * moving and resting bodies, both sides, with and without a hinge; a
+ * non-finite wing slot fails, and a non-finite body slot fails the frame. */
+static void test_framed_state_matches_compute(void **state) {
+  (void)state;
+  wb_context *ctx = wb_context_create(1414);
+  int mismatches = 0, at_rest = 0;
+  for (int n = 0; n < N_PLAIN / 4; n++) {
+    const wb_side side = n % 2 ? WB_LEFT : WB_RIGHT;
+    double body[WB_POSE_N], hinge[3];
+    random_pose(ctx, body);
+    for (int i = 0; i < 3; i++) hinge[i] = uniform(ctx, -0.5, 0.5);
+    const int body_case = (n / 2) % 4; /* 0: general, 1: at rest, 2, 3: between */
+    for (int a = WB_POSE_ROLL; a <= WB_POSE_YAW; a += 3)
+      for (int d = 0; d < 3; d++)
+        if (body_case == 1 || (body_case == 2 && d == 0) || (body_case == 3 && d > 0))
+          body[a + d] = 0.0;
+    at_rest += body_case == 1;
+    const double *h = n % 3 ? hinge : NULL;
+    wb_body_frame f;
+    assert_int_equal(wb_body_frame_init(body, side, h, &f), WB_OK);
+    wb_joint_memo memo;
+    wb_joint_memo_init(&memo);
+    for (int m = 0; m < 4; m++) {
+      double pose[WB_POSE_N];
+      memcpy(pose, body, sizeof pose);
+      for (int i = 0; i < WB_POSE_SP; i++) pose[i] = uniform(ctx, -2.0, 2.0);
+      if (m == 3) pose[WB_POSE_ELE] = 0.0;
+      wb_wing_state s, r, fs, fr;
+      assert_int_equal(wb_wing_state_compute(pose, side, h, &s), WB_OK);
+      assert_int_equal(wb_wing_state_rates(pose, side, h, &r), WB_OK);
+      wb_joint_memo *mm = m % 2 ? &memo : NULL;
+      assert_int_equal(wb_wing_state_framed(pose, &f, 0, mm, &fs), WB_OK);
+      assert_int_equal(wb_wing_state_framed(pose, &f, 1, mm, &fr), WB_OK);
+      mismatches += memcmp(&s, &fs, sizeof s) != 0;
+      mismatches += memcmp(r.omega_bw, fr.omega_bw, 9 * sizeof(double)) != 0 ||
+                    memcmp(r.v_b, fr.v_b, sizeof r.v_b) != 0;
+    }
+    double bad[WB_POSE_N];
+    memcpy(bad, body, sizeof bad);
+    bad[WB_POSE_FEA + 1] = NAN;
+    wb_wing_state s;
+    assert_int_equal(wb_wing_state_framed(bad, &f, 0, NULL, &s), WB_ERR_NONFINITE);
+    memcpy(bad, body, sizeof bad);
+    bad[WB_POSE_PITCH + 2] = INFINITY;
+    assert_int_equal(wb_body_frame_init(bad, side, h, &f), WB_ERR_NONFINITE);
+  }
+  print_message("framed vs computed state over %d frames (%d at rest): %d mismatches\n",
+                N_PLAIN / 4, at_rest, mismatches);
+  assert_true(at_rest >= 100);
+  assert_int_equal(mismatches, 0);
+  wb_context_destroy(ctx);
+}
+
 static void test_alpha_conventions(void **state) {
   (void)state;
   const double U = 2.385;
@@ -642,6 +700,7 @@ int main(void) {
       cmocka_unit_test(test_state_against_time_differences),
       cmocka_unit_test(test_tangent_against_differences),
       cmocka_unit_test(test_plain_state_matches_dual),
+      cmocka_unit_test(test_framed_state_matches_compute),
       cmocka_unit_test(test_alpha_conventions),
       cmocka_unit_test(test_hover_downstroke),
       cmocka_unit_test(test_body_attitude_signs),

@@ -24,6 +24,11 @@
  * add an exact 0. The two paths therefore give the same state to the last bit
  * (up to the sign of zero results), which tests/test_frames.c checks. C has
  * no generics, so the small kernels exist once per number type.
+ * The plain path runs in two halves, the chain through the stroke-plane
+ * joint and then the wing joints, so that a body whose slots stay the same
+ * over a wingbeat (wb_body_frame) has the first half computed once: the
+ * same operations in the same order, so the same bits (tests/test_frames.c);
+ * the QSM's table of the hawkmoth hover spends ~5% fewer instructions.
  * Cost per state: bench_kinematics kinematics.state_tangent_us_per_step
  * (the dual path), kinematics.state_only_hover_us_per_step (the plain path
  * for the hawkmoth hover: body at rest, four sin/cos pairs make up about two
@@ -61,6 +66,8 @@ void wb_rot3(double theta, double R[9]) {
 
 enum { AXIS_X = 0, AXIS_Y = 1, AXIS_Z = 2 };
 enum { BODY_JOINTS = 3, WING_JOINTS = 4, ALL_JOINTS = 7 };
+/* The first joint after the stroke plane's (wb_body_frame): positional. */
+enum { WING_START = BODY_JOINTS + 1 };
 
 /* Joint k turns about `axis` by φ = offset + sign·θ, θ from pose slot `slot`
  * (angle, rate, acceleration). The stroke-plane joint R2(π/2 − θ_SP) turns at
@@ -197,10 +204,10 @@ static inline void rot_apply_t(const rot q[], int k, double v[3]) {
   v[l] = q[k].c * vl - q[k].s * vj;
 }
 
-/* v ← (Q_k0 ⋯ Q_6)ᵀ v: a global (k0 = 0) or body (k0 = BODY_JOINTS) vector
- * in wing components. */
-static inline void chain_apply_t(const rot q[], int k0, double v[3]) {
-  for (int k = k0; k < ALL_JOINTS; k++) rot_apply_t(q, k, v);
+/* v ← (Q_k0 ⋯ Q_k1−1)ᵀ v: with k1 = ALL_JOINTS a global (k0 = 0) or body
+ * (k0 = BODY_JOINTS) vector in wing components. */
+static inline void chain_apply_t(const rot q[], int k0, int k1, double v[3]) {
+  for (int k = k0; k < k1; k++) rot_apply_t(q, k, v);
 }
 
 /* Row (a_j, a_l) ← (c a_j + s a_l, c a_l − s a_j). */
@@ -218,29 +225,32 @@ static inline void rot_right_multiply(const rot q[], int k, double A[9]) {
   rot_turn_row(&q[k], &A[6 + j], &A[6 + l]);
 }
 
-/* R = Q_k0 ⋯ Q_6: R_g,w (k0 = 0) or R_b,w = R_g,w for a level body. */
-static inline void chain_matrix(const rot q[], int k0, double R[9]) {
+/* R ← R Q_k0 ⋯ Q_k1−1. Unrolled, the axes are constants (GCC leaves the
+ * six-joint loop rolled: 1815 instead of 2143 instructions per moving-body
+ * state). */
+static inline void chain_matrix_more(const rot q[], int k0, int k1, double R[9]) {
+#pragma GCC unroll 8
+  for (int k = k0; k < k1; k++) rot_right_multiply(q, k, R);
+}
+
+/* R = Q_k0 ⋯ Q_k1−1: with k1 = ALL_JOINTS R_g,w (k0 = 0) or R_b,w = R_g,w
+ * for a level body. */
+static inline void chain_matrix(const rot q[], int k0, int k1, double R[9]) {
   const int a = CHAIN[k0].axis, j = (a + 1) % 3, l = (a + 2) % 3;
   for (int i = 0; i < 9; i++) R[i] = 0.0;
   R[4 * a] = 1.0;
   R[4 * j] = R[4 * l] = q[k0].c;
   R[3 * j + l] = -q[k0].s;
   R[3 * l + j] = q[k0].s;
-  /* Unrolled, the axes are constants (GCC leaves the six-joint loop rolled:
-   * 1815 instead of 2143 instructions per moving-body state). */
-#pragma GCC unroll 8
-  for (int k = k0 + 1; k < ALL_JOINTS; k++) rot_right_multiply(q, k, R);
+  chain_matrix_more(q, k0 + 1, k1, R);
 }
 
-/* Ω, Ψ of joints k0..k1−1 from rest (recursion at the top of the file): the
- * first joint gives φ̇ e_a, φ̈ e_a; each further one turns them and adds
- * Ω' × φ̇ e_a (two non-zero components) and its own φ̇ e_a, φ̈ e_a. */
-static inline void chain_rates(const rot q[], int k0, int k1, double w[3],
-                               double p[3]) {
-  for (int i = 0; i < 3; i++) w[i] = p[i] = 0.0;
-  w[CHAIN[k0].axis] = q[k0].rate;
-  p[CHAIN[k0].axis] = q[k0].acc;
-  for (int k = k0 + 1; k < k1; k++) {
+/* Ω, Ψ (w, p) carried on over joints k0..k1−1 (recursion at the top of the
+ * file): each joint turns them and adds Ω' × φ̇ e_a (two non-zero
+ * components) and its own φ̇ e_a, φ̈ e_a. */
+static inline void chain_rates_more(const rot q[], int k0, int k1, double w[3],
+                                    double p[3]) {
+  for (int k = k0; k < k1; k++) {
     const int a = CHAIN[k].axis, j = (a + 1) % 3, l = (a + 2) % 3;
     rot_apply_t(q, k, w);
     rot_apply_t(q, k, p);
@@ -251,43 +261,77 @@ static inline void chain_rates(const rot q[], int k0, int k1, double w[3],
   }
 }
 
-/* The wing state of one (mirrored) pose, on doubles. moving_body = 0 when the
- * body attitude and its rates are all zero: then R_g,b = I and ω_b = ψ_b = 0
- * exactly, so the body joints and the hinge terms are left out. rates_only
- * leaves ψ_w, a_b and R unset (the compiler drops what only they need). Called
- * with constant flags, so each case compiles to straight-line code. */
-static PLAIN_INLINE void wing_state_plain(const double P[WB_POSE_N], const double hinge[3],
-                                    int moving_body, int rates_only, wb_joint_memo *memo,
-                                    wb_wing_state *st) {
+/* Ω, Ψ of joints k0..k1−1 from rest: the first joint gives φ̇ e_a, φ̈ e_a. */
+static inline void chain_rates(const rot q[], int k0, int k1, double w[3],
+                               double p[3]) {
+  for (int i = 0; i < 3; i++) w[i] = p[i] = 0.0;
+  w[CHAIN[k0].axis] = q[k0].rate;
+  p[CHAIN[k0].axis] = q[k0].acc;
+  chain_rates_more(q, k0 + 1, k1, w, p);
+}
+
+/* The vectors carried along the chain (CHAIN_VECS): the rate recursion's
+ * ω_b,w, ψ_b,w, v_g, a_g, and for a moving body ω_b, ψ_b and the hinge. */
+#define CHAIN_VECS double *omega_bw, double *psi_bw, double *vg, double *ag, double *omega_b, \
+                   double *psi_b, double *h
+
+/* The vectors of a (mirrored) pose carried from rest through joints k0..k1−1
+ * (k0 = 0 or BODY_JOINTS as moving_body): k1 = ALL_JOINTS gives them in wing
+ * components, k1 = WING_START those of a wb_body_frame. moving_body = 0
+ * when the body attitude and its rates are all zero: then R_g,b = I and
+ * ω_b = ψ_b = 0 exactly, so the body joints and the hinge terms are left
+ * out. */
+static PLAIN_INLINE void chain_from_rest(const rot q[], const double P[WB_POSE_N],
+                                         const double hinge[3], int moving_body, int k1,
+                                         CHAIN_VECS) {
   const int k0 = moving_body ? 0 : BODY_JOINTS;
-  rot q[ALL_JOINTS];
-  for (int k = k0; k < ALL_JOINTS; k++) q[k] = rot_from(P, k, memo);
-
   /* ω_b,w (paper Sec. II A) and its rate, wing components. */
-  double psi_bw[3];
-  chain_rates(q, BODY_JOINTS, ALL_JOINTS, st->omega_bw, psi_bw);
-
+  chain_rates(q, BODY_JOINTS, k1, omega_bw, psi_bw);
   /* Body velocity and acceleration, global → wing components. */
-  double vg[3], ag[3];
   for (int i = 0; i < 3; i++) {
     vg[i] = P[WB_POSE_VEL + i];
     ag[i] = P[WB_POSE_ACC + i];
   }
-  chain_apply_t(q, k0, vg);
-  chain_apply_t(q, k0, ag);
+  chain_apply_t(q, k0, k1, vg);
+  chain_apply_t(q, k0, k1, ag);
+  if (moving_body) {
+    /* body rates in wing components */
+    chain_rates(q, 0, BODY_JOINTS, omega_b, psi_b);
+    chain_apply_t(q, BODY_JOINTS, k1, omega_b);
+    chain_apply_t(q, BODY_JOINTS, k1, psi_b);
+    for (int i = 0; i < 3; i++) h[i] = hinge[i];
+    chain_apply_t(q, BODY_JOINTS, k1, h);
+  }
+}
 
+/* The same vectors carried on from a body frame through the wing joints. */
+static PLAIN_INLINE void chain_from_frame(const rot q[], int moving_body, CHAIN_VECS) {
+  chain_rates_more(q, WING_START, ALL_JOINTS, omega_bw, psi_bw);
+  chain_apply_t(q, WING_START, ALL_JOINTS, vg);
+  chain_apply_t(q, WING_START, ALL_JOINTS, ag);
+  if (moving_body) {
+    chain_apply_t(q, WING_START, ALL_JOINTS, omega_b);
+    chain_apply_t(q, WING_START, ALL_JOINTS, psi_b);
+    chain_apply_t(q, WING_START, ALL_JOINTS, h);
+  }
+}
+
+/* The wing state from the vectors in wing components (st->omega_bw and,
+ * moving, st->omega_b already set). rates_only leaves ψ_w, a_b and R unset
+ * (the compiler drops what only they need). */
+static PLAIN_INLINE void state_finish(int moving_body, int rates_only, const double psi_bw[3],
+                                      const double vg[3], const double ag[3],
+                                      const double psi_b[3], const double h[3],
+                                      wb_wing_state *st) {
   if (moving_body) {
     /* Body rates in wing components (M = R_b,w). With Mᵀ Ṁ = [ω_b,w]×,
      * d(Mᵀ Ω_b)/dt = Mᵀ Ψ_b + ω_b × ω_b,w, so ψ_w = dω_w/dt. */
-    double *omega_b = st->omega_b, psi_b[3], wxw[3];
-    chain_rates(q, 0, BODY_JOINTS, omega_b, psi_b);
-    chain_apply_t(q, BODY_JOINTS, omega_b);
-    chain_apply_t(q, BODY_JOINTS, psi_b);
+    const double *omega_b = st->omega_b;
+    double wxw[3];
     wb_cross3(omega_b, st->omega_bw, wxw);
     /* Pivot: R v_b = v_g + ω_b,g × R_g,b h, and its time derivative
      * a_g + ω̇_b,g × r + ω_b,g × (ω_b,g × r), in wing components. */
-    double h[3] = {hinge[0], hinge[1], hinge[2]}, wxh[3], pxh[3], wwh[3];
-    chain_apply_t(q, BODY_JOINTS, h);
+    double wxh[3], pxh[3], wwh[3];
     wb_cross3(omega_b, h, wxh);
     wb_cross3(psi_b, h, pxh);
     wb_cross3(omega_b, wxh, wwh);
@@ -308,7 +352,21 @@ static PLAIN_INLINE void wing_state_plain(const double P[WB_POSE_N], const doubl
       st->a_b[i] = ag[i];
     }
   }
-  if (!rates_only) chain_matrix(q, k0, st->R);
+}
+
+/* The wing state of one (mirrored) pose, on doubles. Called with constant
+ * flags, so each case compiles to straight-line code. */
+static PLAIN_INLINE void wing_state_plain(const double P[WB_POSE_N], const double hinge[3],
+                                          int moving_body, int rates_only, wb_joint_memo *memo,
+                                          wb_wing_state *st) {
+  const int k0 = moving_body ? 0 : BODY_JOINTS;
+  rot q[ALL_JOINTS];
+  for (int k = k0; k < ALL_JOINTS; k++) q[k] = rot_from(P, k, memo);
+  double psi_bw[3], vg[3], ag[3], psi_b[3], h[3];
+  chain_from_rest(q, P, hinge, moving_body, ALL_JOINTS, st->omega_bw, psi_bw, vg, ag,
+                  st->omega_b, psi_b, h);
+  state_finish(moving_body, rates_only, psi_bw, vg, ag, psi_b, h, st);
+  if (!rates_only) chain_matrix(q, k0, ALL_JOINTS, st->R);
 }
 
 /* Attitude, rates and accelerations of roll, pitch and yaw all zero. */
@@ -508,6 +566,69 @@ wb_status wb_wing_state_memo(const double pose[WB_POSE_N], wb_side side, const d
                              int rates_only, wb_joint_memo *memo, wb_wing_state *state) {
   return rates_only ? plain_state(pose, side, hinge, 1, memo, state)
                     : plain_state(pose, side, hinge, 0, memo, state);
+}
+
+wb_status wb_body_frame_init(const double pose[WB_POSE_N], wb_side side, const double hinge[3],
+                             wb_body_frame *f) {
+  if (!pose || !f) return WB_ERR_NULL;
+  double P[WB_POSE_N], h[3];
+  wb_status st = load_inputs(pose, NULL, side, hinge, P, NULL, h);
+  if (st != WB_OK) return st;
+  f->moving = !body_at_rest(P);
+  const int k0 = f->moving ? 0 : BODY_JOINTS;
+  rot q[WING_START];
+  for (int k = k0; k < WING_START; k++) q[k] = rot_from(P, k, NULL);
+  if (f->moving)
+    chain_from_rest(q, P, h, 1, WING_START, f->omega_bw, f->psi_bw, f->vg, f->ag, f->omega_b,
+                    f->psi_b, f->h);
+  else
+    chain_from_rest(q, P, h, 0, WING_START, f->omega_bw, f->psi_bw, f->vg, f->ag, f->omega_b,
+                    f->psi_b, f->h);
+  chain_matrix(q, k0, WING_START, f->R);
+  return WB_OK;
+}
+
+/* The state from a frame, on doubles (wing_state_plain's steps from the
+ * stroke plane on). The wing slots are not mirrored (mirror_pose), so pose
+ * is read as it is. */
+static PLAIN_INLINE void framed_plain(const double pose[WB_POSE_N], const wb_body_frame *f,
+                                      int moving_body, int rates_only, wb_joint_memo *memo,
+                                      wb_wing_state *st) {
+  rot q[ALL_JOINTS];
+  for (int k = WING_START; k < ALL_JOINTS; k++) q[k] = rot_from(pose, k, memo);
+  double psi_bw[3], vg[3], ag[3], psi_b[3], h[3];
+  for (int i = 0; i < 3; i++) {
+    st->omega_bw[i] = f->omega_bw[i];
+    psi_bw[i] = f->psi_bw[i];
+    vg[i] = f->vg[i];
+    ag[i] = f->ag[i];
+    if (!moving_body) continue;
+    st->omega_b[i] = f->omega_b[i];
+    psi_b[i] = f->psi_b[i];
+    h[i] = f->h[i];
+  }
+  chain_from_frame(q, moving_body, st->omega_bw, psi_bw, vg, ag, st->omega_b, psi_b, h);
+  state_finish(moving_body, rates_only, psi_bw, vg, ag, psi_b, h, st);
+  if (!rates_only) {
+    for (int i = 0; i < 9; i++) st->R[i] = f->R[i];
+    chain_matrix_more(q, WING_START, ALL_JOINTS, st->R);
+  }
+}
+
+wb_status wb_wing_state_framed(const double pose[WB_POSE_N], const wb_body_frame *f,
+                               int rates_only, wb_joint_memo *memo, wb_wing_state *state) {
+  if (!all_finite(pose, WB_POSE_SP)) return WB_ERR_NONFINITE;
+  if (f->moving) {
+    if (rates_only)
+      framed_plain(pose, f, 1, 1, memo, state);
+    else
+      framed_plain(pose, f, 1, 0, memo, state);
+  } else if (rates_only) {
+    framed_plain(pose, f, 0, 1, memo, state);
+  } else {
+    framed_plain(pose, f, 0, 0, memo, state);
+  }
+  return WB_OK;
 }
 
 wb_status wb_wing_state_tangent(const double pose[WB_POSE_N],

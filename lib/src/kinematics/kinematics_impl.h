@@ -96,6 +96,33 @@ void wb_joint_memo_set(wb_joint_memo *m, const double phi[7], const double sn[7]
 wb_status wb_wing_state_memo(const double pose[WB_POSE_N], wb_side side, const double hinge[3],
                              int rates_only, wb_joint_memo *memo, wb_wing_state *state);
 
+/* The part of the rotation chain (frames.c) that a pose's body slots
+ * (WB_POSE_SP on) fix, for the wing joints to be carried on from: the
+ * chain through the stroke-plane joint, R_g,b R2(π/2 − θ_SP), its angular
+ * velocity and acceleration, v_g and a_g (and, for a body that moves, ω_b,
+ * ψ_b and the hinge) in those components. A constant body fixes it for a
+ * whole wingbeat. */
+typedef struct wb_body_frame {
+  int moving; /* 0: attitude, rates and accelerations of the body all zero */
+  double R[9];
+  double omega_bw[3], psi_bw[3], vg[3], ag[3];
+  double omega_b[3], psi_b[3], h[3]; /* moving only */
+} wb_body_frame;
+
+/* The frame of pose's body slots for a wing (the left one's in the
+ * mirrored world) with that hinge (NULL: the centre of mass). Errors:
+ * WB_ERR_NULL, WB_ERR_DOMAIN (side), WB_ERR_NONFINITE (any slot of pose,
+ * the hinge). */
+wb_status wb_body_frame_init(const double pose[WB_POSE_N], wb_side side, const double hinge[3],
+                             wb_body_frame *f);
+
+/* wb_wing_state_memo of the pose whose wing slots (before WB_POSE_SP) are
+ * pose's and whose body slots are those f was made from: the same state to
+ * the last bit, the body part not computed again. memo NULL: none. Errors:
+ * WB_ERR_NONFINITE (a wing slot). */
+wb_status wb_wing_state_framed(const double pose[WB_POSE_N], const wb_body_frame *f,
+                               int rates_only, wb_joint_memo *memo, wb_wing_state *state);
+
 /* wb_waveform_eval without parameter derivatives, given sin s and cos s,
  * its numbers bit for bit (waveform.c; kinematics.c shares one sincos among
  * a wing's angles); _d with the parameter derivatives dg as there. */

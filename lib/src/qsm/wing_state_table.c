@@ -580,25 +580,54 @@ static wb_status nonfinite(wb_side side, double t, wb_context *ctx) {
                  side ? "left" : "right", t);
 }
 
-/* Step i's state at t from its pose and the pivot r_hinge. */
+/* What a constant body fixes for a whole build, per side: the chain
+ * through the stroke plane (wb_body_frame) and the pivot r_hinge. */
+typedef struct body_fix {
+  wb_body_frame frame[2];
+  double r_hinge[2][3];
+} body_fix;
+
+/* bf for the nsides wings from WB_RIGHT of poses whose body slots are
+ * body's (body_template); 0 when there is none or a slot is not finite
+ * (each state then finds that itself). */
+static int body_fix_init(body_fix *bf, const double *body, int nsides, const double h[3]) {
+  if (!body) return 0;
+  for (int side = 0; side < nsides; side++) {
+    double Rb[9];
+    if (wb_body_frame_init(body, (wb_side)side, h, &bf->frame[side]) != WB_OK) return 0;
+    body_rotation(body, (wb_side)side, Rb);
+    wb_matvec3(Rb, h, bf->r_hinge[side]);
+  }
+  return 1;
+}
+
+/* Step i's state at t from its pose and the pivot r_hinge; bf (NULL: none)
+ * when the pose's body slots are those it was made from. */
 static wb_status state_at(struct wb_wing_state_table *w, wb_side side, int i, double t,
                           const double h[3], const double pose[WB_POSE_N], wb_joint_memo *memo,
-                          wb_context *ctx) {
+                          const body_fix *bf, wb_context *ctx) {
+  double *r = &w->r_hinge[3 * i];
+  if (bf) {
+    if (wb_wing_state_framed(pose, &bf->frame[side], 0, memo, &w->state[i]) != WB_OK)
+      return nonfinite(side, t, ctx);
+    for (int c = 0; c < 3; c++) r[c] = bf->r_hinge[side][c];
+    return WB_OK;
+  }
   double Rb[9];
   if (wb_wing_state_memo(pose, side, h, 0, memo, &w->state[i]) != WB_OK)
     return nonfinite(side, t, ctx);
   body_rotation(pose, side, Rb);
-  wb_matvec3(Rb, h, &w->r_hinge[3 * i]);
+  wb_matvec3(Rb, h, r);
   return WB_OK;
 }
 
-/* Step i's rates at t_eq = t − T/8 from the pose there. */
+/* Step i's rates at t_eq = t − T/8 from the pose there (bf as state_at). */
 static wb_status state_eq_at(struct wb_wing_state_table *w, wb_side side, int i, double t_eq,
                              const double h[3], const double pe[WB_POSE_N], wb_joint_memo *memo,
-                             wb_context *ctx) {
-  if (wb_wing_state_memo(pe, side, h, 1, memo, &w->state_eq[i]) != WB_OK)
-    return nonfinite(side, t_eq, ctx);
-  return WB_OK;
+                             const body_fix *bf, wb_context *ctx) {
+  wb_status st = bf ? wb_wing_state_framed(pe, &bf->frame[side], 1, memo, &w->state_eq[i])
+                    : wb_wing_state_memo(pe, side, h, 1, memo, &w->state_eq[i]);
+  return st == WB_OK ? WB_OK : nonfinite(side, t_eq, ctx);
 }
 
 /* Steps taken together by the array arctangent (vector_points). */
@@ -730,8 +759,8 @@ static wb_status build_wing(struct wb_wing_state_table *const *w, int nsides, wb
       if (todo) st = source_poses(src, nsides, side0, shared, i, t, T, e, body, pose, skip, d, ctx);
       for (int k = 0; k < nsides && st == WB_OK; k++) {
         const wb_side side = (wb_side)(side0 + k);
-        st = e ? state_eq_at(w[k], side, i, te, h, pose[k], &memo[1], ctx)
-               : state_at(w[k], side, i, te, h, pose[k], &memo[0], ctx);
+        st = e ? state_eq_at(w[k], side, i, te, h, pose[k], &memo[1], NULL, ctx)
+               : state_at(w[k], side, i, te, h, pose[k], &memo[0], NULL, ctx);
         if (st == WB_OK && d) step_tangents(w[k], d, k, side, i, te, pose[k], e, &memo[e]);
       }
       if (st != WB_OK) return st;
@@ -816,6 +845,10 @@ static wb_status build_wings(wst_table *tb, const wst_source *src, int nsides, c
   const double *body = body_template(src, bp);
   const unsigned shared = wb_kinematics_shared_angles(k);
   struct wb_wing_state_table *w[2] = {&tb->wing[WB_RIGHT], &tb->wing[WB_LEFT]};
+  /* not with the array sincos, whose bits the frame's stroke plane would
+   * not have */
+  body_fix bfix;
+  const body_fix *fix = !vec && body_fix_init(&bfix, body, nsides, h) ? &bfix : NULL;
   wb_joint_memo memo[2], vm[POSE_CHUNK][2][2];
   wb_joint_memo_init(&memo[0]);
   wb_joint_memo_init(&memo[1]);
@@ -844,8 +877,9 @@ static wb_status build_wings(wst_table *tb, const wst_source *src, int nsides, c
         for (int side = 0; side < nsides; side++) {
           wb_joint_memo *mm = vec ? &vm[c][e][side] : &memo[e];
           wb_status st = e ? state_eq_at(w[side], (wb_side)side, i, t - 0.125 * T, h,
-                                         pose[c][1][side], mm, ctx)
-                           : state_at(w[side], (wb_side)side, i, t, h, pose[c][0][side], mm, ctx);
+                                         pose[c][1][side], mm, fix, ctx)
+                           : state_at(w[side], (wb_side)side, i, t, h, pose[c][0][side], mm, fix,
+                                      ctx);
           if (st != WB_OK) return st;
         }
     }
