@@ -27,7 +27,21 @@ struct wb_kinematics {
   int saved_cap;
   char insect[WB_KINEMATICS_INSECT_MAX]; /* what it was made for, "" / 0 */
   int steps;
+  /* bit w: one of wing w's angles is of a family that takes the shared
+   * sin s, cos s (WB_WAVEFORM_PHASE_HARMONIC); set by harmonic_update
+   * whenever the angles change: asked for every pose, it cost ~80
+   * instructions a pose (~160 per step of the QSM's hawkmoth hover) */
+  unsigned harmonic;
 };
+
+static void harmonic_update(wb_kinematics *k) {
+  k->harmonic = 0u;
+  for (int w = 0; w < N_SIDES; w++)
+    for (int a = 0; a < N_ANGLES; a++) {
+      const wb_waveform_family fam = wb_waveform_family_of(k->angle[w][a]);
+      if (wb_waveform_family_flags(fam) & WB_WAVEFORM_PHASE_HARMONIC) k->harmonic |= 1u << w;
+    }
+}
 
 /* ---- names ----------------------------------------------------------------- */
 
@@ -184,6 +198,7 @@ wb_kinematics *wb_kinematics_create(double frequency, wb_context *ctx) {
     wb_kinematics_destroy(k);
     return NULL;
   }
+  harmonic_update(k);
   return k;
 }
 
@@ -205,6 +220,7 @@ wb_kinematics *wb_kinematics_copy(const wb_kinematics *k) {
     wb_kinematics_destroy(c);
     return NULL;
   }
+  harmonic_update(c);
   return c;
 }
 
@@ -249,6 +265,7 @@ wb_status wb_kinematics_set_symmetric(wb_kinematics *k, int symmetric,
       k->angle[WB_LEFT][a] = NULL;
     }
     k->symmetric = 1;
+    harmonic_update(k);
     return WB_OK;
   }
   wb_waveform *left[N_ANGLES] = {NULL, NULL, NULL};
@@ -263,6 +280,7 @@ wb_status wb_kinematics_set_symmetric(wb_kinematics *k, int symmetric,
   }
   for (int a = 0; a < N_ANGLES; a++) k->angle[WB_LEFT][a] = left[a];
   k->symmetric = 0;
+  harmonic_update(k);
   return WB_OK;
 }
 
@@ -284,6 +302,7 @@ wb_status wb_kinematics_set_angle(wb_kinematics *k, wb_side side,
   }
   wb_waveform_destroy(k->angle[side][angle]);
   k->angle[side][angle] = c;
+  harmonic_update(k);
   return WB_OK;
 }
 
@@ -511,14 +530,9 @@ static void angle_channel(const wb_waveform *w, double omega, double s, const do
 }
 
 /* 1 when one of a wing's angles takes the shared sin s, cos s (the paper
- * families' harmonics of s). */
+ * families' harmonics of s): k->harmonic, kept with the angles. */
 static int wing_phase_harmonic(const wb_kinematics *k, int wing) {
-  int paper = 0;
-  for (int a = 0; a < N_ANGLES; a++) {
-    const wb_waveform_family fam = wb_waveform_family_of(k->angle[wing][a]);
-    paper |= (wb_waveform_family_flags(fam) & WB_WAVEFORM_PHASE_HARMONIC) != 0;
-  }
-  return paper;
+  return (k->harmonic >> wing) & 1u;
 }
 
 /* Angle a's jet (θ, θ̇, θ̈) of a wing at phase s into pose; sn, cs are sin s,
