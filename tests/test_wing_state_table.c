@@ -68,6 +68,42 @@ static void test_table_view(void **state) {
   assert_int_equal(wb_kinematics_set_body(ka, WB_BODY_LATERAL, lat, ctx), WB_OK);
   assert_int_equal(wb_qsm_eval(q, ka, hinge, 0.0, 60, NULL, ctx), WB_OK);
   check_table(q, ka, NULL, 0, hinge, 60);
+  /* a tilted body at a constant attitude (its part of the chain kept for
+   * the build), value and derivatives, and its pivot R_g,b h */
+  wb_kinematics *kt = wb_kinematics_copy(ka);
+  wb_signal *pitch = wb_signal_create_constant(0.3, ctx);
+  wb_signal *roll = wb_signal_create_constant(-0.15, ctx);
+  assert_int_equal(wb_kinematics_set_body(kt, WB_BODY_PITCH, pitch, ctx), WB_OK);
+  assert_int_equal(wb_kinematics_set_body(kt, WB_BODY_ROLL, roll, ctx), WB_OK);
+  assert_int_equal(wb_qsm_eval(q, kt, hinge, 0.0, 60, NULL, ctx), WB_OK);
+  check_table(q, kt, NULL, 0, hinge, 60);
+  const int params[2] = {0, 1};
+  double ds[2 * WB_QSM_FIGURE_COUNT];
+  wb_qsm_summary sum;
+  assert_int_equal(wb_qsm_reserve_params(q, 2, ctx), WB_OK);
+  assert_int_equal(wb_qsm_eval_derivatives(q, kt, hinge, 0.0, 60, params, 2, &sum, ds, ctx),
+                   WB_OK);
+  check_table(q, kt, NULL, 0, hinge, 60);
+  /* R_g,b h, the left wing's in the mirrored world (roll negated) */
+  for (int side = 0; side < 2; side++) {
+    double Rp[9], Rr[9], Rpr[9], rh[3];
+    wb_rot2(0.3, Rp);
+    wb_rot1(side == WB_LEFT ? 0.15 : -0.15, Rr);
+    for (int a = 0; a < 3; a++)
+      for (int b = 0; b < 3; b++) {
+        Rpr[3 * a + b] = 0.0;
+        for (int c = 0; c < 3; c++) Rpr[3 * a + b] += Rp[3 * a + c] * Rr[3 * c + b];
+      }
+    for (int a = 0; a < 3; a++)
+      rh[a] = Rpr[3 * a] * hinge[0] + Rpr[3 * a + 1] * hinge[1] + Rpr[3 * a + 2] * hinge[2];
+    for (int i = 0; i < 60; i += 7)
+      for (int c = 0; c < 3; c++)
+        assert_close(wb_wing_state_table_pivot(wb_qsm_state_table(q, (wb_side)side), i)[c],
+                     rh[c], 1e-18, 1e-14);
+  }
+  wb_signal_destroy(pitch);
+  wb_signal_destroy(roll);
+  wb_kinematics_destroy(kt);
   /* a record */
   wb_record *r = wb_record_create(80, ctx);
   wb_test_add_pose_columns(r, k, 80, 40, ctx);

@@ -587,12 +587,13 @@ typedef struct body_fix {
   double r_hinge[2][3];
 } body_fix;
 
-/* bf for the nsides wings from WB_RIGHT of poses whose body slots are
- * body's (body_template); 0 when there is none or a slot is not finite
- * (each state then finds that itself). */
-static int body_fix_init(body_fix *bf, const double *body, int nsides, const double h[3]) {
+/* bf for the nsides wings from side0 of poses whose body slots are body's
+ * (body_template); 0 when there is none or a slot is not finite (each
+ * state then finds that itself). */
+static int body_fix_init(body_fix *bf, const double *body, wb_side side0, int nsides,
+                         const double h[3]) {
   if (!body) return 0;
-  for (int side = 0; side < nsides; side++) {
+  for (int side = (int)side0; side < (int)side0 + nsides; side++) {
     double Rb[9];
     if (wb_body_frame_init(body, (wb_side)side, h, &bf->frame[side]) != WB_OK) return 0;
     body_rotation(body, (wb_side)side, Rb);
@@ -602,10 +603,12 @@ static int body_fix_init(body_fix *bf, const double *body, int nsides, const dou
 }
 
 /* Step i's state at t from its pose and the pivot r_hinge; bf (NULL: none)
- * when the pose's body slots are those it was made from. */
-static wb_status state_at(struct wb_wing_state_table *w, wb_side side, int i, double t,
-                          const double h[3], const double pose[WB_POSE_N], wb_joint_memo *memo,
-                          const body_fix *bf, wb_context *ctx) {
+ * when the pose's body slots are those it was made from. Forced inline, as
+ * state_eq_at: one shared copy for both builds cost the pair build ~24
+ * instructions per data-driven hover step. */
+static TV_INLINE wb_status state_at(struct wb_wing_state_table *w, wb_side side, int i,
+                                    double t, const double h[3], const double pose[WB_POSE_N],
+                                    wb_joint_memo *memo, const body_fix *bf, wb_context *ctx) {
   double *r = &w->r_hinge[3 * i];
   if (bf) {
     if (wb_wing_state_framed(pose, &bf->frame[side], 0, memo, &w->state[i]) != WB_OK)
@@ -622,9 +625,10 @@ static wb_status state_at(struct wb_wing_state_table *w, wb_side side, int i, do
 }
 
 /* Step i's rates at t_eq = t − T/8 from the pose there (bf as state_at). */
-static wb_status state_eq_at(struct wb_wing_state_table *w, wb_side side, int i, double t_eq,
-                             const double h[3], const double pe[WB_POSE_N], wb_joint_memo *memo,
-                             const body_fix *bf, wb_context *ctx) {
+static TV_INLINE wb_status state_eq_at(struct wb_wing_state_table *w, wb_side side, int i,
+                                       double t_eq, const double h[3],
+                                       const double pe[WB_POSE_N], wb_joint_memo *memo,
+                                       const body_fix *bf, wb_context *ctx) {
   wb_status st = bf ? wb_wing_state_framed(pe, &bf->frame[side], 1, memo, &w->state_eq[i])
                     : wb_wing_state_memo(pe, side, h, 1, memo, &w->state_eq[i]);
   return st == WB_OK ? WB_OK : nonfinite(side, t_eq, ctx);
@@ -732,6 +736,10 @@ static wb_status build_wing(struct wb_wing_state_table *const *w, int nsides, wb
   double bp[WB_POSE_N];
   const double *body = body_template(src, bp);
   const unsigned shared = kin ? wb_kinematics_shared_angles(src->k) : 0u;
+  /* the poses' body slots are the template's unless made by another path
+   * (the pose columns): each is compared, to the bit */
+  body_fix bfix;
+  const body_fix *fix = body_fix_init(&bfix, body, side0, nsides, h) ? &bfix : NULL;
   for (int k = 0; k < nsides; k++) w[k]->shift = shift;
   for (int i = 0; i < steps; i++) {
     double t = rec_t ? rec_t[i] : t0 + i * T / steps;
@@ -759,8 +767,12 @@ static wb_status build_wing(struct wb_wing_state_table *const *w, int nsides, wb
       if (todo) st = source_poses(src, nsides, side0, shared, i, t, T, e, body, pose, skip, d, ctx);
       for (int k = 0; k < nsides && st == WB_OK; k++) {
         const wb_side side = (wb_side)(side0 + k);
-        st = e ? state_eq_at(w[k], side, i, te, h, pose[k], &memo[1], NULL, ctx)
-               : state_at(w[k], side, i, te, h, pose[k], &memo[0], NULL, ctx);
+        const body_fix *fk = fix && !memcmp(pose[k] + WB_POSE_SP, body + WB_POSE_SP,
+                                            sizeof(double) * (WB_POSE_N - WB_POSE_SP))
+                                 ? fix
+                                 : NULL;
+        st = e ? state_eq_at(w[k], side, i, te, h, pose[k], &memo[1], fk, ctx)
+               : state_at(w[k], side, i, te, h, pose[k], &memo[0], fk, ctx);
         if (st == WB_OK && d) step_tangents(w[k], d, k, side, i, te, pose[k], e, &memo[e]);
       }
       if (st != WB_OK) return st;
@@ -848,7 +860,7 @@ static wb_status build_wings(wst_table *tb, const wst_source *src, int nsides, c
   /* not with the array sincos, whose bits the frame's stroke plane would
    * not have */
   body_fix bfix;
-  const body_fix *fix = !vec && body_fix_init(&bfix, body, nsides, h) ? &bfix : NULL;
+  const body_fix *fix = !vec && body_fix_init(&bfix, body, WB_RIGHT, nsides, h) ? &bfix : NULL;
   wb_joint_memo memo[2], vm[POSE_CHUNK][2][2];
   wb_joint_memo_init(&memo[0]);
   wb_joint_memo_init(&memo[1]);
