@@ -76,30 +76,23 @@ static int block_count(const wb_kinematics *k) {
   return 1 + N_ANGLES * (k->symmetric ? 1 : 2) + WB_BODY_CHANNEL_COUNT;
 }
 
-/* Block b with count 0 for a waveform or signal (block_at sets it). */
-static block block_shape(const wb_kinematics *k, int b) {
+static block block_at(const wb_kinematics *k, int b) {
   block r = {BLOCK_FREQUENCY, 0, 0, NULL, NULL, 1};
   int n_wave = N_ANGLES * (k->symmetric ? 1 : 2);
   if (b == 0) return r;
   b -= 1;
-  r.count = 0;
   if (b < n_wave) {
     r.kind = BLOCK_WAVEFORM;
     r.side = b / N_ANGLES;
     r.which = b % N_ANGLES;
     r.w = k->angle[r.side][r.which];
+    r.count = wb_waveform_param_count(r.w);
     return r;
   }
   r.kind = BLOCK_SIGNAL;
   r.which = b - n_wave;
   r.s = k->body[r.which];
-  return r;
-}
-
-static block block_at(const wb_kinematics *k, int b) {
-  block r = block_shape(k, b);
-  if (r.kind == BLOCK_WAVEFORM) r.count = wb_waveform_param_count(r.w);
-  if (r.kind == BLOCK_SIGNAL) r.count = wb_signal_param_count(r.s);
+  r.count = wb_signal_param_count(r.s);
   return r;
 }
 
@@ -516,16 +509,22 @@ static void velocity_channel(const wb_signal *sig, int c, double t,
   pose[WB_POSE_ACC + c] = vel_sign[c] * y[1];
 }
 
-/* Wing angle jet (θ, θ̇, θ̈) = (g, 2πf g', (2πf)² g'') at phase s = 2πf t into
- * jet[0..2]; g receives g, g', g'', g‴ and dg is as for wb_waveform_eval.
- * sc: sin s, cos s shared by a wing's angles (wing_phase_harmonic), or NULL. */
-static void angle_channel(const wb_waveform *w, double omega, double s, const double *sc,
-                          double jet[3], double g[4], double *dg) {
-  const double scale[3] = {1.0, omega, omega * omega};
+/* g, g', g'', g‴ of a waveform at phase s, dg as for wb_waveform_eval; sc:
+ * sin s, cos s shared by a wing's angles (wing_phase_harmonic), or NULL. */
+static void waveform_at(const wb_waveform *w, double s, const double *sc, double g[4],
+                        double *dg) {
   if (sc)
     wb_waveform_eval_sc_d(w, s, sc[0], sc[1], g, dg);
   else
     wb_waveform_eval(w, s, g, dg);
+}
+
+/* Wing angle jet (θ, θ̇, θ̈) = (g, 2πf g', (2πf)² g'') at phase s = 2πf t into
+ * jet[0..2]; g and dg as waveform_at. */
+static void angle_channel(const wb_waveform *w, double omega, double s, const double *sc,
+                          double jet[3], double g[4], double *dg) {
+  const double scale[3] = {1.0, omega, omega * omega};
+  waveform_at(w, s, sc, g, dg);
   for (int r = 0; r < 3; r++) jet[r] = scale[r] * g[r];
 }
 
@@ -869,14 +868,24 @@ void wb_kinematics_pose_sides(const wb_kinematics *k, const wb_pose_plan *plan, 
         continue;
       }
       dw = sel ? work : NULL;
-      if (paper[side])
-        wb_waveform_eval_sc_d(k->angle[wing][a], c.s, sc[0], sc[1], g, dw);
-      else
-        wb_waveform_eval(k->angle[wing][a], c.s, g, dw);
+      waveform_at(k->angle[wing][a], c.s, paper[side] ? sc : NULL, g, dw);
       angle_rows(&c, b, a, g, dw, o[side]);
       have = 1;
     }
   }
+}
+
+void wb_kinematics_pose_side(const wb_kinematics *k, const wb_pose_plan *plan, wb_side side,
+                             double t, double pose[WB_POSE_N], double *dpose,
+                             int live[WB_POSE_N], double pt[WB_POSE_N], double *work) {
+  const int s = side == WB_LEFT ? WB_LEFT : WB_RIGHT;
+  double *ps[2] = {NULL, NULL}, *ds[2] = {NULL, NULL}, *ts[2] = {NULL, NULL};
+  int *ls[2] = {NULL, NULL};
+  ps[s] = pose;
+  ds[s] = dpose;
+  ts[s] = pt;
+  ls[s] = live;
+  wb_kinematics_pose_sides(k, plan, t, 0u, ps, ds, ls, ts, work);
 }
 
 void wb_kinematics_pose_columns(const wb_kinematics *k, wb_side side, double t,
@@ -885,12 +894,5 @@ void wb_kinematics_pose_columns(const wb_kinematics *k, wb_side side, double t,
                                 double *work) {
   wb_pose_plan plan;
   wb_kinematics_pose_plan(k, params, nd, &plan);
-  const int s = side == WB_LEFT ? WB_LEFT : WB_RIGHT;
-  double *ps[2] = {NULL, NULL}, *ds[2] = {NULL, NULL}, *ts[2] = {NULL, NULL};
-  int *ls[2] = {NULL, NULL};
-  ps[s] = pose;
-  ds[s] = dpose;
-  ts[s] = pt;
-  ls[s] = live;
-  wb_kinematics_pose_sides(k, &plan, t, 0u, ps, ds, ls, ts, work);
+  wb_kinematics_pose_side(k, &plan, side, t, pose, dpose, live, pt, work);
 }

@@ -51,6 +51,10 @@ void wb_kinematics_pose_plan(const wb_kinematics *k, const int *params, int nd,
 void wb_kinematics_pose_sides(const wb_kinematics *k, const wb_pose_plan *plan, double t,
                               unsigned shared, double *const pose[2], double *const dpose[2],
                               int *const live[2], double *const pt[2], double *work);
+/* wb_kinematics_pose_sides of one wing (pt NULL: not wanted). */
+void wb_kinematics_pose_side(const wb_kinematics *k, const wb_pose_plan *plan, wb_side side,
+                             double t, double pose[WB_POSE_N], double *dpose,
+                             int live[WB_POSE_N], double pt[WB_POSE_N], double *work);
 
 /* 1 when the left wing is the right wing's mirror image about the body's
  * x-z plane, and stays so along the parameter directions params[0..nd)

@@ -345,13 +345,8 @@ static wb_status source_pose(const wst_source *src, wb_side side, int k, int i, 
     if (!d && side == WB_RIGHT) {
       wb_kinematics_pose_pair(src->k, tp, 0u, body, pose, NULL);
     } else if (d) {
-      double *ps[2] = {NULL, NULL}, *ds[2] = {NULL, NULL}, *ts[2] = {NULL, NULL};
-      int *ls[2] = {NULL, NULL};
-      ps[side] = pose;
-      ds[side] = d->dpose[k];
-      ls[side] = d->live[k];
-      ts[side] = d->jf >= 0 ? d->pt[k] : NULL;
-      wb_kinematics_pose_sides(src->k, &d->plan, tp, 0u, ps, ds, ls, ts, d->work);
+      wb_kinematics_pose_side(src->k, &d->plan, side, tp, pose, d->dpose[k], d->live[k],
+                              d->jf >= 0 ? d->pt[k] : NULL, d->work);
     } else {
       wb_kinematics_pose(src->k, side, tp, pose, NULL);
     }
