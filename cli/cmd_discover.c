@@ -229,6 +229,13 @@ static void export_free(export_set *e) {
   free(e->r);
 }
 
+/* The exported candidates' ids into o as "ids". */
+static void export_ids_json(cJSON *o, const export_set *ex, const wb_candidates *C) {
+  cJSON *ids = cJSON_AddArrayToObject(o, "ids");
+  for (int i = 0; i < ex->n; i++)
+    cJSON_AddItemToArray(ids, cJSON_CreateNumber((double)wb_candidates_id(C, ex->cand[i])));
+}
+
 /* Every seed's survivors on rank 0 (res[s].survivor and count), sent by
  * the rank that ran the seed (seed s + 1 on rank s mod ranks); collective.
  * The importances and histories stay on their ranks. */
@@ -295,31 +302,30 @@ static wb_status write_export(const char *path, const char *model_path, const wb
   return st;
 }
 
-/* Every seed's export (rank 0, after gather_survivors): the ids into
- * run.json ("seed_exports"), and with files set each seed's model file
- * from seed 2 on (seed 1's is --export FILE itself). */
+/* Every seed's export (rank 0, after gather_survivors; first: seed 1's):
+ * the ids into run.json ("seed_exports"), and with files set each seed's
+ * model file from seed 2 on (seed 1's is --export FILE itself). */
 static wb_status seed_exports(const wb_discover *w, int nc, int seeds, const wb_discover_result *res,
-                              double max_r, const wb_candidates *C, cJSON *json, const char *file,
-                              const char *model_path, const wb_model *model, const double point[3],
-                              wb_context *ctx) {
+                              const export_set *first, double max_r, const wb_candidates *C,
+                              cJSON *json, const char *file, const char *model_path,
+                              const wb_model *model, const double point[3], wb_context *ctx) {
   cJSON *arr = cJSON_AddArrayToObject(json, "seed_exports");
   wb_status st = WB_OK;
   for (int s = 0; st == WB_OK && s < seeds; s++) {
-    export_set ex = {0, -1, {0}, NULL, NULL};
-    st = export_select(w, nc, &res[s], max_r, &ex, ctx);
+    export_set own = {0, -1, {0}, NULL, NULL};
+    const export_set *ex = s == 0 ? first : &own;
+    if (s > 0) st = export_select(w, nc, &res[s], max_r, &own, ctx);
     if (st == WB_OK) {
       cJSON *e = cJSON_CreateObject();
       cJSON_AddNumberToObject(e, "seed", s + 1);
-      cJSON *ids = cJSON_AddArrayToObject(e, "ids");
-      for (int i = 0; i < ex.n; i++)
-        cJSON_AddItemToArray(ids, cJSON_CreateNumber((double)wb_candidates_id(C, ex.cand[i])));
+      export_ids_json(e, ex, C);
       cJSON_AddItemToArray(arr, e);
     }
     char path[1024];
     if (st == WB_OK && file && s > 0) st = seed_path(file, s + 1, path, sizeof path, ctx);
     if (st == WB_OK && file && s > 0)
-      st = write_export(path, model_path, model, C, ex.n, ex.cand, point, ctx);
-    export_free(&ex);
+      st = write_export(path, model_path, model, C, ex->n, ex->cand, point, ctx);
+    export_free(&own);
   }
   return st;
 }
@@ -514,9 +520,7 @@ static void export_json(cJSON *json, const export_set *ex, const wb_discover_res
                         double max_r, const wb_candidates *C) {
   cJSON *o = cJSON_AddObjectToObject(json, "export");
   cJSON_AddNumberToObject(o, "max_correlation", max_r);
-  cJSON *ids = cJSON_AddArrayToObject(o, "ids");
-  for (int i = 0; i < ex->n; i++)
-    cJSON_AddItemToArray(ids, cJSON_CreateNumber((double)wb_candidates_id(C, ex->cand[i])));
+  export_ids_json(o, ex, C);
   cJSON *out = cJSON_AddArrayToObject(o, "screened_out"); /* all of seed 1's survivors */
   for (int i = 0; i < r->count; i++) {
     if (ex->by[i] < 0) continue;
@@ -963,7 +967,7 @@ static int discover_main(const wb_cli_command *cmdp, options *op, int nfiles,
     cJSON_AddBoolToObject(json, "lagged_candidates", o.lagged);
     equation_json(json, &eq, data, C);
     export_json(json, &ex, &res[0], max_r, C);
-    st = seed_exports(w, nc, seeds, res, max_r, C, json, o.export_seeds ? o.exportf : NULL,
+    st = seed_exports(w, nc, seeds, res, &ex, max_r, C, json, o.export_seeds ? o.exportf : NULL,
                       model_path, model, wb_discover_data_point(data), ctx);
     cJSON *surv = cJSON_AddArrayToObject(json, "survivors");
     for (int i = 0; i < res[0].count; i++) {
