@@ -689,6 +689,39 @@ static void run_above_limit(const small *s, const wb_discover_options *o, wb_dis
   wb_discover_destroy(w);
 }
 
+/* The two runs of a comparison: the problem's options (above_limit_options)
+ * changed by vary for run k = 0, 1 in case `grid`. */
+typedef void (*option_variant)(wb_discover_options *o, int k, int grid);
+static void run_variants(const small *s, option_variant vary, int grid, wb_discover_result r[2]) {
+  for (int k = 0; k < 2; k++) {
+    wb_discover_options o;
+    above_limit_options(&o);
+    vary(&o, k, grid);
+    run_above_limit(s, &o, &r[k]);
+  }
+}
+
+/* test_lambda_every's runs: selection in every step, then in every 4th;
+ * grid 0: the one λ 1e-3. */
+static void every_variant(wb_discover_options *o, int k, int grid) {
+  o->lambda_every = k ? 4 : 1;
+  if (!grid) {
+    o->n_lambda = 1;
+    o->lambda_min = o->lambda_max = 1e-3;
+  }
+}
+
+/* test_lambda_track's runs: without tracking, then with; grid 1: the grid
+ * {1e-13, 1e-3}. */
+static void track_variant(wb_discover_options *o, int k, int grid) {
+  o->lambda_track = k;
+  if (grid) {
+    o->n_lambda = 2;
+    o->lambda_min = 1e-13;
+    o->lambda_max = 1e-3;
+  }
+}
+
 /* The later halves' conjugate gradients (discover.h "Scale") against the
  * Cholesky path (pcg_max_iterations 0), every step above eig_all_limit:
  * the same survivors, ranks, eliminations and λ per step, importances and
@@ -753,16 +786,7 @@ static void test_lambda_every(void **state) {
   small_above_limit(&s);
   for (int grid = 0; grid < 2; grid++) {
     wb_discover_result r[2];
-    for (int k = 0; k < 2; k++) {
-      wb_discover_options o;
-      above_limit_options(&o);
-      o.lambda_every = k ? 4 : 1;
-      if (!grid) {
-        o.n_lambda = 1;
-        o.lambda_min = o.lambda_max = 1e-3;
-      }
-      run_above_limit(&s, &o, &r[k]);
-    }
+    run_variants(&s, every_variant, grid, r);
     if (grid) {
       for (int i = 0; i < r[1].steps; i++)
         assert_close(r[1].history[i].lambda, r[1].history[i - i % 4].lambda, 0.0, 0.0);
@@ -803,17 +827,7 @@ static void test_lambda_track(void **state) {
   small_above_limit(&s);
   for (int grid = 0; grid < 2; grid++) {
     wb_discover_result r[2];
-    for (int k = 0; k < 2; k++) {
-      wb_discover_options o;
-      above_limit_options(&o);
-      o.lambda_track = k;
-      if (grid) {
-        o.n_lambda = 2;
-        o.lambda_min = 1e-13;
-        o.lambda_max = 1e-3;
-      }
-      run_above_limit(&s, &o, &r[k]);
-    }
+    run_variants(&s, track_variant, grid, r);
     int moves = 0;
     for (int i = 1; i < r[0].steps; i++) moves += r[0].history[i].lambda != r[0].history[i - 1].lambda;
     assert_int_equal(tracked_steps(&r[0], 1) + tracked_steps(&r[0], -1), 0);

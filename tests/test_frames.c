@@ -318,6 +318,18 @@ static void test_tangent_against_differences(void **state) {
   wb_context_destroy(ctx);
 }
 
+/* Case (n / 2) mod 4 of the body slots of a random pose: 0 left general, 1
+ * at rest (attitude, rates and accelerations of roll, pitch and yaw 0), 2
+ * the attitude only 0, 3 the rates and accelerations only 0. Returns 1 for
+ * the body at rest. */
+static int body_case(int n, double pose[WB_POSE_N]) {
+  const int c = (n / 2) % 4;
+  for (int a = WB_POSE_ROLL; a <= WB_POSE_YAW; a += 3)
+    for (int d = 0; d < 3; d++)
+      if (c == 1 || (c == 2 && d == 0) || (c == 3 && d > 0)) pose[a + d] = 0.0;
+  return c == 1;
+}
+
 /* wb_wing_state_compute runs on plain doubles and drops the body joints when
  * the body is at rest; wb_wing_state_tangent runs the general chain on dual
  * numbers. Their states must agree (frames.c: to the last bit, up to the
@@ -335,12 +347,7 @@ static void test_plain_state_matches_dual(void **state) {
     random_pose(ctx, pose);
     random_pose(ctx, dpose);
     for (int i = 0; i < 3; i++) hinge[i] = uniform(ctx, -0.5, 0.5);
-    const int body_case = (n / 2) % 4; /* 0: general, 1: at rest, 2, 3: between */
-    for (int a = WB_POSE_ROLL; a <= WB_POSE_YAW; a += 3)
-      for (int d = 0; d < 3; d++)
-        if (body_case == 1 || (body_case == 2 && d == 0) || (body_case == 3 && d > 0))
-          pose[a + d] = 0.0;
-    at_rest += body_case == 1;
+    at_rest += body_case(n, pose);
     const double *h = n % 3 ? hinge : NULL;
     wb_wing_state s, s_dual, ds;
     assert_int_equal(wb_wing_state_compute(pose, side, h, &s), WB_OK);
@@ -376,12 +383,7 @@ static void test_framed_state_matches_compute(void **state) {
     double body[WB_POSE_N], hinge[3];
     random_pose(ctx, body);
     for (int i = 0; i < 3; i++) hinge[i] = uniform(ctx, -0.5, 0.5);
-    const int body_case = (n / 2) % 4; /* 0: general, 1: at rest, 2, 3: between */
-    for (int a = WB_POSE_ROLL; a <= WB_POSE_YAW; a += 3)
-      for (int d = 0; d < 3; d++)
-        if (body_case == 1 || (body_case == 2 && d == 0) || (body_case == 3 && d > 0))
-          body[a + d] = 0.0;
-    at_rest += body_case == 1;
+    at_rest += body_case(n, body);
     const double *h = n % 3 ? hinge : NULL;
     wb_body_frame f;
     assert_int_equal(wb_body_frame_init(body, side, h, &f), WB_OK);
