@@ -162,6 +162,9 @@ static void test_malformed(void **state) {
       {"# frequency_hz=10\nt_s,right_pos_rad,right_ele_rad,right_fea_rad,v_fwd_m_s,t_s,v_lat_m_s,"
        "v_vert_m_s,sp_rad\n",
        WB_ERR_PARSE, ":2:t_s:", "duplicate column (columns 1 and 6)"},
+      {"# frequency_hz=10\nt_s,right_pos_rad,right_ele_rad,right_fea_rad,v_fwd_m_s,v_lat_m_s,"
+       "v_vert_m_s,sp_rad,right\t=\r\tx\n",
+       WB_ERR_PARSE, ":2:(column 9):", "control character 0x0d in column name"},
       {"t_s,right_pos_rad,right_ele_rad,right_fea_rad,v_fwd_m_s,v_lat_m_s,v_vert_m_s,sp_rad\n"
        "0,0,0,0,0,0,0,0\n",
        WB_ERR_MISSING_KEY, ":1:", "frequency_hz"},

@@ -578,6 +578,12 @@ static wb_status read_header(wb_record *r, const line_view *l, int line, wb_cont
     if (e == b)
       return wb_fail(ctx, WB_ERR_PARSE, "%s:%d:(column %d): empty column name",
                      wb_record_label(r), line, field);
+    /* a control character (a carriage return above all) would not read
+     * back as written: the writer puts the name as it is */
+    for (const char *c = b; c < e; c++)
+      if ((*c != '\t' && (unsigned char)*c < 0x20) || *c == 0x7f)
+        return wb_fail(ctx, WB_ERR_PARSE, "%s:%d:(column %d): control character 0x%02x in column name",
+                       wb_record_label(r), line, field, (unsigned char)*c);
     char *name = malloc((size_t)(e - b) + 1); /* as long as the writer made it */
     if (!name) return wb_fail(ctx, WB_ERR_NOMEM, "record: out of memory");
     memcpy(name, b, (size_t)(e - b));
