@@ -48,6 +48,19 @@ static void test_round_trip(void **state) {
   long_column[0] = 'c';
   assert_int_equal(wb_record_set_meta(r, long_key, long_value, NULL), WB_OK);
   assert_int_equal(wb_record_add_column(r, long_column, NULL, NULL, NULL), WB_OK);
+  /* column names the header would not give back are refused */
+  const char *unreadable[] = {"", "a,b", "a\rb", "x\n", " pad", "pad\t", "del\x7f"};
+  wb_context *refusal = wb_context_create(1);
+  for (size_t k = 0; k < sizeof unreadable / sizeof *unreadable; k++) {
+    assert_int_equal(wb_record_add_column(r, unreadable[k], NULL, NULL, refusal), WB_ERR_DOMAIN);
+    assert_non_null(strstr(wb_context_message(refusal), "column name"));
+  }
+  assert_int_equal(wb_record_add_column(r, "#not_first", NULL, NULL, NULL), WB_OK);
+  wb_record *empty = wb_record_create(3, NULL);
+  assert_int_equal(wb_record_add_column(empty, "#t", NULL, NULL, refusal), WB_ERR_DOMAIN);
+  assert_non_null(strstr(wb_context_message(refusal), "'#'"));
+  wb_record_destroy(empty);
+  wb_context_destroy(refusal);
   /* a blank at an end would not come back */
   assert_int_equal(wb_record_set_meta(r, "note", " x", NULL), WB_ERR_DOMAIN);
   assert_int_equal(wb_record_set_meta(r, "note", "x\t", NULL), WB_ERR_DOMAIN);
@@ -72,6 +85,7 @@ static void test_round_trip(void **state) {
   assert_string_equal(wb_record_meta(back, long_key), long_value);
   assert_non_null(wb_record_column_by_name(back, long_column));
   assert_non_null(wb_record_column_by_name(back, "my_extra_unit"));
+  assert_non_null(wb_record_column_by_name(back, "#not_first"));
   assert_true(wb_record_frequency(back) == 2.5);
   wb_record_destroy(back);
   wb_record_destroy(r);

@@ -175,7 +175,9 @@ WB_EXPORT double *wb_record_column_data(wb_record *r, int j);
 WB_EXPORT const double *wb_record_column_by_name(const wb_record *r, const char *name);
 /* Appends a column copied from `values` (rows doubles; NULL: zeros) and
  * returns its index through *index (may be NULL). A name already present
- * is WB_ERR_DOMAIN ("duplicate column"). */
+ * is WB_ERR_DOMAIN ("duplicate column"), and so is a name the CSV header
+ * would not give back: empty, with a comma or a control character (tab
+ * aside), a blank at an end, or '#' first in the first column. */
 WB_EXPORT wb_status wb_record_add_column(wb_record *r, const char *name, const double *values,
                                          int *index, wb_context *ctx) WB_MUST_CHECK;
 

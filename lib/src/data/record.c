@@ -172,11 +172,37 @@ const double *wb_record_column_by_name(const wb_record *r, const char *name) {
   return wb_record_column(r, wb_record_find_column(r, name));
 }
 
+/* Why a column name would not read back as the writer puts it, written to
+ * why (0: it would): the header is split at commas and trimmed of blanks, a
+ * control character (a carriage return above all) is not kept by every
+ * reader, and a header whose first name starts with '#' reads as a comment. */
+static int column_name_problem(const char *name, int first, char *why, size_t size) {
+  size_t n = strlen(name);
+  const char *problem = NULL;
+  if (n == 0)
+    problem = "empty column name";
+  else if (name[0] == ' ' || name[0] == '\t' || name[n - 1] == ' ' || name[n - 1] == '\t')
+    problem = "blank at an end of the column name";
+  else if (first && name[0] == '#')
+    problem = "first column name starts with '#' (the header would read as a comment)";
+  else if (strchr(name, ','))
+    problem = "comma in column name";
+  for (const char *c = name; !problem && *c; c++)
+    if ((*c != '\t' && (unsigned char)*c < 0x20) || *c == 0x7f) {
+      snprintf(why, size, "control character 0x%02x in column name", (unsigned char)*c);
+      return 1;
+    }
+  if (problem) snprintf(why, size, "%s", problem);
+  return problem != NULL;
+}
+
 wb_status wb_record_add_column(wb_record *r, const char *name, const double *values,
                                int *index, wb_context *ctx) {
   if (!r || !name) return wb_fail(ctx, WB_ERR_NULL, "wb_record_add_column: NULL argument");
   drop_derived(r); /* a new column may change where derivatives come from */
-  if (!*name) return wb_fail(ctx, WB_ERR_DOMAIN, "%s: empty column name", wb_record_label(r));
+  char why[96];
+  if (column_name_problem(name, r->ncol == 0, why, sizeof why))
+    return wb_fail(ctx, WB_ERR_DOMAIN, "%s: %s", wb_record_label(r), why);
   if (wb_record_find_column(r, name) >= 0)
     return wb_fail(ctx, WB_ERR_DOMAIN, "%s:%s: duplicate column", wb_record_label(r), name);
   if (r->ncol == r->cap_col) {
@@ -575,24 +601,19 @@ static wb_status read_header(wb_record *r, const line_view *l, int line, wb_cont
     const char *end = comma ? comma : l->end;
     const char *b = skip_blanks(p, end), *e = end;
     while (e > b && (e[-1] == ' ' || e[-1] == '\t')) e--;
-    if (e == b)
-      return wb_fail(ctx, WB_ERR_PARSE, "%s:%d:(column %d): empty column name",
-                     wb_record_label(r), line, field);
-    /* a control character (a carriage return above all) would not read
-     * back as written: the writer puts the name as it is */
-    for (const char *c = b; c < e; c++)
-      if ((*c != '\t' && (unsigned char)*c < 0x20) || *c == 0x7f)
-        return wb_fail(ctx, WB_ERR_PARSE, "%s:%d:(column %d): control character 0x%02x in column name",
-                       wb_record_label(r), line, field, (unsigned char)*c);
     char *name = malloc((size_t)(e - b) + 1); /* as long as the writer made it */
     if (!name) return wb_fail(ctx, WB_ERR_NOMEM, "record: out of memory");
     memcpy(name, b, (size_t)(e - b));
     name[e - b] = '\0';
-    int prev = wb_record_find_column(r, name);
-    wb_status st = prev >= 0 ? wb_fail(ctx, WB_ERR_PARSE,
-                                       "%s:%d:%s: duplicate column (columns %d and %d)",
-                                       wb_record_label(r), line, name, prev + 1, field)
-                             : wb_record_add_column(r, name, NULL, NULL, ctx);
+    char why[96];
+    int problem = column_name_problem(name, field == 1, why, sizeof why);
+    int prev = problem ? -1 : wb_record_find_column(r, name);
+    wb_status st =
+        problem ? wb_fail(ctx, WB_ERR_PARSE, "%s:%d:(column %d): %s", wb_record_label(r), line,
+                          field, why)
+        : prev >= 0 ? wb_fail(ctx, WB_ERR_PARSE, "%s:%d:%s: duplicate column (columns %d and %d)",
+                              wb_record_label(r), line, name, prev + 1, field)
+                    : wb_record_add_column(r, name, NULL, NULL, ctx);
     free(name);
     if (st != WB_OK) return st;
     if (!comma) return WB_OK;
