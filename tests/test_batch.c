@@ -11,7 +11,7 @@
 
 #include "wingbeat/wingbeat.h"
 
-enum { ROWS = 5, STEPS = 100, ND = 3 };
+enum { ROWS = 5, MAX_ROWS = 67, STEPS = 100, ND = 3 };
 
 static const char *const LEVELS[3] = {"portable", "avx2", "avx512"};
 
@@ -31,12 +31,47 @@ static void sweep_rows(const wb_kinematics *k, double *P) {
   }
 }
 
-/* |a − b| within tol of the figure's scale (its largest |value| over the
- * rows of the single path, at least 1e-300); tol 0: the same bits. */
+/* A uniform number in [0, 1) from the state x (a 64-bit LCG). */
+static double uniform(unsigned long long *x) {
+  *x = *x * 6364136223846793005ULL + 1442695040888963407ULL;
+  return (double)(*x >> 11) / 9007199254740992.0;
+}
+
+/* K random rows: every parameter of k's own value scaled by 1 ± 20%
+ * (shapes kept inside (0, 1)), phases set to ±0.3 rad at random. */
+static void random_rows(const wb_kinematics *k, int K, unsigned long long seed, double *P) {
+  const int np = wb_kinematics_param_count(k);
+  for (int r = 0; r < K; r++) {
+    double *p = P + (size_t)r * (size_t)np;
+    wb_kinematics_get_params(k, p);
+    for (int j = 0; j < np; j++) {
+      char name[128];
+      assert_non_null(wb_kinematics_param_name(k, j, name, sizeof name));
+      const double u = uniform(&seed);
+      if (strstr(name, "phase"))
+        p[j] = 0.6 * u - 0.3;
+      else if (strstr(name, "shape"))
+        p[j] = 0.6 + 0.39 * u;
+      else
+        p[j] *= 0.8 + 0.4 * u;
+    }
+  }
+}
+
+/* |a − b| within tol of the figure's scale: the largest |value| over the
+ * rows of the single path among the figures of its kind (the forces, the
+ * moments or the powers: the thirds of a row, figure-major), at least 1e-3
+ * of the largest of all (a figure that is the rounding noise of a
+ * cancellation, the thrust or pitch moment of a hover, is measured against
+ * what it cancels) and 1e-300; tol 0: the same bits. */
 static void check_figures(const double *a, const double *b, int n, int stride, double tol) {
+  double all = 1e-300;
+  for (int i = 0; i < n * stride; i++) all = fmax(all, fabs(b[i]));
   for (int f = 0; f < stride; f++) {
-    double scale = 1e-300;
-    for (int r = 0; r < n; r++) scale = fmax(scale, fabs(b[r * stride + f]));
+    const int g0 = f * 3 / stride * stride / 3, g1 = (f * 3 / stride + 1) * stride / 3;
+    double scale = 1e-3 * all;
+    for (int r = 0; r < n; r++)
+      for (int h = g0; h < g1; h++) scale = fmax(scale, fabs(b[r * stride + h]));
     for (int r = 0; r < n; r++) {
       const double x = a[r * stride + f], y = b[r * stride + f];
       if (tol == 0.0)
@@ -141,6 +176,168 @@ static void test_batch_equals_single(void **state) {
   wb_context_destroy(ctx);
 }
 
+/* Rows P[0 .. K) of k by wb_qsm_eval one by one into one (K × figures). */
+static void single_rows(wb_qsm *q, const wb_kinematics *k, const double *P, int K,
+                        const double hinge[3], double *one) {
+  wb_context *ctx = wb_context_create(0);
+  wb_kinematics *w = wb_kinematics_copy(k);
+  assert_non_null(w);
+  const int np = wb_kinematics_param_count(k);
+  for (int r = 0; r < K; r++) {
+    wb_qsm_summary s;
+    assert_int_equal(wb_kinematics_set_params(w, P + (size_t)r * np, ctx), WB_OK);
+    assert_int_equal(wb_qsm_eval(q, w, hinge, 0.0, STEPS, &s, ctx), WB_OK);
+    summary_figures(&s, one + r * WB_QSM_FIGURE_COUNT);
+  }
+  wb_kinematics_destroy(w);
+  wb_context_destroy(ctx);
+}
+
+/* wb_qsm_eval_batch of the first K rows at every level this processor
+ * offers against the single rows one: the bits on the portable path, 1e-14
+ * relative on the others; lanes: what wb_qsm_batch_lanes must say above
+ * portable. The per-step outputs afterwards are the last row's. */
+static void check_levels(wb_qsm *q, const wb_kinematics *k, const double *P, int K,
+                         const double hinge[3], const double *one, int lanes) {
+  wb_context *ctx = wb_context_create(0);
+  enum { NF = WB_QSM_FIGURE_COUNT };
+  double *bat = malloc(sizeof(double) * (size_t)(K * NF));
+  wb_qsm_summary *s = malloc(sizeof *s * (size_t)K);
+  assert_non_null(bat);
+  assert_non_null(s);
+  for (int lv = 0; lv < 3; lv++) {
+    if (strcmp(wb_qsm_set_batch_simd(LEVELS[lv]), LEVELS[lv])) continue;
+    assert_int_equal(wb_qsm_batch_lanes(q, k), lv > 0 && lanes);
+    assert_int_equal(wb_qsm_eval_batch(q, k, P, K, hinge, 0.0, STEPS, s, ctx), WB_OK);
+    for (int r = 0; r < K; r++) summary_figures(&s[r], bat + r * NF);
+    check_figures(bat, one, K, NF, lv == 0 ? 0.0 : 1e-14);
+    const wb_qsm_wing_output *o = wb_qsm_output(q, WB_RIGHT);
+    assert_int_equal(wb_qsm_steps(q), STEPS);
+    double Fz = 0.0;
+    for (int i = 0; i < STEPS; i++) Fz += o->Fz[i];
+    wb_qsm_summary last;
+    wb_kinematics *w = wb_kinematics_copy(k);
+    assert_non_null(w);
+    assert_int_equal(wb_kinematics_set_params(w, P + (size_t)(K - 1) * (size_t)wb_kinematics_param_count(k), ctx), WB_OK);
+    assert_int_equal(wb_qsm_eval(q, w, hinge, 0.0, STEPS, &last, ctx), WB_OK);
+    double Fz1 = 0.0, scale = 0.0;
+    for (int i = 0; i < STEPS; i++) {
+      Fz1 += o->Fz[i];
+      scale += fabs(o->Fz[i]);
+    }
+    assert_close(Fz, Fz1, 1e-13 * scale, 0.0);
+    wb_kinematics_destroy(w);
+  }
+  wb_qsm_set_batch_simd("auto");
+  free(bat);
+  free(s);
+  wb_context_destroy(ctx);
+}
+
+/* Random rows of the four configurations (both models, mirrored and
+ * two-wing flight) for K = 1, 5, 64, 67: not a multiple of either lane
+ * count, with blocks cut short. */
+static void test_lanes_random_rows(void **state) {
+  (void)state;
+  wb_context *ctx = wb_context_create(0);
+  wb_insect *ins = NULL;
+  wb_kinematics *k = read_hawkmoth(&ins, ctx);
+  wb_kinematics *ka = wb_kinematics_copy(k);
+  assert_non_null(ka);
+  assert_int_equal(wb_kinematics_set_symmetric(ka, 0, ctx), WB_OK);
+  const wb_kinematics *kin[2] = {k, ka};
+  static const int KS[4] = {1, 5, 64, MAX_ROWS};
+  for (int kind = 0; kind < 2; kind++) {
+    wb_model *m = wb_test_literature_model(kind ? WB_MODEL_DATA_DRIVEN : WB_MODEL_CONVENTIONAL);
+    wb_qsm *q = wb_qsm_create(m, ins->wing, ins->density, ins->viscosity, STEPS, ctx);
+    assert_non_null(q);
+    for (int two = 0; two < 2; two++) {
+      const int np = wb_kinematics_param_count(kin[two]);
+      double *P = malloc(sizeof(double) * (size_t)(MAX_ROWS * np));
+      double *one = malloc(sizeof(double) * (size_t)(MAX_ROWS * WB_QSM_FIGURE_COUNT));
+      assert_non_null(P);
+      assert_non_null(one);
+      random_rows(kin[two], MAX_ROWS, 17u + 2u * (unsigned)kind + (unsigned)two, P);
+      single_rows(q, kin[two], P, MAX_ROWS, ins->hinge, one);
+      for (int c = 0; c < 4; c++) check_levels(q, kin[two], P, KS[c], ins->hinge, one, 1);
+      free(P);
+      free(one);
+    }
+    wb_qsm_destroy(q);
+    wb_model_destroy(m);
+  }
+  wb_kinematics_destroy(ka);
+  wb_kinematics_destroy(k);
+  wb_insect_destroy(ins);
+  wb_context_destroy(ctx);
+}
+
+/* What the lanes do not take goes to the row loop with the same numbers: a
+ * body signal that is not constant (wb_qsm_batch_lanes 0), a body that
+ * turns (constant roll: the blocks fall back at run time), waveforms the
+ * lanes evaluate row by row (a Fourier elevation, a paper elevation of
+ * mode 1), a bad row in the middle of a block (the rows before it done). */
+static void test_lanes_fallback(void **state) {
+  (void)state;
+  wb_context *ctx = wb_context_create(0);
+  wb_insect *ins = NULL;
+  wb_kinematics *base = read_hawkmoth(&ins, ctx);
+  wb_model *m = wb_test_literature_model(WB_MODEL_DATA_DRIVEN);
+  wb_qsm *q = wb_qsm_create(m, ins->wing, ins->density, ins->viscosity, STEPS, ctx);
+  assert_non_null(q);
+  enum { K = 11 };
+  for (int c = 0; c < 4; c++) {
+    wb_kinematics *k = wb_kinematics_copy(base);
+    assert_non_null(k);
+    int lanes = 1;
+    if (c == 0) {
+      wb_signal *sg = wb_signal_create_sinusoid(0.05, 0.02, 25.0, 0.3, ctx);
+      assert_int_equal(wb_kinematics_set_body(k, WB_BODY_PITCH, sg, ctx), WB_OK);
+      wb_signal_destroy(sg);
+      lanes = 0;
+    } else if (c == 1) {
+      wb_signal *sg = wb_signal_create_constant(0.1, ctx);
+      assert_int_equal(wb_kinematics_set_body(k, WB_BODY_ROLL, sg, ctx), WB_OK);
+      wb_signal_destroy(sg);
+    } else if (c == 2) {
+      wb_waveform *w = wb_waveform_create(WB_WAVEFORM_FOURIER, 2, ctx);
+      assert_non_null(w);
+      assert_int_equal(wb_waveform_set_params(w, (const double[]){0.02, 0.05, 0.03, 0.0, 0.01}, ctx), WB_OK);
+      assert_int_equal(wb_kinematics_set_angle(k, WB_RIGHT, WB_ANGLE_ELEVATION, w, ctx), WB_OK);
+      wb_waveform_destroy(w);
+    } else {
+      wb_waveform *w = wb_waveform_copy(wb_kinematics_angle(k, WB_RIGHT, WB_ANGLE_ELEVATION));
+      assert_non_null(w);
+      assert_int_equal(wb_waveform_set_mode(w, 1, ctx), WB_OK);
+      assert_int_equal(wb_kinematics_set_angle(k, WB_RIGHT, WB_ANGLE_ELEVATION, w, ctx), WB_OK);
+      wb_waveform_destroy(w);
+    }
+    const int np = wb_kinematics_param_count(k);
+    double P[K * 64], one[K * WB_QSM_FIGURE_COUNT];
+    assert_true(np <= 64);
+    random_rows(k, K, 5u + (unsigned)c, P);
+    single_rows(q, k, P, K, ins->hinge, one);
+    check_levels(q, k, P, K, ins->hinge, one, lanes);
+    if (c == 3) {
+      /* row 3 bad: rows 0..2 evaluated, the error the row's */
+      P[3 * np] = -1.0; /* frequency */
+      wb_qsm_summary s[K];
+      for (int r = 0; r < K; r++) s[r].lift = NAN;
+      assert_int_not_equal(wb_qsm_eval_batch(q, k, P, K, ins->hinge, 0.0, STEPS, s, ctx), WB_OK);
+      for (int r = 0; r < 3; r++)
+        assert_close(s[r].lift, one[r * WB_QSM_FIGURE_COUNT + WB_QSM_FIG_LIFT],
+                     1e-14 * fabs(one[r * WB_QSM_FIGURE_COUNT + WB_QSM_FIG_LIFT]), 0.0);
+      assert_true(isnan(s[3].lift));
+    }
+    wb_kinematics_destroy(k);
+  }
+  wb_qsm_destroy(q);
+  wb_model_destroy(m);
+  wb_kinematics_destroy(base);
+  wb_insect_destroy(ins);
+  wb_context_destroy(ctx);
+}
+
 /* The first level is the environment's WB_SIMD (run first, before any
  * wb_qsm_set_batch_simd). */
 static void test_environment_level(void **state) {
@@ -191,6 +388,8 @@ int main(void) {
       cmocka_unit_test(test_environment_level),
       cmocka_unit_test(test_batch_equals_single),
       cmocka_unit_test(test_batch_errors),
+      cmocka_unit_test(test_lanes_random_rows),
+      cmocka_unit_test(test_lanes_fallback),
   };
   return cmocka_run_group_tests_name("batch", tests, NULL, NULL);
 }

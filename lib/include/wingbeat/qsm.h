@@ -682,12 +682,15 @@ WB_EXPORT wb_status wb_qsm_reserve_params(wb_qsm *q, int max_params,
  * on a copy). Insect, model and mode are the evaluator's, shared by all
  * rows; the per-step outputs afterwards are the last row's.
  *
- * The rows run the single-wingbeat path with its array stages on: the
- * angles of attack of a wing's steps are taken together through a SIMD
- * arctangent (AVX-512F, 8 lanes, or AVX2 + FMA, 4 lanes, chosen at run
- * time from what the processor supports; a rational approximation with
- * ~2e-16 relative error, so summaries agree with wb_qsm_eval to ~1e-15
- * relative, tests/test_batch.c checks 1e-14). The portable path (other
+ * Where wb_qsm_batch_lanes says so, blocks of rows build their wing-state
+ * tables across SIMD lanes (one row per lane) and each row's value pass
+ * runs on its own table. The other rows run the single-wingbeat path with
+ * its array stages on: the angles of attack of a wing's steps are taken
+ * together through a SIMD arctangent. Both use AVX-512F (8 lanes) or AVX2
+ * + FMA (4 lanes), chosen at run time from what the processor supports,
+ * and rational approximations of sin, cos and atan with ~2e-16 relative
+ * error, so summaries agree with wb_qsm_eval to ~1e-15 relative
+ * (tests/test_batch.c checks 1e-14). The portable path (other
  * processors and compilers, or asked for) calls libm and gives
  * wb_qsm_eval's bits. The environment variable WB_SIMD=off (or portable,
  * avx2, avx512), read at the first batch call, or wb_qsm_set_batch_simd
@@ -699,7 +702,8 @@ WB_EXPORT wb_status wb_qsm_eval_batch(wb_qsm *q, const wb_kinematics *k, const d
                                       wb_qsm_summary *summaries,
                                       wb_context *ctx) WB_MUST_CHECK;
 
-/* wb_qsm_eval_batch with wb_qsm_eval_derivatives per row: sel[0..nsel)
+/* wb_qsm_eval_batch with wb_qsm_eval_derivatives per row (always row by
+ * row, never on the lanes): sel[0..nsel)
  * are the directions, as params and nparams there (sel NULL: all np
  * parameters); dsummaries (NULL allowed) receives K blocks of
  * WB_QSM_FIGURE_COUNT × nd values (nd = nsel, or np for sel NULL), block r
@@ -710,6 +714,18 @@ WB_EXPORT wb_status wb_qsm_eval_batch_derivatives(wb_qsm *q, const wb_kinematics
                                                   const int *sel, int nsel,
                                                   wb_qsm_summary *summaries, double *dsummaries,
                                                   wb_context *ctx) WB_MUST_CHECK;
+
+/* 1 when wb_qsm_eval_batch evaluates rows of k on q across SIMD lanes: a
+ * block of 8 (AVX-512F) or 4 (AVX2 + FMA) rows builds its wing-state
+ * tables together, one row per lane, and each row's value pass runs on its
+ * own table. It needs a SIMD level above portable and every body channel
+ * of k constant; a block whose rows a lane cannot take (a body that
+ * turns: roll, pitch or yaw not 0; rows that differ in mirror symmetry; a
+ * parameter vector wb_kinematics_set_params refuses; a non-finite pose)
+ * and everything else (0 here, wb_qsm_eval_batch_derivatives) runs row by
+ * row. The numbers agree with wb_qsm_eval to ~1e-15 relative
+ * (tests/test_batch.c checks 1e-14). */
+WB_EXPORT int wb_qsm_batch_lanes(const wb_qsm *q, const wb_kinematics *k);
 
 /* The SIMD level the batch calls run at: "avx512", "avx2" or "portable". */
 WB_EXPORT const char *wb_qsm_batch_simd(void);

@@ -130,6 +130,11 @@ wb_status wb_wing_state_framed(const double pose[WB_POSE_N], const wb_body_frame
 /* wb_waveform_eval without parameter derivatives, given sin s and cos s,
  * its numbers bit for bit (waveform.c; kinematics.c shares one sincos among
  * a wing's angles); _d with the parameter derivatives dg as there. */
+/* The functions of the parameters alone that a waveform keeps (waveform.c):
+ * F(K), F'(K) of the saturated sines (paper_positional: asin K), K(φ),
+ * K'(φ) of paper_feathering; 0 for other families. */
+const double *wb_waveform_shape_consts(const wb_waveform *w);
+
 void wb_waveform_eval_sc(const wb_waveform *w, double s, double sin_s, double cos_s,
                          double g[4]);
 void wb_waveform_eval_sc_d(const wb_waveform *w, double s, double sin_s, double cos_s,

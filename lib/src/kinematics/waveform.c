@@ -644,6 +644,8 @@ static SC_INLINE void eval_sc(const wb_waveform *w, double s, double sin_s, doub
   EVALUATORS[w->family](w, s, g, dg);
 }
 
+const double *wb_waveform_shape_consts(const wb_waveform *w) { return w->shape_c; }
+
 void wb_waveform_eval_sc(const wb_waveform *w, double s, double sin_s, double cos_s,
                          double g[4]) {
   eval_sc(w, s, sin_s, cos_s, g, NULL);

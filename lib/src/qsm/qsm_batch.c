@@ -1,9 +1,11 @@
 /* Batch evaluation: K parameter vectors of one kinematics on one evaluator
- * (qsm.h wb_qsm_eval_batch), each row the single-wingbeat path with the
- * evaluator's array stages switched on (wst_geometry.vector_alpha: the
- * angles of attack through numerics/vmath.h). */
+ * (qsm.h wb_qsm_eval_batch). The values of what the lanes path covers go
+ * across SIMD lanes (qsm_batch_lanes.c); every other row, and the
+ * derivatives, run the single-wingbeat path with the evaluator's array
+ * stages switched on (wst_geometry.vector_alpha: the angles of attack
+ * through numerics/vmath.h). */
 #include "numerics/vmath.h"
-#include "qsm/qsm_impl.h"
+#include "qsm/qsm_batch_lanes.h"
 
 /* One row's evaluation: value (dsummary NULL and nsel < 0) or derivatives. */
 static wb_status batch_row(wb_qsm *q, const wb_kinematics *k, const double hinge[3], double t0,
@@ -22,6 +24,12 @@ static wb_status batch_rows(wb_qsm *q, const wb_kinematics *k, const double *par
   if (!q || !k || !params || !summaries)
     return wb_fail(ctx, WB_ERR_NULL, "wb_qsm_eval_batch: NULL argument");
   if (K < 0) return wb_fail(ctx, WB_ERR_SIZE, "wb_qsm_eval_batch: K = %d < 0", K);
+  int r0 = 0;
+  if (nsel < 0) {
+    wb_status st = qsm_batch_lanes(q, k, params, K, hinge, t0, steps, summaries, &r0, ctx);
+    if (st != WB_OK) return st;
+    if (r0 == K) return WB_OK;
+  }
   wb_kinematics *w = wb_kinematics_copy(k);
   if (!w) return wb_fail(ctx, WB_ERR_NOMEM, "wb_qsm_eval_batch: out of memory");
   const size_t np = (size_t)wb_kinematics_param_count(k);
@@ -29,7 +37,7 @@ static wb_status batch_rows(wb_qsm *q, const wb_kinematics *k, const double *par
   const size_t per = (size_t)WB_QSM_FIGURE_COUNT * nd;
   wb_status st = WB_OK;
   q->batch = 1;
-  for (int r = 0; r < K && st == WB_OK; r++) {
+  for (int r = r0; r < K && st == WB_OK; r++) {
     st = wb_kinematics_set_params(w, params + (size_t)r * np, ctx);
     if (st == WB_OK)
       st = batch_row(q, w, hinge, t0, steps, sel, nsel, &summaries[r],
@@ -54,6 +62,10 @@ wb_status wb_qsm_eval_batch_derivatives(wb_qsm *q, const wb_kinematics *k, const
     return wb_fail(ctx, WB_ERR_SIZE, "wb_qsm_eval_batch_derivatives: nparams %d < 0", nsel);
   return batch_rows(q, k, params, K, hinge, t0, steps, sel, sel ? nsel : 0, summaries,
                     dsummaries, ctx);
+}
+
+int wb_qsm_batch_lanes(const wb_qsm *q, const wb_kinematics *k) {
+  return qsm_batch_lanes_cover(q, k);
 }
 
 const char *wb_qsm_batch_simd(void) { return wb_simd_name(wb_simd_active()); }

@@ -605,6 +605,7 @@ wb_qsm *wb_qsm_create(const wb_model *model, const wb_wing *wing,
 void wb_qsm_destroy(wb_qsm *q) {
   if (!q) return;
   free_buffers(q);
+  qsm_batch_lanes_free(q->lanes);
   free(q->bpoints);
   wb_model_destroy(q->model);
   wb_wing_destroy(q->wing);
@@ -745,13 +746,18 @@ wb_status wb_qsm_eval_core(wb_qsm *q, const wst_source *src, const double hinge[
   wb_status st = wst_build(&q->table, src, hinge ? hinge : h0, steps, plan.point, &geom,
                            tan, ctx);
   if (st != WB_OK) return st;
+  if (plan_out) *plan_out = plan;
+  wb_qsm_eval_passes(q, &plan, steps, summary);
+  return WB_OK;
+}
+
+void wb_qsm_eval_passes(wb_qsm *q, const qsm_plan *plan, int steps, wb_qsm_summary *summary) {
   const int mirror = q->table.wing[WB_RIGHT].mirrored;
   for (int side = 0; side < (mirror ? 1 : 2); side++)
     buf_views(q, &q->wing_buf[side], q->wing_buf[side].mem, &q->table.wing[side]);
   value_sums S = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0};
-  for (int side = 0; side < (mirror ? 1 : 2); side++) value_pass(q, &plan, (wb_side)side, steps, &S);
+  for (int side = 0; side < (mirror ? 1 : 2); side++) value_pass(q, plan, (wb_side)side, steps, &S);
   if (mirror) mirror_left(q, steps);
-  if (plan_out) *plan_out = plan;
   if (mirror) {
     /* the left wing's sums are the right's mirrored: F (x, −y, z), the
      * moment a pseudovector (−x, y, −z) */
@@ -775,7 +781,6 @@ wb_status wb_qsm_eval_core(wb_qsm *q, const wst_source *src, const double hinge[
     summary->power_positive = S.Ppos * inv;
     summary->inertial_power = S.Pin * inv;
   }
-  return WB_OK;
 }
 
 const wb_wing_state_table *wb_qsm_state_table(const wb_qsm *q, wb_side side) {

@@ -411,6 +411,7 @@ struct wb_qsm {
   wb_qsm_mode d_mode;
   int generic; /* wb_qsm_set_fused(q, 0): the term table only */
   int batch;   /* inside wb_qsm_eval_batch: the array stages (wst_geometry) */
+  struct qsm_lanes_tables *lanes; /* the batch lanes' tables (qsm_batch_lanes.c), or NULL */
 };
 
 /* The fused paths (qsm_terms.c: the representative-mode kernels of the
@@ -528,6 +529,13 @@ typedef struct qsm_dsel {
 wb_status wb_qsm_eval_core(wb_qsm *q, const wst_source *src, const double hinge[3],
                            int steps, wb_qsm_summary *summary, wst_tangents *tan,
                            qsm_plan *plan_out, wb_context *ctx);
+/* The value pass of wb_qsm_eval_core over the table q->table as built for
+ * `steps` steps with plan's points: per-step outputs and the summary
+ * (NULL: none). The batch's lanes path (qsm_batch_lanes.c) builds the
+ * table itself and runs this. */
+void wb_qsm_eval_passes(wb_qsm *q, const qsm_plan *plan, int steps, wb_qsm_summary *summary);
+/* Frees q->lanes (qsm_batch_lanes.c; NULL: nothing). */
+void qsm_batch_lanes_free(struct qsm_lanes_tables *t);
 /* The derivative pass (qsm_deriv.c), after the value pass of the same
  * plan: per step of the table, the derivatives of the outputs from the
  * stored state tangents and the step's shared values (wb_qsm_step_shared

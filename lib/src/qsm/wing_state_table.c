@@ -494,6 +494,8 @@ static void wing_use(struct wb_wing_state_table *w, const wst_arrays *a) {
   w->tlive = a->tlive;
 }
 
+void wst_use_arrays(struct wb_wing_state_table *w, const wst_arrays *a) { wing_use(w, a); }
+
 /* One wing's arrays for n steps; the representative-point quantities only
  * with points (a table of its own has none). */
 static int wing_alloc(struct wb_wing_state_table *w, size_t n, int points) {

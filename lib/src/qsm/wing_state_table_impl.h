@@ -289,6 +289,9 @@ typedef struct wst_table {
  * made) and the tangent rows for up to nd directions (1 on success; the
  * table is unchanged on failure). */
 int wst_alloc(wst_table *tb, int max_steps);
+/* The per-step arrays of w are those of a (its own, or for a mirrored
+ * left wing the right wing's): for a table built outside wst_build. */
+void wst_use_arrays(struct wb_wing_state_table *w, const wst_arrays *a);
 int wst_reserve_tangents(wst_table *tb, int nd);
 void wst_free(wst_table *tb);
 

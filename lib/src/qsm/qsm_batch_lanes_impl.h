@@ -1,0 +1,351 @@
+/* Private: the body of the batch's lanes path (qsm_batch_lanes.c) for one
+ * vector width, included once per instruction set with LW (lanes), LISA
+ * (the target attribute), LNAME(x) (the instance's name of x) and LSQRT
+ * (the square root intrinsic) defined.
+ * Lane l is row l of a block; every lane takes the same steps and joints,
+ * only the parameters differ. The formulas are those of the single path,
+ * each cited where it is written: waveform.c (App. C), frames.c (Sec. II A,
+ * the chain from a constant body's frame), wing_state_table_impl.h
+ * (wst_point_values: v, a, α, Wagner scale, Re at the points). */
+
+typedef double LNAME(vd) __attribute__((vector_size(8 * LW)));
+typedef long long LNAME(vl) __attribute__((vector_size(8 * LW)));
+#define vd LNAME(vd)
+#define vl LNAME(vl)
+#define LFN __attribute__((target(LISA))) static inline
+
+/* One wing's state on the lanes (wb_wing_state without ω_b, which is 0). */
+typedef struct LNAME(vstate) {
+  vd R[9], w[3], psi[3], vb[3], ab[3];
+} LNAME(vstate);
+#define vstate LNAME(vstate)
+
+/* Lane l of a gathered scalar: x[l * stride]. */
+LFN vd LNAME(gather)(const double *x, size_t stride) {
+  vd v = (vd){0};
+  for (int l = 0; l < LW; l++) v[l] = x[(size_t)l * stride];
+  return v;
+}
+
+/* Lane l of v into x[l * stride] for the first n lanes. */
+LFN void LNAME(scatter)(vd v, double *x, size_t stride, int n) {
+  for (int l = 0; l < n; l++) x[(size_t)l * stride] = v[l];
+}
+
+LFN void LNAME(vsincos)(vd x, vd *sn, vd *cs, vl *bad) {
+  const vd a = (vd)((vl)x & ~(vl)(-(vd){0}));
+  *bad |= ~(vl)(a < SC_LIMIT); /* NaN or beyond: the row loop */
+  vd s, c;
+  SINCOS_KERNEL(vd, vl, x, s, c);
+  *sn = s;
+  *cs = c;
+}
+
+LFN vd LNAME(vatan)(vd x) {
+  vd r;
+  ATAN_KERNEL(vd, vl, x, r);
+  return r;
+}
+
+LFN vd LNAME(vsqrt)(vd x) { return (vd)LSQRT(x); }
+
+LFN vd LNAME(vabs)(vd x) { return (vd)((vl)x & ~(vl)(-(vd){0})); }
+
+/* A waveform's first parameters and shape constants, and a body frame's
+ * vectors, on the lanes (gathered once per block). */
+typedef struct LNAME(vwave) {
+  vd p[LANES_NP], c[2];
+} LNAME(vwave);
+#define vwave LNAME(vwave)
+typedef struct LNAME(vframe) {
+  vd R[9], wbw[3], pbw[3], vg[3], ag[3];
+} LNAME(vframe);
+#define vframe LNAME(vframe)
+
+/* The angle jet (θ, θ̇, θ̈) of angle a of wing `side` at phases s (sn, cs:
+ * sin s, cos s) into P[3a .. 3a + 2], scale (1, ω, ω²). The paper families
+ * on the lanes (waveform.c), any other family row by row. */
+LFN void LNAME(angle_jet)(const lanes_wave *wv, const vwave *vw, int a, vd s, vd sn, vd cs,
+                          vd om, vd *P, vl *bad) {
+  vd g0, g1, g2;
+  const vd p0 = vw->p[0], p1 = vw->p[1];
+  switch (wv->kind) {
+  case LANES_WAVE_POSITIONAL: {
+    /* App. C θ_pos = A R(s + π/2; K), R = asin(K sin x) / asin K, with
+     * sin x = cos s, cos x = −sin s; asin u = atan(u / sqrt(1 − u²)) */
+    const vd K = vw->p[2], FK = vw->c[0];
+    const vd sx = cs, cx = -sn, u = K * sx;
+    const vd r = 1.0 / LNAME(vsqrt)((1.0 - u) * (1.0 + u));
+    const vd F0 = LNAME(vatan)(u * r), F2 = u * r * r * r;
+    const vd q1 = K * cx, q2 = -K * sx;
+    g0 = p1 * (F0 / FK) + p0;
+    g1 = p1 * (r * q1 / FK);
+    g2 = p1 * ((F2 * q1 * q1 + r * q2) / FK);
+    break;
+  }
+  case LANES_WAVE_ELEVATION0: /* App. C θ_ele, m = 0: A sin s */
+    g0 = p1 * sn + p0;
+    g1 = p1 * cs;
+    g2 = p1 * -sn;
+    break;
+  case LANES_WAVE_FEATHERING: {
+    /* App. C θ_fea = A K(φ) (φ sin x + (1 − φ) sin 3x), x = s + δ */
+    const vd phi = vw->p[2], K = vw->c[0];
+    vd sx = sn, cx = cs;
+    if (wv->phase) LNAME(vsincos)(s + vw->p[3], &sx, &cx, bad);
+    const vd c3 = cx * (4.0 * cx * cx - 3.0), s3 = sx * (3.0 - 4.0 * sx * sx);
+    const vd AK = p1 * K, q = 1.0 - phi;
+    g0 = AK * (phi * sx + q * s3) + p0;
+    g1 = AK * (phi * cx + q * (3.0 * c3));
+    g2 = AK * (phi * -sx + q * (-9.0 * s3));
+    break;
+  }
+  case LANES_WAVE_CONSTANT:
+    g0 = p0;
+    g1 = g2 = p0 * 0.0;
+    break;
+  default:
+    for (int l = 0; l < LW; l++) {
+      double g[4];
+      wb_waveform_eval(wv->w[l], s[l], g, NULL);
+      g0[l] = g[0];
+      g1[l] = g[1];
+      g2[l] = g[2];
+    }
+    break;
+  }
+  P[3 * a] = g0;
+  P[3 * a + 1] = om * g1;
+  P[3 * a + 2] = om * om * g2;
+}
+
+/* Wing joint k (positional about x, elevation about z, feathering about
+ * y; frames.c CHAIN[4..6]): v ← Q_kᵀ v on the cyclic successors j, l. */
+LFN void LNAME(turn)(vd c, vd s, int j, int l, vd *v) {
+  const vd vj = v[j], vl_ = v[l];
+  v[j] = c * vj + s * vl_;
+  v[l] = c * vl_ - s * vj;
+}
+
+/* The state from side's body frame through the three wing joints of pose P
+ * (frames.c framed_plain, a body at rest); rates_only: ω, v_b alone. */
+LFN void LNAME(wing_state)(const vframe *f, const vd *P, int rates_only, vstate *st, vl *bad) {
+  static const int AXIS[3] = {0, 2, 1};
+  vd w[3], p[3], vg[3], ag[3];
+  for (int i = 0; i < 3; i++) {
+    w[i] = f->wbw[i];
+    p[i] = f->pbw[i];
+    vg[i] = f->vg[i];
+    ag[i] = f->ag[i];
+  }
+  vd c[3], s[3];
+  for (int k = 0; k < 3; k++) {
+    const int a = AXIS[k], j = (a + 1) % 3, l = (a + 2) % 3;
+    const vd rate = P[3 * k + 1], acc = P[3 * k + 2];
+    LNAME(vsincos)(P[3 * k], &s[k], &c[k], bad);
+    /* Ω, Ψ carried over the joint (frames.c chain_rates_more) */
+    LNAME(turn)(c[k], s[k], j, l, w);
+    LNAME(turn)(c[k], s[k], j, l, p);
+    p[j] += w[l] * rate;
+    p[l] -= w[j] * rate;
+    p[a] += acc;
+    w[a] += rate;
+    LNAME(turn)(c[k], s[k], j, l, vg);
+    if (!rates_only) LNAME(turn)(c[k], s[k], j, l, ag);
+  }
+  for (int i = 0; i < 3; i++) {
+    st->w[i] = w[i];
+    st->vb[i] = vg[i];
+    st->psi[i] = p[i];
+    st->ab[i] = ag[i];
+  }
+  if (rates_only) return;
+  for (int i = 0; i < 9; i++) st->R[i] = f->R[i];
+  for (int k = 0; k < 3; k++) { /* R ← R Q_k (frames.c rot_right_multiply) */
+    const int a = AXIS[k], j = (a + 1) % 3, l = (a + 2) % 3;
+    for (int r = 0; r < 3; r++) {
+      const vd x = st->R[3 * r + j], y = st->R[3 * r + l];
+      st->R[3 * r + j] = c[k] * x + s[k] * y;
+      st->R[3 * r + l] = c[k] * y - s[k] * x;
+    }
+  }
+}
+
+/* wb_wing_state of lane l for the first n lanes (ω_b = 0). */
+LFN void LNAME(store_state)(const vstate *st, int rates_only, wb_wing_state *const *dst, int n) {
+  for (int l = 0; l < n; l++) {
+    wb_wing_state *o = dst[l];
+    for (int i = 0; i < 3; i++) {
+      o->omega_bw[i] = st->w[i][l];
+      o->omega_b[i] = 0.0;
+      o->omega[i] = st->w[i][l];
+      o->v_b[i] = st->vb[i][l];
+      if (rates_only) continue;
+      o->psi[i] = st->psi[i][l];
+      o->a_b[i] = st->ab[i][l];
+    }
+    if (!rates_only)
+      for (int i = 0; i < 9; i++) o->R[i] = st->R[i][l];
+  }
+}
+
+/* v = v_b + ω × p at p = (x, y, 0) (qsm_point_va). */
+LFN void LNAME(point_v)(const vstate *s, double x, double y, vd v[3]) {
+  v[0] = s->vb[0] + -s->w[2] * y;
+  v[1] = s->vb[1] + s->w[2] * x;
+  v[2] = s->vb[2] + (s->w[0] * y - s->w[1] * x);
+}
+
+/* qsm_flow_ex on the lanes: speed, α (with_alpha; u = 0: atan2's ±π/2 or
+ * the signed zero), cos α, sin α. */
+LFN void LNAME(flow)(const vd v[3], int sp, int with_alpha, vd out[4]) {
+  const vd u = LNAME(vabs)(v[sp]), zero = (vd){0};
+  const vd speed = LNAME(vsqrt)(u * u + v[2] * v[2]);
+  out[0] = speed;
+  if (with_alpha) {
+    const vl pos = (vl)(u > 0.0), vz0 = (vl)(v[2] == 0.0);
+    const vd at = LNAME(vatan)(SEL(vd, vl, pos, -v[2] / u, zero));
+    const vd half = (vd)(((vl)(zero + ATAN_PIO2)) | ((vl)(-v[2]) & (vl)(-zero)));
+    out[1] = SEL(vd, vl, pos, at, SEL(vd, vl, vz0, -v[2], half));
+  } else {
+    out[1] = zero;
+  }
+  const vl moving = (vl)(speed > 0.0);
+  out[2] = SEL(vd, vl, moving, u / speed, zero + 1.0);
+  out[3] = SEL(vd, vl, moving, -v[2] / speed, zero);
+}
+
+/* The point quantities need[pt] of one step (wst_point_values) into pv[l]
+ * of the first n lanes. */
+LFN void LNAME(points)(const wst_geometry *g, const unsigned *need, const vstate *s,
+                       const vstate *se, qsm_pointval *const *pv, int n) {
+  for (int pt = 0; pt < QSM_PT_COUNT; pt++) {
+    const unsigned nd = need[pt];
+    if (!nd) continue;
+    const double x = g->p[pt][0], y = g->p[pt][1];
+    const int sp = pt >= QSM_PT_TC_SP;
+    vd v[3], a[3], f[4], fe[4], ve[3], k = (vd){0}, re[3];
+    LNAME(point_v)(s, x, y, v);
+    if (nd & QSM_NEED_ACC) {
+      /* a_b + ψ × p + ω × (ω × p) (Sec. II A) */
+      const vd *w = s->w, *ps = s->psi;
+      const vd wx = -w[2] * y, wy = w[2] * x, wz = w[0] * y - w[1] * x;
+      a[0] = s->ab[0] - ps[2] * y + (w[1] * wz - w[2] * wy);
+      a[1] = s->ab[1] + ps[2] * x + (w[2] * wx - w[0] * wz);
+      a[2] = s->ab[2] + ps[0] * y - ps[1] * x + (w[0] * wy - w[1] * wx);
+      /* Wagner scale sign(a) sqrt(L |a|) (App. D) */
+      const vd ai = a[sp], L = (vd){0} + (sp ? g->length : g->mean_chord);
+      const vd sg = SEL(vd, vl, (vl)(ai > 0.0), (vd){0} + 1.0, (vd){0}) -
+                    SEL(vd, vl, (vl)(ai < 0.0), (vd){0} + 1.0, (vd){0});
+      k = sg * LNAME(vsqrt)(L * LNAME(vabs)(ai));
+    }
+    if (nd & QSM_NEED_FLOW) LNAME(flow)(v, sp, (nd & QSM_NEED_ALPHA) != 0, f);
+    if (nd & QSM_NEED_EQ) {
+      LNAME(point_v)(se, x, y, ve);
+      LNAME(flow)(ve, sp, (nd & QSM_NEED_ALPHA_EQ) != 0, fe);
+    }
+    /* Re, Re_x, Re_y (wst_reynolds_of) */
+    re[QSM_RE_TOTAL] = LNAME(vsqrt)(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) * g->kre;
+    re[QSM_RE_X] = LNAME(vsqrt)(v[0] * v[0] + v[2] * v[2]) * g->kre;
+    re[QSM_RE_Y] = LNAME(vsqrt)(v[1] * v[1] + v[2] * v[2]) * g->kre;
+    for (int l = 0; l < n; l++) {
+      qsm_pointval *o = &pv[l][pt];
+      for (int c = 0; c < 3; c++) o->v[c] = v[c][l];
+      if (nd & QSM_NEED_ACC) {
+        for (int c = 0; c < 3; c++) o->a[c] = a[c][l];
+        o->k = k[l];
+      }
+      if (nd & QSM_NEED_FLOW) o->f = (qsm_flow){f[0][l], f[1][l], f[2][l], f[3][l]};
+      if (nd & QSM_NEED_EQ) {
+        for (int c = 0; c < 3; c++) o->ve[c] = ve[c][l];
+        o->fe = (qsm_flow){fe[0][l], fe[1][l], fe[2][l], fe[3][l]};
+      }
+      for (int r = 0; r < 3; r++)
+        if (nd & (QSM_NEED_RE << r)) o->re[r] = re[r][l];
+    }
+  }
+}
+
+/* The tables tb[0 .. b->n) of the block's rows: per step the poses' wing
+ * slots, the states at t and t_eq = t − T/8 of each computed wing, the
+ * pivots and the point quantities. Returns 0 when a lane met a non-finite
+ * pose or a phase beyond the sincos range (the block then goes to the row
+ * loop, which reports or handles it). */
+__attribute__((target(LISA))) static int LNAME(build)(const lanes_block *b, wst_table *tb,
+                                                      int steps, double t0,
+                                                      const unsigned *need,
+                                                      const wst_geometry *g) {
+  const vd f = LNAME(gather)(&b->freq[0], 1);
+  const vd T = 1.0 / f, om = WB_TWO_PI * f;
+  vl bad = (vl){0};
+  const int n = b->n;
+  vwave vw[2][3];
+  vframe vf[2];
+  for (int side = 0; side < b->nsides; side++) {
+    for (int a = 0; a < 3; a++) {
+      const lanes_wave *wv = &b->wave[side][a];
+      for (int j = 0; j < LANES_NP; j++) vw[side][a].p[j] = LNAME(gather)(wv->p + j, LANES_NP);
+      for (int j = 0; j < 2; j++) vw[side][a].c[j] = LNAME(gather)(wv->c + j, LANES_NP);
+    }
+    const double *d = b->frame[side].d;
+    for (int i = 0; i < 9; i++) vf[side].R[i] = LNAME(gather)(d + LANES_FR_R + i, LANES_FRAME_N);
+    for (int i = 0; i < 3; i++) {
+      vf[side].wbw[i] = LNAME(gather)(d + LANES_FR_WBW + i, LANES_FRAME_N);
+      vf[side].pbw[i] = LNAME(gather)(d + LANES_FR_PBW + i, LANES_FRAME_N);
+      vf[side].vg[i] = LNAME(gather)(d + LANES_FR_VG + i, LANES_FRAME_N);
+      vf[side].ag[i] = LNAME(gather)(d + LANES_FR_AG + i, LANES_FRAME_N);
+    }
+  }
+  for (int i = 0; i < steps; i++) {
+    const vd t = t0 + (double)i * T / (double)steps;
+    vstate st[2][2]; /* [e][side] */
+    for (int e = 0; e < 2; e++) {
+      const vd te = e ? t - 0.125 * T : t, s = om * te;
+      vd sn, cs, P[2][9];
+      LNAME(vsincos)(s, &sn, &cs, &bad);
+      for (int side = 0; side < b->nsides; side++) {
+        for (int a = 0; a < 3; a++) {
+          if (side && (b->shared & (1u << a)))
+            for (int r = 0; r < 3; r++) P[1][3 * a + r] = P[0][3 * a + r];
+          else
+            LNAME(angle_jet)(&b->wave[side][a], &vw[side][a], a, s, sn, cs, om, P[side], &bad);
+        }
+        for (int r = 0; r < 9; r++) {
+          /* a finite double's exponent is not all ones */
+          bad |= ((vl)P[side][r] & (vl)((vd){0} + __builtin_inf())) ==
+                 (vl)((vd){0} + __builtin_inf());
+        }
+        LNAME(wing_state)(&vf[side], P[side], e, &st[e][side], &bad);
+        wb_wing_state *dst[LW];
+        for (int l = 0; l < n; l++) {
+          struct wb_wing_state_table *w = &tb[l].wing[side];
+          dst[l] = e ? &w->state_eq[i] : &w->state[i];
+          if (e) continue;
+          w->t[i] = t[l];
+          for (int c = 0; c < 3; c++) w->r_hinge[3 * i + c] = b->r_hinge[l][side][c];
+          if (l != b->posed) continue;
+          double *pose = w->pose + (size_t)WB_POSE_N * (size_t)i;
+          for (int r = 0; r < 9; r++) pose[r] = P[side][r][l];
+          memcpy(pose + WB_POSE_SP, b->body[l] + WB_POSE_SP,
+                 sizeof(double) * (WB_POSE_N - WB_POSE_SP));
+        }
+        LNAME(store_state)(&st[e][side], e, dst, n);
+      }
+    }
+    for (int side = 0; side < b->nsides; side++) {
+      qsm_pointval *pv[LW];
+      for (int l = 0; l < n; l++) pv[l] = tb[l].wing[side].pv + (size_t)QSM_PT_COUNT * (size_t)i;
+      LNAME(points)(g, need, &st[0][side], &st[1][side], pv, n);
+    }
+  }
+  long long any = 0;
+  for (int l = 0; l < n; l++) any |= bad[l];
+  return !any;
+}
+
+#undef vstate
+#undef vwave
+#undef vframe
+#undef vd
+#undef vl
+#undef LFN
