@@ -33,9 +33,11 @@
     const vl sign_ = (vl)(x) & (vl)(-(vd){0});                                    \
     const vd a_ = (vd)((vl)(x) & ~(vl)(-(vd){0}));                                \
     const vl big_ = (vl)(a_ > ATAN_T3P8), mid_ = (vl)(a_ > 0.66) & ~big_;              \
-    const vd xb_ = -1.0 / a_, xm_ = (a_ - 1.0) / (a_ + 1.0);                           \
     const vd zero_ = (vd){0};                                                          \
-    const vd xr_ = SEL(vd, vl, big_, xb_, SEL(vd, vl, mid_, xm_, a_));                 \
+    /* −1 / a, (a − 1) / (a + 1) or a / 1 (exact): one division */                    \
+    const vd num_ = SEL(vd, vl, big_, zero_ - 1.0, SEL(vd, vl, mid_, a_ - 1.0, a_));    \
+    const vd den_ = SEL(vd, vl, big_, a_, SEL(vd, vl, mid_, a_ + 1.0, zero_ + 1.0));   \
+    const vd xr_ = num_ / den_;                                                        \
     const vd y0_ = SEL(vd, vl, big_, zero_ + ATAN_PIO2, SEL(vd, vl, mid_, zero_ + ATAN_PIO4, zero_)); \
     const vd more_ = SEL(vd, vl, big_, zero_ + ATAN_MOREBITS,                          \
                          SEL(vd, vl, mid_, zero_ + 0.5 * ATAN_MOREBITS, zero_));       \

@@ -54,7 +54,7 @@ LFN vd LNAME(vabs)(vd x) { return (vd)((vl)x & ~(vl)(-(vd){0})); }
 /* A waveform's first parameters and shape constants, and a body frame's
  * vectors, on the lanes (gathered once per block). */
 typedef struct LNAME(vwave) {
-  vd p[LANES_NP], c[2];
+  vd p[LANES_NP], c[3]; /* c[2] = 1 / c[0] */
 } LNAME(vwave);
 #define vwave LNAME(vwave)
 typedef struct LNAME(vframe) {
@@ -73,14 +73,14 @@ LFN void LNAME(angle_jet)(const lanes_wave *wv, const vwave *vw, int a, vd s, vd
   case LANES_WAVE_POSITIONAL: {
     /* App. C θ_pos = A R(s + π/2; K), R = asin(K sin x) / asin K, with
      * sin x = cos s, cos x = −sin s; asin u = atan(u / sqrt(1 − u²)) */
-    const vd K = vw->p[2], FK = vw->c[0];
+    const vd K = vw->p[2], iFK = vw->c[2]; /* 1 / F(K) */
     const vd sx = cs, cx = -sn, u = K * sx;
     const vd r = 1.0 / LNAME(vsqrt)((1.0 - u) * (1.0 + u));
     const vd F0 = LNAME(vatan)(u * r), F2 = u * r * r * r;
     const vd q1 = K * cx, q2 = -K * sx;
-    g0 = p1 * (F0 / FK) + p0;
-    g1 = p1 * (r * q1 / FK);
-    g2 = p1 * ((F2 * q1 * q1 + r * q2) / FK);
+    g0 = p1 * (F0 * iFK) + p0;
+    g1 = p1 * (r * q1 * iFK);
+    g2 = p1 * ((F2 * q1 * q1 + r * q2) * iFK);
     break;
   }
   case LANES_WAVE_ELEVATION0: /* App. C θ_ele, m = 0: A sin s */
@@ -128,8 +128,12 @@ LFN void LNAME(turn)(vd c, vd s, int j, int l, vd *v) {
 }
 
 /* The state from side's body frame through the three wing joints of pose P
- * (frames.c framed_plain, a body at rest); rates_only: ω, v_b alone. */
-LFN void LNAME(wing_state)(const vframe *f, const vd *P, int rates_only, vstate *st, vl *bad) {
+ * (frames.c framed_plain, a body at rest); rates_only: ω, v_b alone. c, s
+ * receive the joints' cosines and sines, those of the joints in reuse
+ * (bit k: joint k's angle is the same, the left wing's shared angles) are
+ * given. */
+LFN void LNAME(wing_state)(const vframe *f, const vd *P, int rates_only, vstate *st, vl *bad,
+                           vd c[3], vd s[3], unsigned reuse) {
   static const int AXIS[3] = {0, 2, 1};
   vd w[3], p[3], vg[3], ag[3];
   for (int i = 0; i < 3; i++) {
@@ -138,11 +142,10 @@ LFN void LNAME(wing_state)(const vframe *f, const vd *P, int rates_only, vstate 
     vg[i] = f->vg[i];
     ag[i] = f->ag[i];
   }
-  vd c[3], s[3];
   for (int k = 0; k < 3; k++) {
     const int a = AXIS[k], j = (a + 1) % 3, l = (a + 2) % 3;
     const vd rate = P[3 * k + 1], acc = P[3 * k + 2];
-    LNAME(vsincos)(P[3 * k], &s[k], &c[k], bad);
+    if (!(reuse & (1u << k))) LNAME(vsincos)(P[3 * k], &s[k], &c[k], bad);
     /* Ω, Ψ carried over the joint (frames.c chain_rates_more) */
     LNAME(turn)(c[k], s[k], j, l, w);
     LNAME(turn)(c[k], s[k], j, l, p);
@@ -210,9 +213,12 @@ LFN void LNAME(flow)(const vd v[3], int sp, int with_alpha, vd out[4]) {
   } else {
     out[1] = zero;
   }
+  /* u / speed and −v_z / speed as products with one reciprocal (within an
+   * ulp of the quotients) */
   const vl moving = (vl)(speed > 0.0);
-  out[2] = SEL(vd, vl, moving, u / speed, zero + 1.0);
-  out[3] = SEL(vd, vl, moving, -v[2] / speed, zero);
+  const vd inv = 1.0 / speed;
+  out[2] = SEL(vd, vl, moving, u * inv, zero + 1.0);
+  out[3] = SEL(vd, vl, moving, -v[2] * inv, zero);
 }
 
 /* The point quantities need[pt] of one step (wst_point_values) into pv[l]
@@ -224,7 +230,7 @@ LFN void LNAME(points)(const wst_geometry *g, const unsigned *need, const vstate
     if (!nd) continue;
     const double x = g->p[pt][0], y = g->p[pt][1];
     const int sp = pt >= QSM_PT_TC_SP;
-    vd v[3], a[3], f[4], fe[4], ve[3], k = (vd){0}, re[3];
+    vd v[3], a[3], f[4], fe[4], ve[3], k = (vd){0}, re[3] = {(vd){0}, (vd){0}, (vd){0}};
     LNAME(point_v)(s, x, y, v);
     if (nd & QSM_NEED_ACC) {
       /* a_b + ψ × p + ω × (ω × p) (Sec. II A) */
@@ -244,10 +250,18 @@ LFN void LNAME(points)(const wst_geometry *g, const unsigned *need, const vstate
       LNAME(point_v)(se, x, y, ve);
       LNAME(flow)(ve, sp, (nd & QSM_NEED_ALPHA_EQ) != 0, fe);
     }
-    /* Re, Re_x, Re_y (wst_reynolds_of) */
-    re[QSM_RE_TOTAL] = LNAME(vsqrt)(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) * g->kre;
-    re[QSM_RE_X] = LNAME(vsqrt)(v[0] * v[0] + v[2] * v[2]) * g->kre;
-    re[QSM_RE_Y] = LNAME(vsqrt)(v[1] * v[1] + v[2] * v[2]) * g->kre;
+    /* Re, Re_x, Re_y (wst_reynolds_of); the point's in-plane one is its
+     * flow's speed (|v_i|² = v_i², the same bits) */
+    for (int r = 0; r < 3; r++) {
+      if (!(nd & (QSM_NEED_RE << r))) continue;
+      if ((nd & QSM_NEED_FLOW) && r == (sp ? QSM_RE_Y : QSM_RE_X))
+        re[r] = f[0] * g->kre;
+      else if (r == QSM_RE_TOTAL)
+        re[r] = LNAME(vsqrt)(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) * g->kre;
+      else
+        re[r] = LNAME(vsqrt)(v[r == QSM_RE_X ? 0 : 1] * v[r == QSM_RE_X ? 0 : 1] + v[2] * v[2]) *
+                g->kre;
+    }
     for (int l = 0; l < n; l++) {
       qsm_pointval *o = &pv[l][pt];
       for (int c = 0; c < 3; c++) o->v[c] = v[c][l];
@@ -286,6 +300,7 @@ __attribute__((target(LISA))) static int LNAME(build)(const lanes_block *b, wst_
       const lanes_wave *wv = &b->wave[side][a];
       for (int j = 0; j < LANES_NP; j++) vw[side][a].p[j] = LNAME(gather)(wv->p + j, LANES_NP);
       for (int j = 0; j < 2; j++) vw[side][a].c[j] = LNAME(gather)(wv->c + j, LANES_NP);
+      vw[side][a].c[2] = 1.0 / vw[side][a].c[0];
     }
     const double *d = b->frame[side].d;
     for (int i = 0; i < 9; i++) vf[side].R[i] = LNAME(gather)(d + LANES_FR_R + i, LANES_FRAME_N);
@@ -301,13 +316,15 @@ __attribute__((target(LISA))) static int LNAME(build)(const lanes_block *b, wst_
     vstate st[2][2]; /* [e][side] */
     for (int e = 0; e < 2; e++) {
       const vd te = e ? t - 0.125 * T : t, s = om * te;
-      vd sn, cs, P[2][9];
+      vd sn, cs, P[2][9], jc[2][3], js[2][3];
       LNAME(vsincos)(s, &sn, &cs, &bad);
       for (int side = 0; side < b->nsides; side++) {
         for (int a = 0; a < 3; a++) {
-          if (side && (b->shared & (1u << a)))
+          if (side && (b->shared & (1u << a))) {
             for (int r = 0; r < 3; r++) P[1][3 * a + r] = P[0][3 * a + r];
-          else
+            jc[1][a] = jc[0][a];
+            js[1][a] = js[0][a];
+          } else
             LNAME(angle_jet)(&b->wave[side][a], &vw[side][a], a, s, sn, cs, om, P[side], &bad);
         }
         for (int r = 0; r < 9; r++) {
@@ -315,7 +332,8 @@ __attribute__((target(LISA))) static int LNAME(build)(const lanes_block *b, wst_
           bad |= ((vl)P[side][r] & (vl)((vd){0} + __builtin_inf())) ==
                  (vl)((vd){0} + __builtin_inf());
         }
-        LNAME(wing_state)(&vf[side], P[side], e, &st[e][side], &bad);
+        LNAME(wing_state)(&vf[side], P[side], e, &st[e][side], &bad, jc[side], js[side],
+                          side ? b->shared & 7u : 0u);
         wb_wing_state *dst[LW];
         for (int l = 0; l < n; l++) {
           struct wb_wing_state_table *w = &tb[l].wing[side];
