@@ -4,8 +4,8 @@
  *       hawkmoth hover, both wings, conventional model, an evaluator made
  *       once (what wingbeat.evaluate costs from C)
  *   batch.conventional.wingbeats_per_s[steps=100]   a sweep of the stroke
- *       amplitude over ROWS rows (wb_kinematics_set_params + wb_qsm_eval per
- *       row, summary figures kept), as wingbeat.evaluate_batch runs it
+ *       amplitude over ROWS rows (one wb_qsm_eval_batch, summary figures
+ *       kept), as wingbeat.evaluate_batch runs it
  *   batch.MODEL[.two_wings].k64.single_wingbeats_per_s[steps=100]   64 rows
  *       of a sweep of the stroke amplitude and the frequency one call at a
  *       time (wb_kinematics_set_params + wb_qsm_eval), conventional and
@@ -135,7 +135,9 @@ int main(int argc, char **argv) {
   const int amp = k ? wb_kinematics_param_index(k, "right.positional.amplitude") : -1;
   double *p = malloc(sizeof(double) * (size_t)(np > 0 ? np : 1));
   double *out = malloc(sizeof(double) * (size_t)rows * WB_QSM_FIGURE_COUNT);
-  if (st != WB_OK || !p || !out || amp < 0) {
+  double *P = malloc(sizeof(double) * (size_t)rows * (size_t)(np > 0 ? np : 1));
+  wb_qsm_summary *S = malloc(sizeof *S * (size_t)rows);
+  if (st != WB_OK || !p || !out || !P || !S || amp < 0) {
     fprintf(stderr, "bench_batch: set-up failed: %s\n", wb_context_message(ctx));
     return 1;
   }
@@ -151,15 +153,18 @@ int main(int argc, char **argv) {
     t[r] = (bench_now() - t0) / calls;
   }
   if (st == WB_OK) bench_report_us("eval.conventional.single_us[steps=100]", t, repeats);
+  for (int i = 0; i < rows; i++) {
+    memcpy(P + (size_t)i * np, p, sizeof(double) * (size_t)np);
+    P[(size_t)i * np + amp] = (50.0 + 20.0 * i / (rows - 1)) * M_PI / 180.0;
+  }
+  /* one call first: the evaluator's lane tables are allocated once */
+  if (st == WB_OK) st = wb_qsm_eval_batch(q, k, P, rows, ins->hinge, 0.0, STEPS, S, ctx);
   for (int r = 0; r < repeats && st == WB_OK; r++) {
     double t0 = bench_now();
-    for (int i = 0; i < rows && st == WB_OK; i++) {
-      p[amp] = (50.0 + 20.0 * i / (rows - 1)) * M_PI / 180.0;
-      st = wb_kinematics_set_params(k, p, ctx);
-      if (st == WB_OK) st = wb_qsm_eval(q, k, ins->hinge, 0.0, STEPS, &s, ctx);
+    st = wb_qsm_eval_batch(q, k, P, rows, ins->hinge, 0.0, STEPS, S, ctx);
+    for (int i = 0; i < rows && st == WB_OK; i++)
       for (int f = 0; f < WB_QSM_FIGURE_COUNT; f++)
-        out[i * WB_QSM_FIGURE_COUNT + f] = wb_qsm_summary_figure(&s, (wb_qsm_figure)f);
-    }
+        out[i * WB_QSM_FIGURE_COUNT + f] = wb_qsm_summary_figure(&S[i], (wb_qsm_figure)f);
     t[r] = rows / (bench_now() - t0);
   }
   double median, spread;
@@ -173,6 +178,8 @@ int main(int argc, char **argv) {
   if (st != WB_OK) fprintf(stderr, "bench_batch: %s\n", wb_context_message(ctx));
   free(p);
   free(out);
+  free(P);
+  free(S);
   wb_qsm_destroy(q);
   wb_model_destroy(m);
   wb_kinematics_destroy(k);

@@ -324,6 +324,8 @@ static void test_lanes_fallback(void **state) {
       wb_qsm_summary s[K];
       for (int r = 0; r < K; r++) s[r].lift = NAN;
       assert_int_not_equal(wb_qsm_eval_batch(q, k, P, K, ins->hinge, 0.0, STEPS, s, ctx), WB_OK);
+      assert_non_null(strstr(wb_context_message(ctx), "row 3: "));
+      assert_non_null(strstr(wb_context_message(ctx), "frequency"));
       for (int r = 0; r < 3; r++)
         assert_close(s[r].lift, one[r * WB_QSM_FIGURE_COUNT + WB_QSM_FIG_LIFT],
                      1e-14 * fabs(one[r * WB_QSM_FIGURE_COUNT + WB_QSM_FIG_LIFT]), 0.0);

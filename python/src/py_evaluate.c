@@ -11,6 +11,8 @@
  *   | inertial_power[2][S] | term[2][S][T] (when terms are asked for) */
 #include "wingbeat_py.h"
 
+#include <limits.h>
+
 #include <string.h>
 
 static PyObject *figure_key[WB_QSM_FIGURE_COUNT];
@@ -158,7 +160,8 @@ done:
 /* _evaluate_batch(insect, kinematics, model, coefficients, steps, mode,
  *                 names, X) -> summaries (rows × WB_QSM_FIGURE_COUNT)
  * Row i evaluates the kinematics with the named parameters set to X[i]:
- * one evaluator, one kinematics copy and one GIL release for all rows. */
+ * one evaluator, one wb_qsm_eval_batch call (its SIMD lanes) and one GIL
+ * release for all rows. */
 PyObject *wb_py_evaluate_batch(PyObject *mod, PyObject *args, PyObject *kw) {
   (void)mod;
   (void)kw;
@@ -169,6 +172,7 @@ PyObject *wb_py_evaluate_batch(PyObject *mod, PyObject *args, PyObject *kw) {
   PyArrayObject *X = NULL;
   PyObject *out = NULL;
   double *p = NULL;
+  wb_qsm_summary *s = NULL;
   if (!(params = wb_py_param_indices(r.k, names, &nnames))) goto done;
   X = (PyArrayObject *)PyArray_FROMANY(x_obj, NPY_DOUBLE, 2, 2, NPY_ARRAY_IN_ARRAY);
   if (!X) goto done;
@@ -181,37 +185,37 @@ PyObject *wb_py_evaluate_batch(PyObject *mod, PyObject *args, PyObject *kw) {
   npy_intp dims[2] = {rows, WB_QSM_FIGURE_COUNT};
   if (!(out = PyArray_SimpleNew(2, dims, NPY_DOUBLE))) goto done;
   const int np = wb_kinematics_param_count(r.k);
-  if (!(p = PyMem_Malloc(sizeof(double) * (size_t)np))) {
+  const size_t nrows = rows > 0 ? (size_t)rows : 1;
+  if (rows > INT_MAX || !(p = PyMem_Malloc(sizeof(double) * (size_t)np * nrows)) ||
+      !(s = PyMem_Malloc(sizeof *s * nrows))) {
     PyErr_NoMemory();
     goto done;
   }
+  /* row i: the kinematics' parameters, the named ones from X[i] */
   wb_kinematics_get_params(r.k, p);
   const double *x = PyArray_DATA(X);
+  for (npy_intp i = 0; i < rows; i++) {
+    double *pi = p + (size_t)i * (size_t)np;
+    if (i > 0) memcpy(pi, p, sizeof(double) * (size_t)np);
+    for (int j = 0; j < nnames; j++) pi[params[j]] = x[i * nnames + j];
+  }
   double *res = PyArray_DATA((PyArrayObject *)out);
   wb_py_insect *ins = r.insect;
   wb_status st = WB_OK;
-  npy_intp bad_row = -1;
+  wb_py_evaluator *e = NULL;
   Py_BEGIN_ALLOW_THREADS PyThread_acquire_lock(ins->lock, WAIT_LOCK);
   wb_context_clear(ins->ctx);
-  wb_py_evaluator *e =
-      wb_py_insect_evaluator(ins, r.model, r.coefficients, (wb_qsm_mode)r.mode, r.steps, &st);
-  for (npy_intp i = 0; e && st == WB_OK && i < rows; i++) {
-    for (int j = 0; j < nnames; j++) p[params[j]] = x[i * nnames + j];
-    wb_qsm_summary s;
-    st = wb_kinematics_set_params(r.k, p, ins->ctx);
-    if (st == WB_OK) st = wb_qsm_eval(e->q, r.k, ins->ins->hinge, 0.0, r.steps, &s, ins->ctx);
-    if (st != WB_OK) {
-      bad_row = i;
-      break;
-    }
+  e = wb_py_insect_evaluator(ins, r.model, r.coefficients, (wb_qsm_mode)r.mode, r.steps, &st);
+  if (e && st == WB_OK)
+    st = wb_qsm_eval_batch(e->q, r.k, p, (int)rows, ins->ins->hinge, 0.0, r.steps, s, ins->ctx);
+  for (npy_intp i = 0; st == WB_OK && i < rows; i++)
     for (int f = 0; f < WB_QSM_FIGURE_COUNT; f++)
-      res[i * WB_QSM_FIGURE_COUNT + f] = wb_qsm_summary_figure(&s, (wb_qsm_figure)f);
-  }
+      res[i * WB_QSM_FIGURE_COUNT + f] = wb_qsm_summary_figure(&s[i], (wb_qsm_figure)f);
   Py_END_ALLOW_THREADS
   if (st != WB_OK) {
-    if (bad_row >= 0)
-      wb_py_raise_msg(st, "evaluate_batch: row %zd: %s", (Py_ssize_t)bad_row,
-                      *wb_context_message(ins->ctx) ? wb_context_message(ins->ctx)
+    if (e)
+      wb_py_raise_msg(st, "evaluate_batch: %s", *wb_context_message(ins->ctx)
+                                                    ? wb_context_message(ins->ctx)
                                                     : wb_strerror(st));
     else
       wb_py_raise(st, ins->ctx);
@@ -219,6 +223,7 @@ PyObject *wb_py_evaluate_batch(PyObject *mod, PyObject *args, PyObject *kw) {
   }
   PyThread_release_lock(ins->lock);
 done:
+  PyMem_Free(s);
   PyMem_Free(p);
   Py_XDECREF(X);
   PyMem_Free(params);

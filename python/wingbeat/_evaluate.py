@@ -130,7 +130,9 @@ def evaluate_batch(insect, kinematics, names, values, model="conventional", coef
     """Many wingbeats at once: row i of `values` (2-D, rows × len(names))
     sets the named parameters of a copy of `kinematics`. Returns
     {figure: array of rows}, the stacked per-wingbeat summaries (views of
-    one rows × figures array, also under the key "array")."""
+    one rows × figures array, also under the key "array"). The rows go
+    through one wb_qsm_eval_batch call (SIMD lanes where the processor has
+    them): equal to evaluate() row by row to ~1e-15 of each figure's scale."""
     if isinstance(names, str):
         names = [names]
     mpath = model_path(model)

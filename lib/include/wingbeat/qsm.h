@@ -695,8 +695,9 @@ WB_EXPORT wb_status wb_qsm_reserve_params(wb_qsm *q, int max_params,
  * wb_qsm_eval's bits. The environment variable WB_SIMD=off (or portable,
  * avx2, avx512), read at the first batch call, or wb_qsm_set_batch_simd
  * chooses the level. Errors: those of wb_kinematics_set_params and
- * wb_qsm_eval for the first failing row (the rows before it are done),
- * WB_ERR_NULL, WB_ERR_SIZE for K < 0, WB_ERR_NOMEM. */
+ * wb_qsm_eval for the first failing row, their message after "row R: "
+ * (R from 0; the rows before it are done), WB_ERR_NULL, WB_ERR_SIZE for
+ * K < 0, WB_ERR_NOMEM. */
 WB_EXPORT wb_status wb_qsm_eval_batch(wb_qsm *q, const wb_kinematics *k, const double *params,
                                       int K, const double hinge[3], double t0, int steps,
                                       wb_qsm_summary *summaries,

@@ -4,6 +4,9 @@
  * derivatives, run the single-wingbeat path with the evaluator's array
  * stages switched on (wst_geometry.vector_alpha: the angles of attack
  * through numerics/vmath.h). */
+#include <stdlib.h>
+#include <string.h>
+
 #include "numerics/vmath.h"
 #include "qsm/qsm_batch_lanes.h"
 
@@ -13,6 +16,17 @@ static wb_status batch_row(wb_qsm *q, const wb_kinematics *k, const double hinge
                            double *dsummary, wb_context *ctx) {
   if (nsel < 0) return wb_qsm_eval(q, k, hinge, t0, steps, summary, ctx);
   return wb_qsm_eval_derivatives(q, k, hinge, t0, steps, sel, nsel, summary, dsummary, ctx);
+}
+
+/* Puts "row R: " before the failing row's message. */
+static wb_status name_row(wb_status st, int row, wb_context *ctx) {
+  const char *msg = wb_context_message(ctx);
+  char *copy = malloc(strlen(msg) + 1);
+  if (!copy) return st; /* the row's own message stays */
+  strcpy(copy, msg);
+  st = wb_fail(ctx, st, "row %d: %s", row, *copy ? copy : wb_strerror(st));
+  free(copy);
+  return st;
 }
 
 /* The rows of both entry points: a working copy of k takes each row's
@@ -37,7 +51,8 @@ static wb_status batch_rows(wb_qsm *q, const wb_kinematics *k, const double *par
   const size_t per = (size_t)WB_QSM_FIGURE_COUNT * nd;
   wb_status st = WB_OK;
   q->batch = 1;
-  for (int r = r0; r < K && st == WB_OK; r++) {
+  int r = r0;
+  for (; r < K && st == WB_OK; r++) {
     st = wb_kinematics_set_params(w, params + (size_t)r * np, ctx);
     if (st == WB_OK)
       st = batch_row(q, w, hinge, t0, steps, sel, nsel, &summaries[r],
@@ -45,7 +60,7 @@ static wb_status batch_rows(wb_qsm *q, const wb_kinematics *k, const double *par
   }
   q->batch = 0;
   wb_kinematics_destroy(w);
-  return st;
+  return st == WB_OK ? WB_OK : name_row(st, r - 1, ctx);
 }
 
 wb_status wb_qsm_eval_batch(wb_qsm *q, const wb_kinematics *k, const double *params, int K,
