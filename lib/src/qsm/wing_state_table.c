@@ -29,15 +29,16 @@
 /* R_g,w = R3(yaw) R2(pitch) R1(roll) R2(π/2 − θ_SP) R1(θ_pos) R3(θ_ele)
  * R2(θ_fea) (frames.h); joint k turns about `axis` by offset + sign·θ. */
 typedef struct chain_link {
-  int slot, axis;
+  int slot, axis, j, l; /* j, l: the cyclic successors of axis */
   double offset, sign;
+  int mirrored; /* the sign flips for the left wing (roll, yaw) */
 } chain_link;
 
 static const chain_link LINKS[7] = {
-    {WB_POSE_YAW, 2, 0.0, 1.0},         {WB_POSE_PITCH, 1, 0.0, 1.0},
-    {WB_POSE_ROLL, 0, 0.0, 1.0},        {WB_POSE_SP, 1, 0.5 * WB_PI, -1.0},
-    {WB_POSE_POS, 0, 0.0, 1.0},         {WB_POSE_ELE, 2, 0.0, 1.0},
-    {WB_POSE_FEA, 1, 0.0, 1.0},
+    {WB_POSE_YAW, 2, 0, 1, 0.0, 1.0, 1},          {WB_POSE_PITCH, 1, 2, 0, 0.0, 1.0, 0},
+    {WB_POSE_ROLL, 0, 1, 2, 0.0, 1.0, 1},         {WB_POSE_SP, 1, 2, 0, 0.5 * WB_PI, -1.0, 0},
+    {WB_POSE_POS, 0, 1, 2, 0.0, 1.0, 0},          {WB_POSE_ELE, 2, 0, 1, 0.0, 1.0, 0},
+    {WB_POSE_FEA, 1, 2, 0, 0.0, 1.0, 0},
 };
 enum { BODY_JOINTS = 3, ALL_JOINTS = 7 };
 
@@ -188,7 +189,7 @@ static unsigned state_tangents(const double pose[WB_POSE_N], const double *dpose
   tjoint q[ALL_JOINTS];
   for (int k = 0; k < ALL_JOINTS; k++) {
     const chain_link *L = &LINKS[k];
-    const double sign = L->sign * ((L->slot == WB_POSE_ROLL || L->slot == WB_POSE_YAW) ? ms : 1.0);
+    const double sign = L->mirrored ? L->sign * ms : L->sign;
     const double phi = L->offset + sign * pose[L->slot];
     /* the state's own sines and cosines (the same φ to the bit) */
     double c, sn;
@@ -197,8 +198,8 @@ static unsigned state_tangents(const double pose[WB_POSE_N], const double *dpose
     else
       wb_sincos(phi, &sn, &c);
     q[k] = (tjoint){L->axis,
-                    (L->axis + 1) % 3,
-                    (L->axis + 2) % 3,
+                    L->j,
+                    L->l,
                     c,
                     sn,
                     sign * pose[L->slot + 1],
