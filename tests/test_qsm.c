@@ -2117,6 +2117,53 @@ static void test_pose_sides(void **state) {
   wb_context_destroy(r);
 }
 
+/* The chain's leading joints at rest (no rate or acceleration nor their
+ * tangent rows, cos ≥ +0: a body at rest, a fixed stroke plane) are
+ * skipped for ω and ψ; against the full chain, which tangent rows of zeros
+ * on the yaw rate and acceleration force: every row equal (those zeros may
+ * turn the sign of a zero; the bits of the evaluator's derivatives are
+ * golden_hash's). */
+static void test_state_tangents_rest(void **state) {
+  (void)state;
+  wb_context *r = wb_context_create(43);
+  enum { ND = 4 };
+  for (int trial = 0; trial < 240; trial++) {
+    double pose[WB_POSE_N], D[WB_POSE_N * ND], hinge[3];
+    int live[WB_POSE_N];
+    for (int i = 0; i < WB_POSE_N; i++) pose[i] = wb_uniform(r, -1.5, 1.5) * (i % 3 ? 40 : 1);
+    for (int c = 0; c < 3; c++) hinge[c] = wb_uniform(r, -0.004, 0.004);
+    for (int i = 0; i < WB_POSE_N; i++) {
+      live[i] = wb_rand_u64(r) % 3 != 0;
+      for (int j = 0; j < ND; j++) D[i * ND + j] = live[i] ? wb_uniform(r, -1, 1) : 0.0;
+    }
+    /* the body at rest; the stroke plane moving (mode 0), fixed (its
+     * cosine of either sign, 1), with no rate (2) or no acceleration (3),
+     * fixed but with tangents of its rate (4) or acceleration (5); its
+     * angle's tangents live or not */
+    const int mode = trial % 6;
+    for (int i = WB_POSE_SP; i < WB_POSE_YAW + 3; i++) {
+      const int body = i >= WB_POSE_ROLL, slot = i % 3;
+      if (body || (mode == 2 && slot == 1) || (mode == 3 && slot == 2) || (mode != 0 && mode != 2 && mode != 3 && slot))
+        pose[i] = 0.0;
+      if (!body && (mode == 0 || slot == 0 || (mode == 4 && slot == 1) || (mode == 5 && slot == 2)))
+        continue;
+      live[i] = 0;
+      for (int j = 0; j < ND; j++) D[i * ND + j] = 0.0;
+    }
+    if (mode >= 4) live[WB_POSE_SP + mode - 3] = 1;
+    if (trial / 6 % 2) pose[WB_POSE_VEL + 1] = 0.0; /* −0 on the left wing */
+    const wb_side side = (wb_side)(trial / 12 % 2);
+    double got[QSM_TS_N * ND], ref[QSM_TS_N * ND], hw[3], hw_ref[3];
+    double scratch[QSM_CHAIN_SCRATCH * ND];
+    wb_qsm_state_tangents(pose, D, live, ND, side, hinge, scratch, got, hw);
+    live[WB_POSE_YAW + 1] = live[WB_POSE_YAW + 2] = 1; /* zeros: no joint at rest */
+    wb_qsm_state_tangents(pose, D, live, ND, side, hinge, scratch, ref, hw_ref);
+    for (int i = 0; i < (QSM_TS_HW + 3) * ND; i++) assert_true(got[i] == ref[i]);
+    assert_memory_equal(hw, hw_ref, sizeof hw);
+  }
+  wb_context_destroy(r);
+}
+
 /* Both wings of asymmetric flight (different wings, some angles equal, body
  * at rest or moving; steps with and without the t_eq shift): the
  * evaluator's tables, value and derivative builds, against each wing
@@ -4212,6 +4259,7 @@ int main(void) {
       cmocka_unit_test(test_eval_arguments),
       cmocka_unit_test(test_state_rates),
       cmocka_unit_test(test_state_tangents),
+      cmocka_unit_test(test_state_tangents_rest),
       cmocka_unit_test(test_pose_columns),
       cmocka_unit_test(test_pose_sides),
       cmocka_unit_test(test_two_wing_tables),

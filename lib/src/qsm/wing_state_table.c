@@ -153,6 +153,14 @@ static TV_INLINE void tv_rates(tvec *W, tvec *P, const tjoint *q, int nd) {
   }
 }
 
+/* Joint q leaves Ω = Ψ = +0 without tangents as they are (tv_rates): no
+ * rate or acceleration and no tangent rows of them (that of the angle
+ * multiplies the zero vector), and c ≥ +0, so that c·(+0) ± s·(+0) is +0
+ * whatever the sign of s. */
+static int joint_at_rest(const tjoint *q) {
+  return q->rate == 0.0 && q->acc == 0.0 && !q->drate && !q->dacc && !signbit(q->c);
+}
+
 /* out += A × B with tangents (A, B live flags decide what is touched). */
 static void tv_cross_add(tvec *out, const tvec *A, const tvec *B, int nd) {
   for (int c = 0; c < 3; c++) {
@@ -210,11 +218,15 @@ static unsigned state_tangents(const double pose[WB_POSE_N], const double *dpose
                     live[L->slot + 2] ? dpose + (size_t)(L->slot + 2) * nd : NULL};
   }
 
-  /* ω_w and ψ_w over the whole chain from rest (frames.c's recursion) */
+  /* ω_w and ψ_w over the whole chain from rest (frames.c's recursion); the
+   * leading joints at rest (a body at rest) would leave them so, to the
+   * bit: not visited */
   tvec W, P;
   tv_init(&W, w_rows, nd, 0, 0, 0);
   if (out) tv_init(&P, out + QSM_TS_PSI * (size_t)nd, nd, 0, 0, 0);
-  for (int k = 0; k < ALL_JOINTS; k++) tv_rates(&W, out ? &P : NULL, &q[k], nd);
+  int k0 = 0;
+  while (k0 < ALL_JOINTS && joint_at_rest(&q[k0])) k0++;
+  for (int k = k0; k < ALL_JOINTS; k++) tv_rates(&W, out ? &P : NULL, &q[k], nd);
 
   int dlive = 0;
   if (out) {
