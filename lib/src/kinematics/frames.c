@@ -148,20 +148,6 @@ typedef struct rot {
   double c, s, rate, acc;
 } rot;
 
-void wb_joint_memo_sincos(wb_joint_memo *memo, int k, double phi, double *sn, double *cs) {
-  uint64_t key;
-  memcpy(&key, &phi, sizeof key);
-  if (key != memo->key[k]) {
-    double c, s;
-    wb_sincos(phi, &s, &c);
-    memo->key[k] = key;
-    memo->c[k] = c;
-    memo->s[k] = s;
-  }
-  *sn = memo->s[k];
-  *cs = memo->c[k];
-}
-
 static inline rot rot_from(const double P[WB_POSE_N], int k, wb_joint_memo *memo) {
   const double *x = P + CHAIN[k].slot;
   const double sign = CHAIN[k].sign, phi = CHAIN[k].offset + sign * x[0];

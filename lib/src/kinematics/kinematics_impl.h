@@ -7,6 +7,9 @@
 #define WB_KINEMATICS_IMPL_H
 
 #include <stdint.h>
+#include <string.h>
+
+#include "base/wb_math.h"
 
 #include "wingbeat/frames.h"
 #include "wingbeat/kinematics.h"
@@ -82,8 +85,22 @@ typedef struct wb_joint_memo {
 
 void wb_joint_memo_init(wb_joint_memo *m);
 
-/* sin φ, cos φ of joint k (0 yaw .. 6 feathering) through the memo. */
-void wb_joint_memo_sincos(wb_joint_memo *memo, int k, double phi, double *sn, double *cs);
+/* sin φ, cos φ of joint k (0 yaw .. 6 feathering) through the memo; inline,
+ * for the state tangents of wing_state_table.c read it once per joint too. */
+static inline void wb_joint_memo_sincos(wb_joint_memo *memo, int k, double phi, double *sn,
+                                        double *cs) {
+  uint64_t key;
+  memcpy(&key, &phi, sizeof key);
+  if (key != memo->key[k]) {
+    double c, s;
+    wb_sincos(phi, &s, &c);
+    memo->key[k] = key;
+    memo->c[k] = c;
+    memo->s[k] = s;
+  }
+  *sn = memo->s[k];
+  *cs = memo->c[k];
+}
 
 /* The seven joint angles φ_k of a pose's chain (yaw, pitch, roll, stroke
  * plane, positional, elevation, feathering; the left wing's in the mirrored
