@@ -463,14 +463,15 @@ static void step_tangents(struct wb_wing_state_table *w, wst_tangents *d, int k,
   const int *par = d->params;
   double *D = d->dpose[k];
   int *live = d->live[k];
-  /* The sample times move with f (qsm.h): add ∂pose/∂t · dt/df. */
+  /* The sample times move with f (qsm.h): add ∂pose/∂t · dt/df (those of
+   * a constant body channel are 0, no row to add). */
   if (d->jf >= 0) {
     const double *pt = d->pt[k];
     const double dtdf = -(t - d->t0) / d->f;
     /* the frequency is the plan's block 0 */
     for (int j = d->plan.jlo[0]; j <= d->plan.jhi[0]; j++) {
       if (par[j] != d->jf) continue;
-      for (int r = 0; r < WB_POSE_N; r++) {
+      for (int r = 0; r < d->pt_rows; r++) {
         const double v = pt[r] * dtdf;
         if (v != 0.0) {
           D[(size_t)r * nd + j] += v;
@@ -924,7 +925,10 @@ wb_status wst_build(wst_table *tb, const wst_source *src, const double hinge[3],
   if (!wb_all_finite(h, 3)) return wb_fail(ctx, WB_ERR_NONFINITE, "wb_qsm_eval: hinge not finite");
   const int shift = source_shift(src, steps);
   const int mirror = source_mirror(src, d);
-  if (d) wb_kinematics_pose_plan(src->k, d->params, d->nd, &d->plan);
+  if (d) {
+    wb_kinematics_pose_plan(src->k, d->params, d->nd, &d->plan);
+    d->pt_rows = body_constant(src->k) ? WB_POSE_SP : WB_POSE_N;
+  }
   if (kin && !d && !src->times) {
     wb_status st = build_wings(tb, src, mirror ? 1 : 2, h, steps, shift, need, g, ctx);
     if (st != WB_OK) return st;

@@ -227,6 +227,8 @@ typedef struct wst_tangents {
   double *dpose[2];      /* WB_POSE_N × nd, the selected columns */
   int live[2][WB_POSE_N];
   double pt[2][WB_POSE_N]; /* ∂pose/∂t when jf ≥ 0 */
+  int pt_rows;        /* rows of pt that may be nonzero: the wing angles'
+                         alone for a constant body, set by wst_build */
   double *scratch;    /* QSM_CHAIN_SCRATCH × nd */
 } wst_tangents;
 
