@@ -29,15 +29,16 @@
 /* R_g,w = R3(yaw) R2(pitch) R1(roll) R2(π/2 − θ_SP) R1(θ_pos) R3(θ_ele)
  * R2(θ_fea) (frames.h); joint k turns about `axis` by offset + sign·θ. */
 typedef struct chain_link {
-  int slot, axis;
+  int slot, axis, j, l; /* j, l: the cyclic successors of axis */
   double offset, sign;
+  int mirrored; /* the sign flips for the left wing (roll, yaw) */
 } chain_link;
 
 static const chain_link LINKS[7] = {
-    {WB_POSE_YAW, 2, 0.0, 1.0},         {WB_POSE_PITCH, 1, 0.0, 1.0},
-    {WB_POSE_ROLL, 0, 0.0, 1.0},        {WB_POSE_SP, 1, 0.5 * WB_PI, -1.0},
-    {WB_POSE_POS, 0, 0.0, 1.0},         {WB_POSE_ELE, 2, 0.0, 1.0},
-    {WB_POSE_FEA, 1, 0.0, 1.0},
+    {WB_POSE_YAW, 2, 0, 1, 0.0, 1.0, 1},          {WB_POSE_PITCH, 1, 2, 0, 0.0, 1.0, 0},
+    {WB_POSE_ROLL, 0, 1, 2, 0.0, 1.0, 1},         {WB_POSE_SP, 1, 2, 0, 0.5 * WB_PI, -1.0, 0},
+    {WB_POSE_POS, 0, 1, 2, 0.0, 1.0, 0},          {WB_POSE_ELE, 2, 0, 1, 0.0, 1.0, 0},
+    {WB_POSE_FEA, 1, 2, 0, 0.0, 1.0, 0},
 };
 enum { BODY_JOINTS = 3, ALL_JOINTS = 7 };
 
@@ -152,6 +153,14 @@ static TV_INLINE void tv_rates(tvec *W, tvec *P, const tjoint *q, int nd) {
   }
 }
 
+/* Joint q leaves Ω = Ψ = +0 without tangents as they are (tv_rates): no
+ * rate or acceleration and no tangent rows of them (that of the angle
+ * multiplies the zero vector), and c ≥ +0, so that c·(+0) ± s·(+0) is +0
+ * whatever the sign of s. */
+static int joint_at_rest(const tjoint *q) {
+  return q->rate == 0.0 && q->acc == 0.0 && !q->drate && !q->dacc && !signbit(q->c);
+}
+
 /* out += A × B with tangents (A, B live flags decide what is touched). */
 static void tv_cross_add(tvec *out, const tvec *A, const tvec *B, int nd) {
   for (int c = 0; c < 3; c++) {
@@ -188,7 +197,7 @@ static unsigned state_tangents(const double pose[WB_POSE_N], const double *dpose
   tjoint q[ALL_JOINTS];
   for (int k = 0; k < ALL_JOINTS; k++) {
     const chain_link *L = &LINKS[k];
-    const double sign = L->sign * ((L->slot == WB_POSE_ROLL || L->slot == WB_POSE_YAW) ? ms : 1.0);
+    const double sign = L->mirrored ? L->sign * ms : L->sign;
     const double phi = L->offset + sign * pose[L->slot];
     /* the state's own sines and cosines (the same φ to the bit) */
     double c, sn;
@@ -197,8 +206,8 @@ static unsigned state_tangents(const double pose[WB_POSE_N], const double *dpose
     else
       wb_sincos(phi, &sn, &c);
     q[k] = (tjoint){L->axis,
-                    (L->axis + 1) % 3,
-                    (L->axis + 2) % 3,
+                    L->j,
+                    L->l,
                     c,
                     sn,
                     sign * pose[L->slot + 1],
@@ -209,11 +218,15 @@ static unsigned state_tangents(const double pose[WB_POSE_N], const double *dpose
                     live[L->slot + 2] ? dpose + (size_t)(L->slot + 2) * nd : NULL};
   }
 
-  /* ω_w and ψ_w over the whole chain from rest (frames.c's recursion) */
+  /* ω_w and ψ_w over the whole chain from rest (frames.c's recursion); the
+   * leading joints at rest (a body at rest) would leave them so, to the
+   * bit: not visited */
   tvec W, P;
   tv_init(&W, w_rows, nd, 0, 0, 0);
   if (out) tv_init(&P, out + QSM_TS_PSI * (size_t)nd, nd, 0, 0, 0);
-  for (int k = 0; k < ALL_JOINTS; k++) tv_rates(&W, out ? &P : NULL, &q[k], nd);
+  int k0 = 0;
+  while (k0 < ALL_JOINTS && joint_at_rest(&q[k0])) k0++;
+  for (int k = k0; k < ALL_JOINTS; k++) tv_rates(&W, out ? &P : NULL, &q[k], nd);
 
   int dlive = 0;
   if (out) {
@@ -450,14 +463,15 @@ static void step_tangents(struct wb_wing_state_table *w, wst_tangents *d, int k,
   const int *par = d->params;
   double *D = d->dpose[k];
   int *live = d->live[k];
-  /* The sample times move with f (qsm.h): add ∂pose/∂t · dt/df. */
+  /* The sample times move with f (qsm.h): add ∂pose/∂t · dt/df (those of
+   * a constant body channel are 0, no row to add). */
   if (d->jf >= 0) {
     const double *pt = d->pt[k];
     const double dtdf = -(t - d->t0) / d->f;
     /* the frequency is the plan's block 0 */
     for (int j = d->plan.jlo[0]; j <= d->plan.jhi[0]; j++) {
       if (par[j] != d->jf) continue;
-      for (int r = 0; r < WB_POSE_N; r++) {
+      for (int r = 0; r < d->pt_rows; r++) {
         const double v = pt[r] * dtdf;
         if (v != 0.0) {
           D[(size_t)r * nd + j] += v;
@@ -913,7 +927,10 @@ wb_status wst_build(wst_table *tb, const wst_source *src, const double hinge[3],
   if (!wb_all_finite(h, 3)) return wb_fail(ctx, WB_ERR_NONFINITE, "wb_qsm_eval: hinge not finite");
   const int shift = source_shift(src, steps);
   const int mirror = source_mirror(src, d);
-  if (d) wb_kinematics_pose_plan(src->k, d->params, d->nd, &d->plan);
+  if (d) {
+    wb_kinematics_pose_plan(src->k, d->params, d->nd, &d->plan);
+    d->pt_rows = body_constant(src->k) ? WB_POSE_SP : WB_POSE_N;
+  }
   if (kin && !d && !src->times) {
     wb_status st = build_wings(tb, src, mirror ? 1 : 2, h, steps, shift, need, g, ctx);
     if (st != WB_OK) return st;
