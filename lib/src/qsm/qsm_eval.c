@@ -249,15 +249,17 @@ static void quad_integrals(const qsm_moments *m, const wb_wing_state *s, int sp,
   double k[6], W[3][6];
   quad_form(s, sp, k);
   qsm_quad_weights(m, W);
-  for (int n = 0; n < 3; n++) {
-    const double *w = W[n];
-    if (parts & (1u << QSM_PART_ALL))
-      I[QSM_PART_ALL][n] =
-          k[0] * w[0] + k[1] * w[1] + k[2] * w[2] + k[3] * w[3] + k[4] * w[4] + k[5] * w[5];
-    if (parts & (1u << QSM_PART_BD)) I[QSM_PART_BD][n] = k[0] * w[0];
-    if (parts & (1u << QSM_PART_CP)) I[QSM_PART_CP][n] = k[1] * w[1] + k[2] * w[2];
-    if (parts & (1u << QSM_PART_FL)) I[QSM_PART_FL][n] = k[3] * w[3] + k[4] * w[4] + k[5] * w[5];
-  }
+  /* part by part: each tested once, not per integral */
+  if (parts & (1u << QSM_PART_ALL))
+    for (int n = 0; n < 3; n++)
+      I[QSM_PART_ALL][n] = k[0] * W[n][0] + k[1] * W[n][1] + k[2] * W[n][2] + k[3] * W[n][3] +
+                           k[4] * W[n][4] + k[5] * W[n][5];
+  if (parts & (1u << QSM_PART_BD))
+    for (int n = 0; n < 3; n++) I[QSM_PART_BD][n] = k[0] * W[n][0];
+  if (parts & (1u << QSM_PART_CP))
+    for (int n = 0; n < 3; n++) I[QSM_PART_CP][n] = k[1] * W[n][1] + k[2] * W[n][2];
+  if (parts & (1u << QSM_PART_FL))
+    for (int n = 0; n < 3; n++) I[QSM_PART_FL][n] = k[3] * W[n][3] + k[4] * W[n][4] + k[5] * W[n][5];
 }
 
 void wb_qsm_table_geometry(const wb_qsm *q, wst_geometry *g) {
