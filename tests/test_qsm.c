@@ -2273,6 +2273,56 @@ static void test_two_wing_tables(void **state) {
   wb_context_destroy(r);
 }
 
+/* The per-step Reynolds numbers of the groups (step_outputs reads them at
+ * the plan's byte offsets) are, to the bit, those of the groups' points and
+ * kinds through the public table view, for both models, mirrored and
+ * two-wing flight, a body at rest and moving. */
+static void test_group_reynolds(void **state) {
+  (void)state;
+  wb_context *r = wb_context_create(61);
+  wb_context *ctx = wb_context_create(0);
+  wb_wing *w = test_wing();
+  enum { MAXS = 20 };
+  int checked = 0;
+  for (int trial = 0; trial < 8; trial++) {
+    const wb_model_kind kind = trial % 2 ? WB_MODEL_DATA_DRIVEN : WB_MODEL_CONVENTIONAL;
+    wb_model *m = random_full_model(r, kind, 1);
+    wb_qsm *q = make_qsm(m, w, MAXS);
+    const wb_model *md = wb_qsm_model_const(q);
+    assert_true(md->group_count > 0);
+    wb_kinematics *k = random_kinematics_all(r, trial / 2 % 2, trial / 4);
+    double hinge[3];
+    random_hinge(r, hinge);
+    const int steps = 11 + trial;
+    assert_int_equal(wb_qsm_eval(q, k, hinge, 0.0, steps, NULL, ctx), WB_OK);
+    for (int side = 0; side < 2; side++) {
+      const double *re = NULL;
+      int n = 0;
+      assert_int_equal(wb_qsm_features(q, (wb_side)side, NULL, &re, &n), WB_OK);
+      assert_int_equal(n, steps);
+      const wb_wing_state_table *T = wb_qsm_state_table(q, (wb_side)side);
+      for (int i = 0; i < steps; i++)
+        for (int g = 0; g < md->group_count; g++) {
+          wb_point_state o;
+          assert_int_equal(
+              wb_wing_state_table_point(T, i, (wb_table_point)md->groups[g].point, &o), WB_OK);
+          const double want = md->groups[g].re == QSM_RE_X   ? o.re_x
+                              : md->groups[g].re == QSM_RE_Y ? o.re_y
+                                                             : o.re;
+          assert_memory_equal(&re[(size_t)i * md->group_count + g], &want, sizeof want);
+          checked++;
+        }
+    }
+    wb_kinematics_destroy(k);
+    wb_qsm_destroy(q);
+    wb_model_destroy(m);
+  }
+  assert_true(checked > 8 * 2 * 11);
+  wb_wing_destroy(w);
+  wb_context_destroy(ctx);
+  wb_context_destroy(r);
+}
+
 /* The local gradients of one step (wb_qsm_step_gradient) against central
  * differences of wb_qsm_step in each of the 18 state scalars, at random
  * states, for both models in both modes. */
@@ -4263,6 +4313,7 @@ int main(void) {
       cmocka_unit_test(test_pose_columns),
       cmocka_unit_test(test_pose_sides),
       cmocka_unit_test(test_two_wing_tables),
+      cmocka_unit_test(test_group_reynolds),
       cmocka_unit_test(test_step_gradient),
       cmocka_unit_test(test_kinematic_derivatives),
       cmocka_unit_test(test_body_speed_kink),

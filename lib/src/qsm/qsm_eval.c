@@ -173,6 +173,8 @@ void wb_qsm_plan_init(const wb_qsm *q, qsm_plan *pl) {
     const qsm_group_desc *gd = &md->groups[g];
     pl->group_point[g] = gd->point;
     pl->group_re[g] = gd->re;
+    pl->group_re_at[g] = sizeof(qsm_pointval) * (size_t)gd->point +
+                         offsetof(qsm_pointval, re) + sizeof(double) * (size_t)gd->re;
     pl->point[gd->point] |= QSM_NEED_V | (QSM_NEED_RE << gd->re);
     if (md->gamma[2 * g] != 0.0 || md->gamma[2 * g + 1] != 0.0) pl->fg_live[pl->nfg_live++] = g;
   }
@@ -376,9 +378,9 @@ static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wi
                                 double *phi_in_y) {
   const wb_model *md = q->model;
   const double *beta = md->beta;
-  if (re)
+  if (re) /* sv->pt[group_point].re[group_re] at the planned offset */
     for (int g = 0; g < md->group_count; g++)
-      re[g] = sv->pt[pl->group_point[g]].re[pl->group_re[g]];
+      memcpy(&re[g], (const char *)sv->pt + pl->group_re_at[g], sizeof re[g]);
   /* features of every enabled term, by β slot, into the outputs (or here) */
   double lf[QSM_MAX_BETA], lmx[QSM_MAX_BETA], lmy[QSM_MAX_BETA];
   const qsm_feat_out o = {phi ? phi : lf, phi_mx ? phi_mx : lmx, phi_my ? phi_my : lmy};

@@ -295,6 +295,8 @@ typedef struct qsm_plan {
   unsigned quad[2];               /* bit 1 << qsm_part per direction */
   int group_point[QSM_MAX_GROUPS]; /* the group's point (qsm_point) */
   int group_re[QSM_MAX_GROUPS];    /* and Reynolds number (qsm_re) */
+  /* byte offset of that number in a step's QSM_PT_COUNT point values */
+  size_t group_re_at[QSM_MAX_GROUPS];
   /* the groups whose factor is not the constant 1 (γ1 = γ2 = 0 is exactly
    * 1 at any Re: qsm_factor_eval), from the model's γ at plan time */
   int nfg_live;
