@@ -193,10 +193,53 @@ static void single_rows(wb_qsm *q, const wb_kinematics *k, const double *P, int 
   wb_context_destroy(ctx);
 }
 
+/* The times and the states at t and t_eq (what wb_wing_state_table_state_eq
+ * sets) of q's state tables (both wings) into x, 1 + 2 * 27 values per step
+ * and wing. */
+enum { TABLE_N = 2 * STEPS * (1 + 2 * 27) };
+static void table_values(const wb_qsm *q, double *x) {
+  for (int side = 0; side < 2; side++) {
+    const wb_wing_state_table *T = wb_qsm_state_table(q, (wb_side)side);
+    assert_int_equal(wb_wing_state_table_steps(T), STEPS);
+    for (int i = 0; i < STEPS; i++) {
+      const wb_wing_state *st[2] = {wb_wing_state_table_state(T, i),
+                                    wb_wing_state_table_state_eq(T, i)};
+      *x++ = wb_wing_state_table_times(T)[i];
+      for (int e = 0; e < 2; e++) {
+        wb_wing_state c = *st[e];
+        if (e) { /* what the state at t_eq leaves unset */
+          memset(c.R, 0, sizeof c.R);
+          memset(c.psi, 0, sizeof c.psi);
+          memset(c.a_b, 0, sizeof c.a_b);
+        }
+        memcpy(x, &c, sizeof(double) * 27);
+        x += 27;
+      }
+    }
+  }
+}
+
+/* Tables a and b of table_values equal to 1e-13 of each group's largest
+ * magnitude (the time, R, and each vector of a state): the lanes' states
+ * differ by the rounding of the vector sine, cosine and arctangent. */
+static void check_tables(const double *a, const double *b) {
+  static const int GROUP[8] = {1, 9, 3, 3, 3, 3, 3, 3};
+  for (size_t j = 0; j < TABLE_N;) {
+    for (int g = 0; g < 1 + 2 * 7; g++) {
+      const int n = GROUP[g == 0 ? 0 : 1 + (g - 1) % 7];
+      double scale = 0.0;
+      for (int c = 0; c < n; c++) scale = fmax(scale, fmax(fabs(a[j + c]), fabs(b[j + c])));
+      for (int c = 0; c < n; c++) assert_close(a[j + c], b[j + c], 1e-13 * scale, 0.0);
+      j += (size_t)n;
+    }
+  }
+}
+
 /* wb_qsm_eval_batch of the first K rows at every level this processor
  * offers against the single rows one: the bits on the portable path, 1e-14
  * relative on the others; lanes: what wb_qsm_batch_lanes must say above
- * portable. The per-step outputs afterwards are the last row's. */
+ * portable. The per-step outputs and the state tables afterwards are the
+ * last row's. */
 static void check_levels(wb_qsm *q, const wb_kinematics *k, const double *P, int K,
                          const double hinge[3], const double *one, int lanes) {
   wb_context *ctx = wb_context_create(0);
@@ -211,6 +254,8 @@ static void check_levels(wb_qsm *q, const wb_kinematics *k, const double *P, int
     assert_int_equal(wb_qsm_eval_batch(q, k, P, K, hinge, 0.0, STEPS, s, ctx), WB_OK);
     for (int r = 0; r < K; r++) summary_figures(&s[r], bat + r * NF);
     check_figures(bat, one, K, NF, lv == 0 ? 0.0 : 1e-14);
+    static double tab[TABLE_N], tab1[TABLE_N];
+    table_values(q, tab);
     const wb_qsm_wing_output *o = wb_qsm_output(q, WB_RIGHT);
     assert_int_equal(wb_qsm_steps(q), STEPS);
     double Fz = 0.0;
@@ -226,6 +271,8 @@ static void check_levels(wb_qsm *q, const wb_kinematics *k, const double *P, int
       scale += fabs(o->Fz[i]);
     }
     assert_close(Fz, Fz1, 1e-13 * scale, 0.0);
+    table_values(q, tab1);
+    check_tables(tab, tab1);
     wb_kinematics_destroy(w);
   }
   wb_qsm_set_batch_simd("auto");

@@ -174,13 +174,19 @@ LFN void LNAME(wing_state)(const vframe *f, const vd *P, int rates_only, vstate 
   }
 }
 
-/* wb_wing_state of lane l for the first n lanes (ω_b = 0). */
-LFN void LNAME(store_state)(const vstate *st, int rates_only, wb_wing_state *const *dst, int n) {
+/* wb_wing_state of lane l for the first n lanes (ω_b = 0); ω_b,w and ω_b,
+ * which the value pass does not read, in lane `posed` alone (the table that
+ * stays the evaluator's). */
+LFN void LNAME(store_state)(const vstate *st, int rates_only, wb_wing_state *const *dst, int n,
+                            int posed) {
+  if (posed >= 0)
+    for (int i = 0; i < 3; i++) {
+      dst[posed]->omega_bw[i] = st->w[i][posed];
+      dst[posed]->omega_b[i] = 0.0;
+    }
   for (int l = 0; l < n; l++) {
     wb_wing_state *o = dst[l];
     for (int i = 0; i < 3; i++) {
-      o->omega_bw[i] = st->w[i][l];
-      o->omega_b[i] = 0.0;
       o->omega[i] = st->w[i][l];
       o->v_b[i] = st->vb[i][l];
       if (rates_only) continue;
@@ -280,9 +286,11 @@ LFN void LNAME(points)(const wst_geometry *g, const unsigned *need, const vstate
   }
 }
 
-/* The tables tb[0 .. b->n) of the block's rows: per step the poses' wing
- * slots, the states at t and t_eq = t − T/8 of each computed wing, the
- * pivots and the point quantities. Returns 0 when a lane met a non-finite
+/* The tables tb[0 .. b->n) of the block's rows: per step the states at t
+ * and t_eq = t − T/8 of each computed wing, the pivots and the point
+ * quantities; the times, the poses' wing slots and ω_b,w, ω_b of the
+ * states in lane b->posed alone (the other rows' value passes read none of
+ * them, and their tables are the lanes' scratch). Returns 0 when a lane met a non-finite
  * pose or a phase beyond the sincos range (the block then goes to the row
  * loop, which reports or handles it). */
 __attribute__((target(LISA))) static int LNAME(build)(const lanes_block *b, wst_table *tb,
@@ -339,15 +347,15 @@ __attribute__((target(LISA))) static int LNAME(build)(const lanes_block *b, wst_
           struct wb_wing_state_table *w = &tb[l].wing[side];
           dst[l] = e ? &w->state_eq[i] : &w->state[i];
           if (e) continue;
-          w->t[i] = t[l];
           for (int c = 0; c < 3; c++) w->r_hinge[3 * i + c] = b->r_hinge[l][side][c];
-          if (l != b->posed) continue;
+          if (l != b->posed) continue; /* the times and poses: the value pass reads neither */
+          w->t[i] = t[l];
           double *pose = w->pose + (size_t)WB_POSE_N * (size_t)i;
           for (int r = 0; r < 9; r++) pose[r] = P[side][r][l];
           memcpy(pose + WB_POSE_SP, b->body[l] + WB_POSE_SP,
                  sizeof(double) * (WB_POSE_N - WB_POSE_SP));
         }
-        LNAME(store_state)(&st[e][side], e, dst, n);
+        LNAME(store_state)(&st[e][side], e, dst, n, b->posed);
       }
     }
     for (int side = 0; side < b->nsides; side++) {
