@@ -271,24 +271,21 @@ LFN void LNAME(points)(const wst_geometry *g, const unsigned *need, const vstate
         re[r] = LNAME(vsqrt)(v[r == QSM_RE_X ? 0 : 1] * v[r == QSM_RE_X ? 0 : 1] + v[2] * v[2]) *
                 g->kre;
     }
-    /* each planned quantity over the lanes (the tests once per point) */
-    for (int l = 0; l < n; l++)
-      for (int c = 0; c < 3; c++) pv[l][pt].v[c] = v[c][l];
-    if (nd & QSM_NEED_ACC)
-      for (int l = 0; l < n; l++) {
-        for (int c = 0; c < 3; c++) pv[l][pt].a[c] = a[c][l];
-        pv[l][pt].k = k[l];
+    for (int l = 0; l < n; l++) {
+      qsm_pointval *o = &pv[l][pt];
+      for (int c = 0; c < 3; c++) o->v[c] = v[c][l];
+      if (nd & QSM_NEED_ACC) {
+        for (int c = 0; c < 3; c++) o->a[c] = a[c][l];
+        o->k = k[l];
       }
-    if (nd & QSM_NEED_FLOW)
-      for (int l = 0; l < n; l++) pv[l][pt].f = (qsm_flow){f[0][l], f[1][l], f[2][l], f[3][l]};
-    if (nd & QSM_NEED_EQ)
-      for (int l = 0; l < n; l++) {
-        for (int c = 0; c < 3; c++) pv[l][pt].ve[c] = ve[c][l];
-        pv[l][pt].fe = (qsm_flow){fe[0][l], fe[1][l], fe[2][l], fe[3][l]};
+      if (nd & QSM_NEED_FLOW) o->f = (qsm_flow){f[0][l], f[1][l], f[2][l], f[3][l]};
+      if (nd & QSM_NEED_EQ) {
+        for (int c = 0; c < 3; c++) o->ve[c] = ve[c][l];
+        o->fe = (qsm_flow){fe[0][l], fe[1][l], fe[2][l], fe[3][l]};
       }
-    for (int r = 0; r < 3; r++)
-      if (nd & (QSM_NEED_RE << r))
-        for (int l = 0; l < n; l++) pv[l][pt].re[r] = re[r][l];
+      for (int r = 0; r < 3; r++)
+        if (nd & (QSM_NEED_RE << r)) o->re[r] = re[r][l];
+    }
   }
 }
 
