@@ -26,9 +26,10 @@ shows it per figure:
 
   time        (units s, ms, us, ns): lower is better
   throughput  (units 1/s, GFLOP/s, ...; "/s" in the unit): higher is better
-  speedup     (unit ratio or x, "speedup", "fraction_of" or "capacity" in
-               the name: how many times faster than a peer or one job, a
-               throughput over another's): higher is better
+  speedup     (unit ratio or x, "speedup", "fraction_of", "capacity" or
+               "batch_over_single" in the name: how many times faster than
+               a peer or one job, a throughput over another's): higher is
+               better
   cost ratio  (unit ratio otherwise: one path's time over another's, as
                derivatives / value; unit %, "overhead" in the name): lower
                is better
@@ -61,7 +62,7 @@ DIRECTIONS = {
 RULES = [
     (r"^(s|ms|us|µs|ns)$", r"", "time"),
     (r"/s$", r"", "throughput"),
-    (r"^(ratio|x)$", r"speedup|fraction_of|capacity", "speedup"),
+    (r"^(ratio|x)$", r"speedup|fraction_of|capacity|batch_over_single", "speedup"),
     (r"^ratio$", r"", "cost ratio"),
     (r"^%$", r"overhead", "cost ratio"),
     (r"^(MB|MiB|GB|KB|kB)$", r"", "memory"),

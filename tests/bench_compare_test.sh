@@ -35,6 +35,7 @@ row batch.faster_per_s throughput faster 1.1  # higher is better
 row qsm.deriv_over_value "cost ratio" faster 0.75
 row python.speedup_over_peer speedup slower 0.75
 row python.batch_fraction_of_c speedup faster 1.2  # a throughput over C's
+row "batch.k64.batch_over_single[steps=100]" speedup faster 3  # batch throughput over single calls
 row fit_iterations none changed 0.9
 row bench_x.peak_rss_mb memory smaller 0.9
 row "eval.scaling_us[steps].exponent" none "within band" 1.01
