@@ -1940,6 +1940,19 @@ static void test_state_rates(void **state) {
   wb_context_destroy(r);
 }
 
+/* A random pose, pivot and nd tangent directions of the pose for the
+ * state-tangent tests; some rows zero in every direction (live 0), as for
+ * a few selected parameters. */
+static void random_pose_tangents(wb_context *r, int nd, double pose[WB_POSE_N], double hinge[3],
+                                 double *D, int live[WB_POSE_N]) {
+  for (int i = 0; i < WB_POSE_N; i++) pose[i] = wb_uniform(r, -1.5, 1.5) * (i % 3 ? 40 : 1);
+  for (int c = 0; c < 3; c++) hinge[c] = wb_uniform(r, -0.004, 0.004);
+  for (int i = 0; i < WB_POSE_N; i++) {
+    live[i] = wb_rand_u64(r) % 3 != 0;
+    for (int j = 0; j < nd; j++) D[i * nd + j] = live[i] ? wb_uniform(r, -1, 1) : 0.0;
+  }
+}
+
 /* The multi-direction state tangents of qsm_deriv.c against frames.c's
  * dual-number wb_wing_state_tangent, one direction at a time, for random
  * poses of a tilted, turning body with an off-centre pivot, both wings. */
@@ -1952,13 +1965,7 @@ static void test_state_tangents(void **state) {
     double pose[WB_POSE_N], D[WB_POSE_N * ND], dir[WB_POSE_N], out[QSM_TS_N * ND];
     double scratch[QSM_CHAIN_SCRATCH * ND], hw[3], hinge[3];
     int live[WB_POSE_N];
-    for (int i = 0; i < WB_POSE_N; i++) pose[i] = wb_uniform(r, -1.5, 1.5) * (i % 3 ? 40 : 1);
-    for (int c = 0; c < 3; c++) hinge[c] = wb_uniform(r, -0.004, 0.004);
-    /* some rows zero in every direction, as for a few selected parameters */
-    for (int i = 0; i < WB_POSE_N; i++) {
-      live[i] = wb_rand_u64(r) % 3 != 0;
-      for (int j = 0; j < ND; j++) D[i * ND + j] = live[i] ? wb_uniform(r, -1, 1) : 0.0;
-    }
+    random_pose_tangents(r, ND, pose, hinge, D, live);
     if (trial % 4 == 0) /* a body at rest: the body joints and hinge terms drop out */
       for (int i = WB_POSE_ROLL; i < WB_POSE_YAW + 3; i++) {
         pose[i] = 0.0;
@@ -2130,12 +2137,7 @@ static void test_state_tangents_rest(void **state) {
   for (int trial = 0; trial < 240; trial++) {
     double pose[WB_POSE_N], D[WB_POSE_N * ND], hinge[3];
     int live[WB_POSE_N];
-    for (int i = 0; i < WB_POSE_N; i++) pose[i] = wb_uniform(r, -1.5, 1.5) * (i % 3 ? 40 : 1);
-    for (int c = 0; c < 3; c++) hinge[c] = wb_uniform(r, -0.004, 0.004);
-    for (int i = 0; i < WB_POSE_N; i++) {
-      live[i] = wb_rand_u64(r) % 3 != 0;
-      for (int j = 0; j < ND; j++) D[i * ND + j] = live[i] ? wb_uniform(r, -1, 1) : 0.0;
-    }
+    random_pose_tangents(r, ND, pose, hinge, D, live);
     /* the body at rest; the stroke plane moving (mode 0), fixed (its
      * cosine of either sign, 1), with no rate (2) or no acceleration (3),
      * fixed but with tangents of its rate (4) or acceleration (5); its
