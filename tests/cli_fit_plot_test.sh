@@ -68,6 +68,15 @@ check_image() {
     [ ! -e "$1" ] || fail "$1 without gnuplot"
   fi
 }
+# reported TEXT WHAT: the run's report of the global plot: TEXT on stdout
+# when gnuplot rendered it, else the note on stderr naming -global's script
+reported() {
+  if [ "$have_gnuplot" -eq 1 ]; then
+    contains "$tmp/out" "$1" "$2"
+  else
+    contains "$tmp/err" "the same for -phase and -global" "$2 (without gnuplot, the note)"
+  fi
+}
 
 # ---- synthetic records: layouts ----------------------------------------------
 expect 0 "$bin" dataset reference --insect fruitfly --steps 16 --wingbeats 3 --out "$tmp/r.csv"
@@ -79,7 +88,7 @@ score() { # score NAME RECORD...: fit --score with the literature set, --plot NA
 }
 score one "$tmp/r1.csv"
 contains "$tmp/one-global.gp" "set multiplot layout 1,2" "one record: one panel row"
-contains "$tmp/out" "one-global.png: the global vertical and horizontal force" "the report"
+reported "one-global.png: the global vertical and horizontal force" "the report"
 contains "$tmp/one-global.dat" "# panels:" "one record: panels"
 contains "$tmp/one-global.gp" "set object rect" "the validation wingbeat shaded"
 check_data "$tmp/one-global.dat" "$tmp/r1.csv"
@@ -92,7 +101,7 @@ check_data "$tmp/four-global.dat" "$tmp/r1.csv" "$tmp/r2.csv" "$tmp/r3.csv" "$tm
 score five "$tmp/r1.csv" "$tmp/r2.csv" "$tmp/r3.csv" "$tmp/r4.csv" "$tmp/r5.csv"
 contains "$tmp/five-global.dat" "# parity" "five records: a parity plot"
 contains "$tmp/five-global.gp" "240 rows of 5 records" "five records: parity title"
-contains "$tmp/out" "parity plot" "five records: the report says parity"
+reported "parity plot" "five records: the report says parity"
 check_image "$tmp/five-global.png"
 # one record of more than 20,000 rows: a parity plot
 expect 0 "$bin" dataset reference --insect fruitfly --steps 4096 --wingbeats 6 --out "$tmp/big.csv"
