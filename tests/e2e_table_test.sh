@@ -38,6 +38,16 @@ for r in rows:
         for x in v[1:]:
             assert x <= lit, r
 PY
+# --insects: one insect alone, its rows only, no fruit-fly maneuvers optimized
+bash "$src/benchmarks/e2e_table" --size smoke --insects hawkmoth --wingbeat "$wb" \
+  --work "$tmp/one" --quiet > "$tmp/one.md" 2> "$tmp/stderr" ||
+  { cat "$tmp/stderr"; fail "e2e_table --insects hawkmoth failed"; }
+grep -qF '| hawkmoth | forward 4.0 m/s |' "$tmp/one.md" || fail "--insects hawkmoth: no hawkmoth rows"
+! grep -q 'fruitfly' "$tmp/one.md" || fail "--insects hawkmoth: fruit-fly rows"
+[ "$(wc -l < "$tmp/one/table.tsv")" = 6 ] || fail "--insects hawkmoth: not 6 table rows"
+[ ! -e "$tmp/one/kin/fruitfly-maneuver-roll.ini" ] || fail "--insects hawkmoth: maneuvers optimized"
+expect 2 bash "$src/benchmarks/e2e_table" --insects bee --wingbeat "$wb"
+expect 2 bash "$src/benchmarks/e2e_table" --insects " " --wingbeat "$wb"
 expect 2 bash "$src/benchmarks/e2e_table" --size huge --wingbeat "$wb"
 expect 2 bash "$src/benchmarks/e2e_table" --wingbeat "$tmp/none"
 echo "e2e_table_test: ok"
