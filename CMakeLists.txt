@@ -44,6 +44,10 @@ if(WB_WARNINGS_AS_ERRORS)
 endif()
 add_library(wb_build_flags INTERFACE)
 target_compile_options(wb_build_flags INTERFACE ${WB_C_WARNINGS})
+# No code reads errno after a math function (base/, io/ read it after I/O and
+# strtod only): without it sqrt is the one instruction, with no call on the
+# negative branch, and the results are the same bits (IEEE sqrt is exact)
+target_compile_options(wb_build_flags INTERFACE -fno-math-errno)
 # the library's headers use POSIX functions (fdopen, mkstemp, strdup, getrusage)
 target_compile_definitions(wb_build_flags INTERFACE _XOPEN_SOURCE=700)
 if(WB_SANITIZE)
