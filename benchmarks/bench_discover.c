@@ -75,7 +75,10 @@
  * the conjugate-gradient counts summed over the steps. BENCH_LAMBDA_EVERY=K
  * sets lambda_every, BENCH_LAMBDA_TRACK=0|1 lambda_track (the figures
  * count the steps whose λ tracking kept and those where it fell back to
- * the reduction); BENCH_SURVIVORS=FILE writes the survivors (rank,
+ * the reduction), BENCH_TRACK_PCG=K track_pcg_iterations (0: both
+ * neighbours of a tracked λ by Cholesky; the figures count the neighbour
+ * comparisons decided by conjugate gradients, those left to Cholesky and
+ * their iterations); BENCH_SURVIVORS=FILE writes the survivors (rank,
  * candidate, importance) and each step's λ.
  *
  * Export layout (little-endian): "WBDISC02", then int64 rows, cols (Θ's
@@ -272,6 +275,7 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   if (getenv("BENCH_PCG")) o.pcg_max_iterations = atoi(getenv("BENCH_PCG"));
   if (getenv("BENCH_LAMBDA_EVERY")) o.lambda_every = atoi(getenv("BENCH_LAMBDA_EVERY"));
   if (getenv("BENCH_LAMBDA_TRACK")) o.lambda_track = atoi(getenv("BENCH_LAMBDA_TRACK"));
+  if (getenv("BENCH_TRACK_PCG")) o.track_pcg_iterations = atoi(getenv("BENCH_TRACK_PCG"));
   if (export && !export_problem(export, c, d, &o, 1)) {
     fprintf(stderr, "bench_discover: cannot write %s\n", export);
     return 1;
@@ -292,16 +296,22 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   snprintf(fig, sizeof fig, "eliminate_%ldx%d_to_%d", rows, ncand, keep);
   bench_report(fig, t3 - t2, "s", 1, 0.0);
   bench_report("elimination_steps", r.steps, "steps", 1, 0.0);
-  long pcg[3] = {0, 0, 0}, track[2] = {0, 0};
+  long pcg[3] = {0, 0, 0}, track[2] = {0, 0}, tcg[3] = {0, 0, 0};
   for (int i = 0; i < r.steps; i++) {
     pcg[0] += r.history[i].pcg_solves;
     pcg[1] += r.history[i].pcg_fallbacks;
     pcg[2] += r.history[i].pcg_iterations;
     track[0] += r.history[i].lambda_tracked > 0;
     track[1] += r.history[i].lambda_tracked < 0;
+    tcg[0] += r.history[i].track_decisions;
+    tcg[1] += r.history[i].track_fallbacks;
+    tcg[2] += r.history[i].track_iterations;
   }
   bench_report("lambda_tracked", (double)track[0], "steps", 1, 0.0);
   bench_report("lambda_reduced_after_tracking", (double)track[1], "steps", 1, 0.0);
+  bench_report("track_pcg_decisions", (double)tcg[0], "neighbours", 1, 0.0);
+  bench_report("track_pcg_fallbacks", (double)tcg[1], "neighbours", 1, 0.0);
+  bench_report("track_pcg_iterations", (double)tcg[2], "iterations", 1, 0.0);
   bench_report("pcg_solves", (double)pcg[0], "halves", 1, 0.0);
   bench_report("pcg_fallbacks", (double)pcg[1], "halves", 1, 0.0);
   bench_report("pcg_iterations", (double)pcg[2], "iterations", 1, 0.0);

@@ -635,12 +635,18 @@ static double rel_diff(double a, double b) {
   return a == b ? 0.0 : fabs(a - b) / fmax(fabs(a), fabs(b));
 }
 
+/* Sum over r's steps of the later halves' conjugate-gradient counts:
+ * solves (what 0), fallbacks (1), iterations (2); of λ tracking's
+ * neighbour comparisons by conjugate gradients: decided (3), left to the
+ * Cholesky solve (4), iterations (5). */
 static int step_sum(const wb_discover_result *r, int what) {
   int t = 0;
-  for (int i = 0; i < r->steps; i++)
-    t += what == 0 ? r->history[i].pcg_solves
-         : what == 1 ? r->history[i].pcg_fallbacks
-                     : r->history[i].pcg_iterations;
+  for (int i = 0; i < r->steps; i++) {
+    const wb_discover_step *h = &r->history[i];
+    const int v[6] = {h->pcg_solves,      h->pcg_fallbacks,   h->pcg_iterations,
+                      h->track_decisions, h->track_fallbacks, h->track_iterations};
+    t += v[what];
+  }
   return t;
 }
 
@@ -847,6 +853,44 @@ static void test_lambda_track(void **state) {
     }
     for (int k = 0; k < 2; k++) wb_discover_result_free(&r[k]);
   }
+  small_free(&s);
+}
+
+/* test_track_pcg's runs: the neighbours of a tracked λ by Cholesky, then
+ * by conjugate gradients where they can tell. */
+static void track_pcg_variant(wb_discover_options *o, int k, int grid) {
+  (void)grid;
+  o->track_pcg_iterations = k ? 40 : 0;
+}
+
+/* λ tracking's neighbour comparisons by conjugate gradients
+ * (track_pcg_iterations, discover.h "Scale") against their Cholesky
+ * solves, every step above eig_all_limit, on the default grid where λ
+ * moves: each step tracks or falls back as with Cholesky, and the run is
+ * the Cholesky run to the bit (the same λ per step, survivors, order,
+ * importances and errors), with most comparisons decided by the
+ * iterations. */
+static void test_track_pcg(void **state) {
+  (void)state;
+  small s;
+  small_above_limit(&s);
+  wb_discover_result r[2];
+  run_variants(&s, track_pcg_variant, 0, r);
+  int moves = 0;
+  for (int i = 1; i < r[0].steps; i++) moves += r[0].history[i].lambda != r[0].history[i - 1].lambda;
+  const double worst = assert_same_run(&r[0], &r[1]);
+  print_message("track_pcg: %d steps, λ moved %d times, kept by tracking in %d; neighbours by "
+                "conjugate gradients %d (%d iterations), left to Cholesky %d; largest relative "
+                "difference %.1e\n",
+                r[1].steps, moves, tracked_steps(&r[1], 1), step_sum(&r[1], 3),
+                step_sum(&r[1], 5), step_sum(&r[1], 4), worst);
+  assert_true(moves > 0);
+  assert_int_equal(step_sum(&r[0], 3) + step_sum(&r[0], 4) + step_sum(&r[0], 5), 0);
+  assert_true(step_sum(&r[1], 3) > step_sum(&r[1], 4));
+  for (int i = 0; i < r[0].steps; i++)
+    assert_int_equal(r[1].history[i].lambda_tracked, r[0].history[i].lambda_tracked);
+  assert_true(worst == 0.0);
+  for (int k = 0; k < 2; k++) wb_discover_result_free(&r[k]);
   small_free(&s);
 }
 
@@ -1671,6 +1715,7 @@ int main(void) {
       cmocka_unit_test(test_planted),      cmocka_unit_test(test_reproducible),
       cmocka_unit_test(test_cholesky_halves), cmocka_unit_test(test_pcg_halves),
       cmocka_unit_test(test_lambda_every), cmocka_unit_test(test_lambda_track),
+      cmocka_unit_test(test_track_pcg),
       cmocka_unit_test(test_spread),
       cmocka_unit_test(test_qsm_rows),     cmocka_unit_test(test_record_rows),
       cmocka_unit_test(test_export),       cmocka_unit_test(test_lagged_library),

@@ -123,6 +123,30 @@
  * problem where λ moves 37 times in 101 steps against lambda_track = 0:
  * the same λ in every step, the same survivors in the same order,
  * importances and errors to 1e-9 relative (9.4e-13 seen).
+ * The neighbours' comparisons need not factor R + λ_k±1 I: each is first
+ * decided by conjugate gradients (`track_pcg_iterations`, default 40; 0
+ * factors both) on (R + λ_j I)β = b from β(λ_k), preconditioned by the
+ * factor just computed at λ_k (in single precision, as for the later
+ * halves). The preconditioned matrix's eigenvalues (a + λ_j)/(a + λ_k),
+ * a those of R, lie between 1 and λ_j/λ_k (60 apart on the default grid),
+ * so a comparison takes 15-30 iterations of two passes over n²/2 numbers
+ * (R + λI applied from the raw training Gram, the factor's two triangles)
+ * against a factorization's n³/3 flops. R + λ_k I commutes with
+ * R + λ_j I, so the error d of an iterate x, with residual r, satisfies
+ * dᵀ(R + λ_k I)d ≤ c² rᵀ(R + λ_k I)⁻¹r, c = max(1, λ_k/λ_j), and the
+ * validation error at the solution lies within |∇e(x)ᵀd| + dᵀHd of e(x)
+ * (H the validation rows' Gram, dᵀHd ≥ 0 bounded by tr H ‖d‖²): both
+ * terms are evaluated with the double-precision factor on the true
+ * residual, and the comparison is decided only when it holds over the
+ * whole interval, widened by 1e-9 relative for the rounding that separates
+ * the two solvers' errors; otherwise, or when the iterations are slow, the
+ * neighbour is factored as before. Where it decides, the step is the
+ * Cholesky comparison's to the bit: β, errors and kept factor are those at
+ * λ_k in either case (test_discover runs the λ-moving problem above both
+ * ways; README "wingbeat discover" for the full-size counts). The lower
+ * end decides the common case, λ_k still below; the upper end's second
+ * term is loose at many columns, so a neighbour whose error is below λ_k's
+ * is often left to its factorization (then the step selects anyway).
  * Memory: groups × n (n + 1) / 2 doubles for the group Grams (their
  * upper triangles, packed), n² more during the Gram pass (a group's Gram
  * as dsyrk forms it), 3 n² for the working matrices.
@@ -264,6 +288,10 @@ typedef struct wb_discover_options {
                           it is still the smallest of the three, else
                           selects by the reduction (see top); 0: the
                           reduction in every such step */
+  int track_pcg_iterations; /* λ tracking: conjugate-gradient iterations
+                          of a neighbour's comparison before it is left
+                          to the Cholesky solve (see top; default 40); 0
+                          solves both neighbours by Cholesky */
 } wb_discover_options;
 
 /* The defaults above. */
@@ -358,6 +386,10 @@ typedef struct wb_discover_step {
   int lambda_tracked;  /* 1: λ kept by tracking (lambda_track), −1: tracking
                           could not keep it and the reduction selected, 0:
                           not tried */
+  int track_decisions; /* neighbour comparisons of λ tracking decided by
+                          conjugate gradients (track_pcg_iterations) */
+  int track_fallbacks; /* those tried but left to the Cholesky solve */
+  int track_iterations; /* iterations of both */
 } wb_discover_step;
 
 typedef struct wb_discover_result {

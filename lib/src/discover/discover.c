@@ -294,6 +294,7 @@ void wb_discover_options_default(wb_discover_options *o) {
   o->pcg_max_iterations = 40;
   o->lambda_every = 1;
   o->lambda_track = 1;
+  o->track_pcg_iterations = 40;
   o->block_rows = 1024;
   o->data_seed = 1;
   o->progress = NULL;
@@ -509,13 +510,13 @@ static wb_status build_buffer(gram_build *b, size_t n, wb_context *ctx) {
 
 static wb_status check_options(const wb_discover_options *o, wb_context *ctx) {
   if (o->groups < 2 || o->groups % 2 || o->groups > 256 || o->n_ave < 1 || o->n_lambda < 1 ||
-      o->keep < 1 || o->block_rows < 1 || o->pcg_max_iterations < 0 || o->lambda_every < 1 ||
-      o->lambda_track < 0 || o->lambda_track > 1 || !(o->lambda_min > 0) ||
-      !(o->lambda_max >= o->lambda_min))
+      o->keep < 1 || o->block_rows < 1 || o->pcg_max_iterations < 0 ||
+      o->track_pcg_iterations < 0 || o->lambda_every < 1 || o->lambda_track < 0 ||
+      o->lambda_track > 1 || !(o->lambda_min > 0) || !(o->lambda_max >= o->lambda_min))
     return wb_fail(ctx, WB_ERR_DOMAIN, "discover: invalid options (groups even in [2, 256], n_ave, "
                                        "n_lambda, keep, block_rows, lambda_every ≥ 1, "
-                                       "pcg_max_iterations ≥ 0, lambda_track 0 or 1, "
-                                       "0 < lambda_min ≤ lambda_max)");
+                                       "pcg_max_iterations, track_pcg_iterations ≥ 0, "
+                                       "lambda_track 0 or 1, 0 < lambda_min ≤ lambda_max)");
   return WB_OK;
 }
 
@@ -1258,35 +1259,6 @@ static int chol_safe(int m, double lambda) {
  * comparison (measured, discover.h: 1.5e-13 relative). */
 static const double TRACK_MARGIN = 1e-6;
 
-/* λ selection by tracking (discover.h "Scale"): the last selected λ = λ_k
- * and its grid neighbours λ_k±1 solved by Cholesky. λ_k is kept when its
- * validation error is below both neighbours' by TRACK_MARGIN, λ_k−1 is
- * above chol_safe's bound and every factorization succeeds; then h->beta,
- * the errors and the kept factor (keep_factor) are solve_chol's at λ_k, and
- * 1 is returned. Otherwise 0: the step selects by the reduction (R to be
- * rebuilt). h->z keeps β(λ_k) meanwhile. */
-static int track_lambda(wb_discover *w, half *h, double lambda, double *etrain,
-                        double *eval) {
-  const int m = h->na, nl = w->opt.n_lambda;
-  int k = 0;
-  while (k < nl && w->lambdas[k] != lambda) k++;
-  if (k == 0 || k == nl || !chol_safe(m, w->lambdas[k - 1]) || chol_at(w, h, lambda)) return 0;
-  keep_factor(w, h, lambda);
-  double ek, ej;
-  half_errors(w, h, NULL, &ek); /* before the training error, which reuses Sv and Tv */
-  memcpy(h->z, h->beta, sizeof *h->z * (size_t)m);
-  for (int j = k - 1; j <= k + 1 && j < nl; j += 2) {
-    correlation_from_gram(w, h);
-    if (chol_at(w, h, w->lambdas[j])) return 0;
-    half_errors(w, h, NULL, &ej);
-    if (!(ek < ej * (1.0 - TRACK_MARGIN))) return 0;
-  }
-  memcpy(h->beta, h->z, sizeof *h->beta * (size_t)m);
-  half_errors(w, h, etrain, NULL);
-  *eval = ek;
-  return 1;
-}
-
 /* Column j's kept floats (keep_reduction, keep_factor). */
 static const float *kept_column(const wb_discover *w, int m, int j) {
   return (const float *)(w->A + (size_t)(m - 1 - j) * (size_t)m + (size_t)(m - j));
@@ -1341,6 +1313,20 @@ static void precondition(const wb_discover *w, int m, const double *r, double *z
 static void ridge_apply(const wb_discover *w, int m, double lambda, const double *p, double *q) {
   memcpy(q, p, sizeof *q * (size_t)m);
   cblas_dsymv(CblasColMajor, CblasUpper, m, 1.0, w->R, m, p, 1, lambda, q, 1);
+}
+
+/* One conjugate-gradient step of length alpha along p (q = (R + λI) p,
+ * rho = rᵀz): x, r, z = the preconditioned r, and the next direction p;
+ * returns the new rᵀz. */
+static double pcg_advance(const wb_discover *w, int m, double alpha, double rho, double *x,
+                          double *r, double *z, double *p, const double *q) {
+  cblas_daxpy(m, alpha, p, 1, x, 1);
+  cblas_daxpy(m, -alpha, q, 1, r, 1);
+  precondition(w, m, r, z);
+  /* Polak-Ribière: robust to the preconditioner's rounding (flexible CG) */
+  const double rho1 = cblas_ddot(m, r, 1, z, 1), beta = -alpha * cblas_ddot(m, q, 1, z, 1) / rho;
+  for (int j = 0; j < m; j++) p[j] = z[j] + beta * p[j];
+  return rho1;
 }
 
 /* Normwise backward error accepted by solve_pcg: ‖b − (R + λI)β‖ ≤ tol
@@ -1400,15 +1386,193 @@ static int solve_pcg(wb_discover *w, half *h, double lambda, wb_discover_step *s
       step->pcg_iterations += it + 1;
       return 0;
     }
-    const double alpha = rho / pq;
-    cblas_daxpy(m, alpha, p, 1, x, 1);
-    cblas_daxpy(m, -alpha, q, 1, r, 1);
-    precondition(w, m, r, z);
-    /* Polak-Ribière: robust to the preconditioner's rounding (flexible CG) */
-    const double rho1 = cblas_ddot(m, r, 1, z, 1), beta = -alpha * cblas_ddot(m, q, 1, z, 1) / rho;
-    for (int j = 0; j < m; j++) p[j] = z[j] + beta * p[j];
-    rho = rho1;
+    rho = pcg_advance(w, m, rho / pq, rho, x, r, z, p, q);
   }
+}
+
+/* Validation errors closer than this (relative) to the tracking
+ * decision's threshold are left to the Cholesky solve (track_decide):
+ * the conjugate gradients' matrix R + λI differs from the Cholesky
+ * path's by rounding, as do the two paths' errors (measured, discover.h:
+ * 1.5e-13 relative between the Cholesky and reduction paths' errors). */
+static const double TRACK_CLOSE = 1e-9;
+
+/* Share of the distance between e(x) and the decision's threshold that
+ * the estimated bound must fall below before track_decide checks it. */
+static const double TRACK_SAFETY = 0.5;
+
+/* Iterations between track_decide's estimates of e(x). */
+enum { TRACK_CHECK = 4 };
+
+/* q = (R + λI) p with R the correlation matrix of the training raw Gram A
+ * (upper triangle; A's strict lower triangle may hold the kept floats),
+ * μ and σ: R = D⁻¹ (A / m_t − μμᵀ) D⁻¹, D = diag σ, a constant column's
+ * row and column those of the identity (correlation_from_gram). u is
+ * scratch. w->R is not read (track_decide: it holds a factor). */
+static void correlation_apply(const wb_discover *w, const half *h, double lambda,
+                              const double *p, double *u, double *q) {
+  const int m = h->na;
+  for (int j = 0; j < m; j++) u[j] = h->sig[j] > 0.0 ? p[j] / h->sig[j] : 0.0;
+  const double mu_u = cblas_ddot(m, h->mu, 1, u, 1);
+  cblas_dsymv(CblasColMajor, CblasUpper, m, 1.0 / (double)h->mt, w->A, m, u, 1, 0.0, q, 1);
+  for (int j = 0; j < m; j++)
+    q[j] = (h->sig[j] > 0.0 ? (q[j] - h->mu[j] * mu_u) / h->sig[j] : p[j]) + lambda * p[j];
+}
+
+/* ∇e(β) of the validation error e = half_sse's mean squared error, with
+ * respect to the standardized coefficients, into g, from half_sse's last
+ * call at β (h->wv = β/σ, h->c = V h->wv): e = (1/m_v) Σ_v r_i²,
+ * r_i = y_i − μ_y − Σ_j w_j (x_ij − μ_j), ∂e/∂w_j = −(2/m_v) Σ_v (x_ij − μ_j) r_i. */
+static void validation_gradient(const half *h, double *g) {
+  const int m = h->na;
+  double c0 = h->muy;
+  for (int j = 0; j < m; j++) c0 -= h->wv[j] * h->mu[j];
+  const double sr = h->syv - c0 * (double)h->mv - cblas_ddot(m, h->Sv, 1, h->wv, 1);
+  for (int j = 0; j < m; j++) {
+    const double xr = h->Tv[j] - c0 * h->Sv[j] - h->c[j] - h->mu[j] * sr;
+    g[j] = h->sig[j] > 0.0 ? -2.0 * xr / ((double)h->mv * h->sig[j]) : 0.0;
+  }
+}
+
+/* Tracking's decision at the neighbour λ_j by conjugate gradients
+ * (discover.h "Scale"): (R + λ_j I)β = b from β_k = h->z, preconditioned
+ * by the kept single-precision factor of R + λ_k I (keep_factor). w->R
+ * holds that factor in double (track_lambda); with P = R + λ_k I, which
+ * commutes with M = R + λ_j I, the error d = M⁻¹ r of an iterate x
+ * satisfies dᵀPd ≤ c² rᵀP⁻¹r, c = max(1, λ_k / λ_j) (the eigenvalues of
+ * P M⁻¹ are (a + λ_k) / (a + λ_j), a ≥ 0 those of R), and the validation
+ * error e (a quadratic with Hessian 2 H, H the validation rows'
+ * standardized Gram) at the solution differs from e(x) by at most
+ * |∇e(x)ᵀd| + dᵀHd ≤ c √(gᵀP⁻¹g · rᵀP⁻¹r) + tr H · c² rᵀP⁻¹r / λ_k,
+ * both evaluated with the double factor on the true residual (R's
+ * eigenvalues taken ≥ −m (m + 1) u, half chol_safe's margin, for the
+ * rounding of R). The second term is ≥ 0 and enters the upper end only.
+ * The iterations stop when the first term, estimated with the
+ * single-precision factor every TRACK_CHECK iterations, falls below
+ * TRACK_SAFETY of the distance from e(x) to the decision's threshold; the
+ * decision -- e_k below e_j (1 − TRACK_MARGIN) or not -- is returned (1
+ * or 0) when it holds over the whole interval, widened by TRACK_CLOSE
+ * e(x), else −1: the Cholesky solve decides (so, also when the
+ * iterations are slow, at most track_pcg_iterations). Vectors: β in
+ * h->beta (half_errors reads it), the λ-selection ones as scratch; β_k
+ * stays in h->z. */
+static int track_decide(wb_discover *w, half *h, int k, int j, double ek,
+                        wb_discover_step *step) {
+  const int m = h->na, maxit = w->opt.track_pcg_iterations;
+  const double lk = w->lambdas[k], lj = w->lambdas[j];
+  if (maxit < 1 || w->pre_m != m || !w->pre_chol || w->pre_lambda != lk) return -1;
+  double *x = h->beta, *r = h->tau, *z = h->td, *p = h->te, *q = h->dl, *u = h->el;
+  const double y2 = w->yhalfrange * w->yhalfrange; /* errors as mse / y2 = nrmse² */
+  const double eps = m * (m + 1.0) * (DBL_EPSILON / 2); /* R's eigenvalues ≥ −eps */
+  const double c = lj < lk ? (lk + eps) / (lj - eps) : 1.0;
+  /* the decision ek < ej (1 − TRACK_MARGIN) as ej² against t */
+  const double t = ek * ek / ((1.0 - TRACK_MARGIN) * (1.0 - TRACK_MARGIN));
+  memcpy(x, h->z, sizeof *x * (size_t)m);
+  for (int i = 0; i < m; i++) r[i] = (lk - lj) * x[i]; /* b − M β_k, to rounding */
+  precondition(w, m, r, z);
+  memcpy(p, z, sizeof *p * (size_t)m);
+  double rho = cblas_ddot(m, r, 1, z, 1), rho0 = rho, rho_need = 0.0;
+  int it = 0;
+  for (;; it++) {
+    if (rho <= rho_need || (it > 0 && it % TRACK_CHECK == 0)) {
+      /* e(x) and the bound's first term, estimated with the single-precision
+       * factor: the residual rho must reach for the decision to be certain */
+      double ex;
+      half_errors(w, h, NULL, &ex);
+      ex *= ex;
+      validation_gradient(h, u);
+      for (int i = 0; i < m; i++) u[i] /= y2;
+      precondition(w, m, u, h->tmp);
+      const double gpg = cblas_ddot(m, u, 1, h->tmp, 1);
+      const double room = TRACK_SAFETY * fabs(ex - t) - TRACK_CLOSE * ex;
+      rho_need = room > 0.0 ? room * room / (c * c * gpg) : 0.0;
+      if (rho <= rho_need) break;
+    }
+    if (!(rho > 0.0)) break;
+    const int slow = it >= PCG_PROBE && !(rho < rho0 && rho_need > 0.0 &&
+                                          it * log(rho_need / rho0) / log(rho / rho0) <= maxit);
+    if (it == maxit || slow) {
+      step->track_fallbacks++;
+      step->track_iterations += it;
+      return -1;
+    }
+    correlation_apply(w, h, lj, p, u, q);
+    const double pq = cblas_ddot(m, p, 1, q, 1);
+    if (!(pq > 0.0)) break;
+    rho = pcg_advance(w, m, rho / pq, rho, x, r, z, p, q);
+  }
+  step->track_iterations += it;
+  /* the bound on the true residual, with the double factor */
+  double ex;
+  half_errors(w, h, NULL, &ex);
+  ex = ex * ex; /* nrmse² = mean squared error / y2 */
+  validation_gradient(h, u);
+  for (int i = 0; i < m; i++) u[i] /= y2;
+  memcpy(z, u, sizeof *z * (size_t)m);
+  LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'U', m, 1, w->R, m, z, m);
+  const double gp = cblas_ddot(m, u, 1, z, 1);
+  correlation_apply(w, h, lj, x, u, q);
+  for (int i = 0; i < m; i++) r[i] = h->b[i] - q[i];
+  memcpy(z, r, sizeof *z * (size_t)m);
+  LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'U', m, 1, w->R, m, z, m);
+  const double rp = cblas_ddot(m, r, 1, z, 1);
+  double trh = 0.0; /* tr H, H = the validation rows' Gram of the standardized columns */
+  for (int i = 0; i < m; i++)
+    if (h->sig[i] > 0.0) {
+      const double vii = w->V[(size_t)i * m + i]; /* the first half: V is its validation Gram */
+      trh += (vii - 2.0 * h->mu[i] * h->Sv[i] + (double)h->mv * h->mu[i] * h->mu[i]) /
+             ((double)h->mv * h->sig[i] * h->sig[i]);
+    }
+  trh /= y2;
+  /* e_j ∈ [ex − first − close, ex + first + second + close]: the
+   * second-order term dᵀHd is ≥ 0 and enters the upper end only */
+  const double first = c * sqrt(fmax(gp, 0.0) * fmax(rp, 0.0)),
+               second = trh * c * c * fmax(rp, 0.0) / (lk - eps), close = TRACK_CLOSE * ex;
+  int d = -1;
+  if (!(rp >= 0.0) || !(gp >= 0.0) || !isfinite(first + second)) d = -1;
+  else if (ex - first - close > t) d = 1;
+  else if (ex + first + second + close <= t) d = 0;
+  if (d < 0) step->track_fallbacks++;
+  else step->track_decisions++;
+  return d;
+}
+
+/* λ selection by tracking (discover.h "Scale"): the last selected λ = λ_k
+ * solved by Cholesky and its grid neighbours λ_k±1 checked. λ_k is kept
+ * when its validation error is below both neighbours' by TRACK_MARGIN,
+ * λ_k−1 is above chol_safe's bound and every factorization succeeds; then
+ * h->beta, the errors and the kept factor (keep_factor) are solve_chol's
+ * at λ_k, and 1 is returned. Otherwise 0: the step selects by the
+ * reduction (R to be rebuilt). A neighbour's comparison is decided by
+ * conjugate gradients where they can tell (track_decide: the Cholesky
+ * solve's decision, to rounding), else by its Cholesky solve. h->z keeps
+ * β(λ_k) meanwhile. */
+static int track_lambda(wb_discover *w, half *h, double lambda, double *etrain,
+                        double *eval, wb_discover_step *step) {
+  const int m = h->na, nl = w->opt.n_lambda;
+  int k = 0;
+  while (k < nl && w->lambdas[k] != lambda) k++;
+  if (k == 0 || k == nl || !chol_safe(m, w->lambdas[k - 1]) || chol_at(w, h, lambda)) return 0;
+  keep_factor(w, h, lambda);
+  double ek, ej;
+  half_errors(w, h, NULL, &ek); /* before the training error, which reuses Sv and Tv */
+  memcpy(h->z, h->beta, sizeof *h->z * (size_t)m);
+  int factor_k = 1; /* w->R holds the factor at λ_k (track_decide) */
+  for (int j = k - 1; j <= k + 1 && j < nl; j += 2) {
+    int keep = factor_k ? track_decide(w, h, k, j, ek, step) : -1;
+    if (keep < 0) {
+      correlation_from_gram(w, h);
+      factor_k = 0;
+      if (chol_at(w, h, w->lambdas[j])) return 0;
+      half_errors(w, h, NULL, &ej);
+      keep = ek < ej * (1.0 - TRACK_MARGIN);
+    }
+    if (!keep) return 0;
+  }
+  memcpy(h->beta, h->z, sizeof *h->beta * (size_t)m);
+  half_errors(w, h, etrain, NULL);
+  *eval = ek;
+  return 1;
 }
 
 /* A later half of a step above eig_all_limit: at the first half's λ, by
@@ -1589,7 +1753,7 @@ static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const i
     wb_status st = WB_OK;
     const int above = na > w->opt.eig_all_limit, chol = l == 0 && !select && above,
               track = l == 0 && select && above && w->opt.lambda_track;
-    const int tracked = track && track_lambda(w, &h, lam, &et, &ev);
+    const int tracked = track && track_lambda(w, &h, lam, &et, &ev, step);
     if (track) step->lambda_tracked = tracked ? 1 : -1;
     if (chol) {
       st = solve_chol(w, &h, &lam, &et, &ev, ctx);
