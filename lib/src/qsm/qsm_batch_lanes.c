@@ -71,6 +71,20 @@ typedef struct lanes_block {
   double r_hinge[LANES_MAX][2][3];
 } lanes_block;
 
+/* The value pass on the lanes (lanes_vpass): what the step reads of the
+ * evaluator, the left wing's per-step sums (value_pass adds them after the
+ * right wing's) and the rows' sums. */
+enum { LANES_ACC_N = 9 }; /* F[3], M[3], P, P⁺, P_in⁺ */
+typedef struct lanes_vp {
+  const qsm_moments *m;
+  const wb_model *md;
+  const qsm_plan *pl;
+  double rho, xc, yc, W[3][6];
+  const double *inertia; /* NULL: no wing mass */
+  double *acc;           /* steps × LANES_ACC_N × lanes */
+  qsm_value_sums S[LANES_MAX];
+} lanes_vp;
+
 #if LANES_X86
 #include <immintrin.h>
 
@@ -98,11 +112,13 @@ typedef struct lanes_block {
  * next (allocating and zeroing them was ~8% of a batch of 64). */
 struct qsm_lanes_tables {
   wst_table tb[LANES_MAX];
+  double *acc; /* lanes_vp.acc */
 };
 
 void qsm_batch_lanes_free(struct qsm_lanes_tables *t) {
   if (!t) return;
   for (int l = 0; l < LANES_MAX; l++) wst_free(&t->tb[l]);
+  free(t->acc);
   free(t);
 }
 
@@ -111,6 +127,11 @@ static struct qsm_lanes_tables *lanes_tables(wb_qsm *q) {
   if (q->lanes) return q->lanes;
   struct qsm_lanes_tables *t = calloc(1, sizeof *t);
   if (!t) return NULL;
+  t->acc = malloc(sizeof(double) * (size_t)q->max_steps * LANES_ACC_N * LANES_MAX);
+  if (!t->acc) {
+    free(t);
+    return NULL;
+  }
   for (int l = 0; l < LANES_MAX; l++)
     if (!wst_alloc(&t->tb[l], q->max_steps)) {
       qsm_batch_lanes_free(t);
@@ -193,6 +214,7 @@ static void block_pad(lanes_block *b, int lanes) {
   for (int l = b->n; l < lanes; l++) {
     b->freq[l] = b->freq[m];
     b->body[l] = b->body[m];
+    memcpy(b->r_hinge[l], b->r_hinge[m], sizeof b->r_hinge[l]);
     for (int side = 0; side < b->nsides; side++) {
       for (int a = 0; a < 3; a++) {
         lanes_wave *wv = &b->wave[side][a];
@@ -254,7 +276,8 @@ static void trade_tangents(wst_table *a, wst_table *b) {
 static int run_block(wb_qsm *q, wb_kinematics *const *wl, const double *params, size_t np,
                      int r0, int n, int lanes, const double h[3], double t0, int steps,
                      const qsm_plan *plan, const wst_geometry *g, wst_table *tb,
-                     double (*bp)[WB_POSE_N], int last, wb_qsm_summary *summaries) {
+                     double (*bp)[WB_POSE_N], int last, lanes_vp *vp,
+                     wb_qsm_summary *summaries) {
   lanes_block blk, *b = &blk;
   for (int side = 0; side < 2; side++)
     for (int a = 0; a < 3; a++) b->wave[side][a].phase = 0;
@@ -288,14 +311,18 @@ static int run_block(wb_qsm *q, wb_kinematics *const *wl, const double *params, 
       for (int side = 0; side < 2; side++)
         wst_use_arrays(&tb[l].wing[side], &tb[l].wing[side].own);
 #if LANES_X86
-    ok = lanes == 8 ? build_avx512(b, tb, steps, t0, plan->point, g)
-                    : build_avx2(b, tb, steps, t0, plan->point, g);
+    ok = lanes == 8 ? build_avx512(b, tb, steps, t0, plan->point, g, vp)
+                    : build_avx2(b, tb, steps, t0, plan->point, g, vp);
 #else
     ok = 0;
 #endif
   }
   if (!ok) return 0;
   for (int l = 0; l < n; l++) {
+    if (vp && l != b->posed) { /* summed on the lanes, no table */
+      qsm_summary_of(&vp->S[l], mirror, steps, &summaries[r0 + l]);
+      continue;
+    }
     table_finish(&tb[l], steps, mirror, g);
     q->nd = 0;
     q->wing_buf[WB_RIGHT].steps = q->wing_buf[WB_LEFT].steps = 0;
@@ -311,6 +338,32 @@ static int run_block(wb_qsm *q, wb_kinematics *const *wl, const double *params, 
     }
   }
   return 1;
+}
+
+/* The value pass on the lanes for the rows other than the batch's last
+ * (whose per-step outputs stay the evaluator's, qsm.h wb_qsm_eval_batch):
+ * their summaries straight from the lanes' tables, no per-row table. It
+ * takes the fused kernels of the two shipped term lists in representative
+ * mode (qsm_kernel_of: the paper's laws, no option of the translational
+ * terms, every term on) without extra terms; NULL otherwise (each row's
+ * value pass on its own table, wb_qsm_eval_passes). */
+static lanes_vp *lanes_vpass(const wb_qsm *q, const qsm_plan *pl,
+                             const struct qsm_lanes_tables *lt, lanes_vp *vp) {
+  const wb_model *md = q->model;
+  if (!lt || q->mode != WB_QSM_REPRESENTATIVE || pl->kernel == QSM_KERNEL_NONE ||
+      md->extra_count || pl->any_disabled)
+    return NULL;
+  const wb_wing_mass *mass = wb_wing_mass_of(q->wing);
+  vp->m = &q->mom;
+  vp->md = md;
+  vp->pl = pl;
+  vp->rho = q->rho;
+  vp->xc = pl->xc;
+  vp->yc = pl->yc;
+  qsm_quad_weights(&q->mom, vp->W);
+  vp->inertia = mass && mass->mass > 0.0 ? mass->inertia : NULL;
+  vp->acc = lt->acc;
+  return vp;
 }
 
 wb_status qsm_batch_lanes(wb_qsm *q, const wb_kinematics *k, const double *params, int K,
@@ -334,12 +387,13 @@ wb_status qsm_batch_lanes(wb_qsm *q, const wb_kinematics *k, const double *param
   wb_qsm_plan_init(q, &plan);
   wb_qsm_table_geometry(q, &g);
   g.vector_alpha = 1;
+  lanes_vp vpass, *vp = lanes_vpass(q, &plan, lt, &vpass);
   /* rows as blocks, while the lanes take them; the rest to the row loop */
   int r = 0;
   while (ok && r < K) {
     const int n = K - r < lanes ? K - r : lanes;
     if (!run_block(q, wl, params, np, r, n, lanes, h, t0, steps, &plan, &g, lt->tb, bp, r + n == K,
-                   summaries))
+                   vp, summaries))
       break;
     r += n;
   }

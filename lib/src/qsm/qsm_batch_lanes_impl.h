@@ -20,6 +20,16 @@ typedef struct LNAME(vstate) {
 } LNAME(vstate);
 #define vstate LNAME(vstate)
 
+/* A representative point's quantities on the lanes (qsm_pointval). */
+typedef struct LNAME(vflow) {
+  vd speed, alpha, cos_a, sin_a;
+} LNAME(vflow);
+typedef struct LNAME(vpoint) {
+  vd v[3], a[3], k, ve[3], re[3];
+  LNAME(vflow) f, fe;
+} LNAME(vpoint);
+#define vpoint LNAME(vpoint)
+
 /* Lane l of a gathered scalar: x[l * stride]. */
 LFN vd LNAME(gather)(const double *x, size_t stride) {
   vd v = (vd){0};
@@ -189,6 +199,7 @@ LFN void LNAME(store_state)(const vstate *st, int rates_only, wb_wing_state *con
     }
   for (int l = 0; l < n; l++) {
     wb_wing_state *o = dst[l];
+    if (!o) continue; /* a lane without a table (lanes_vpass) */
     for (int i = 0; i < 3; i++) {
       o->omega[i] = st->w[i][l];
       o->v_b[i] = st->vb[i][l];
@@ -230,10 +241,10 @@ LFN void LNAME(flow)(const vd v[3], int sp, int with_alpha, vd out[4]) {
   out[3] = SEL(vd, vl, moving, -v[2] * inv, zero);
 }
 
-/* The point quantities need[pt] of one step (wst_point_values) into pv[l]
- * of the first n lanes. */
+/* The point quantities need[pt] of one step (wst_point_values) into vp[pt]
+ * and pv[l] of the first n lanes (NULL: none). */
 LFN void LNAME(points)(const wst_geometry *g, const unsigned *need, const vstate *s,
-                       const vstate *se, qsm_pointval *const *pv, int n) {
+                       const vstate *se, qsm_pointval *const *pv, int n, vpoint *vp) {
   for (int pt = 0; pt < QSM_PT_COUNT; pt++) {
     const unsigned nd = need[pt];
     if (!nd) continue;
@@ -271,7 +282,18 @@ LFN void LNAME(points)(const wst_geometry *g, const unsigned *need, const vstate
         re[r] = LNAME(vsqrt)(v[r == QSM_RE_X ? 0 : 1] * v[r == QSM_RE_X ? 0 : 1] + v[2] * v[2]) *
                 g->kre;
     }
+    vpoint *V = &vp[pt];
+    for (int c = 0; c < 3; c++) {
+      V->v[c] = v[c];
+      V->a[c] = (nd & QSM_NEED_ACC) ? a[c] : (vd){0};
+      V->ve[c] = (nd & QSM_NEED_EQ) ? ve[c] : (vd){0};
+      V->re[c] = re[c];
+    }
+    V->k = k;
+    if (nd & QSM_NEED_FLOW) V->f = (LNAME(vflow)){f[0], f[1], f[2], f[3]};
+    if (nd & QSM_NEED_EQ) V->fe = (LNAME(vflow)){fe[0], fe[1], fe[2], fe[3]};
     for (int l = 0; l < n; l++) {
+      if (!pv[l]) continue;
       qsm_pointval *o = &pv[l][pt];
       for (int c = 0; c < 3; c++) o->v[c] = v[c][l];
       if (nd & QSM_NEED_ACC) {
@@ -289,6 +311,204 @@ LFN void LNAME(points)(const wst_geometry *g, const unsigned *need, const vstate
   }
 }
 
+/* ---- the value pass on the lanes (lanes_vpass): the fused kernels of
+ * qsm_terms.c (kernel_conventional, kernel_data_driven) and the step sums of
+ * qsm_eval.c (step_outputs, value_pass), their arithmetic shared through
+ * qsm/qsm_formulas.h ---- */
+
+/* The C_L basis at α (qsm_cl_basis). */
+LFN void LNAME(cl_basis)(vd alpha, vd cl[2]) {
+  const vd a = LNAME(vabs)(alpha), zero = (vd){0};
+  const vd sg = SEL(vd, vl, (vl)(alpha < 0.0), zero - 1.0, zero + 1.0);
+  cl[0] = QSM_CL0(a, sg);
+  cl[1] = QSM_CL1(a, sg);
+}
+
+/* Slot j of the features: the triple of shape (I0, Ix, Iy) scaled by k
+ * (qsm_shape). */
+LFN void LNAME(put_shape)(vd *F, int j, vd k, vd I0, vd Ix, vd Iy) {
+  F[j] = QSM_SHAPE_F(k, I0);
+  F[QSM_MAX_BETA + j] = QSM_SHAPE_MX(k, Iy);
+  F[2 * QSM_MAX_BETA + j] = QSM_SHAPE_MY(k, Ix);
+}
+
+LFN void LNAME(put3)(vd *F, int j, vd f, vd mx, vd my) {
+  F[j] = f;
+  F[QSM_MAX_BETA + j] = mx;
+  F[2 * QSM_MAX_BETA + j] = my;
+}
+
+/* One direction's translational and rotational terms: tc (parts), tc_Wg,
+ * td (parts), td_Wg, rc (parts), rc_Wg, rd from slot j on; parts: the
+ * velocity parts of tc, td (QSM_PART_ALL alone or bd, cp, fl), rc_wg: the
+ * data-driven list (rc bd, fl and rc_Wg) or the conventional (rc, rd after
+ * td_Wg). Slot order as kernel_conventional / kernel_dd_side. */
+LFN void LNAME(trans_rot)(const lanes_vp *c, int sp, const vstate *s, const vstate *se,
+                          const vpoint *pt, vd quad[2][4][3], vd *F, int j, int dd) {
+  const qsm_moments *m = c->m;
+  const double rho = c->rho;
+  const vd one = (vd){0} + 1.0, xc = (vd){0} + c->xc, yc = (vd){0} + c->yc;
+  const vpoint *Pc = &pt[sp ? QSM_PT_TC_SP : QSM_PT_TC], *Pd = &pt[sp ? QSM_PT_TD_SP : QSM_PT_TD];
+  const vpoint *Pw = &pt[sp ? QSM_PT_WG_SP : QSM_PT_WG];
+  vd cl[2], cle[2], clw[2];
+  LNAME(cl_basis)(Pc->f.alpha, cl);
+  const vd k0 = QSM_TC_K(rho, cl[0], Pc->f.cos_a), k1 = QSM_TC_K(rho, cl[1], Pc->f.cos_a);
+  const vd kd = QSM_TD_K(rho, Pd->f.sin_a);
+  static const int PARTS_DD[3] = {QSM_PART_BD, QSM_PART_CP, QSM_PART_FL};
+  const int np = dd ? 3 : 1;
+  /* tc by part (App. B, App. D) */
+  for (int p = 0; p < np; p++) {
+    const vd *I = quad[sp][dd ? PARTS_DD[p] : QSM_PART_ALL];
+    LNAME(put_shape)(F, j + 2 * p, k0, I[0], I[1], I[2]);
+    LNAME(put_shape)(F, j + 2 * p + 1, k1, I[0], I[1], I[2]);
+  }
+  j += 2 * np;
+  /* tc_Wg */
+  const vd S = QSM_WG_S(rho, Pw->k, m->M00);
+  LNAME(cl_basis)(Pw->f.alpha, clw);
+  LNAME(cl_basis)(Pw->fe.alpha, cle);
+  for (int q = 0; q < 2; q++)
+    LNAME(put_shape)(F, j + q, QSM_TC_WG_K(S, Pw->f, Pw->fe, clw[q], cle[q]), one, xc, yc);
+  j += 2;
+  /* td by part, td_Wg */
+  for (int p = 0; p < np; p++) {
+    const vd *I = quad[sp][dd ? PARTS_DD[p] : QSM_PART_ALL];
+    LNAME(put_shape)(F, j + p, kd, I[0], I[1], I[2]);
+  }
+  j += np;
+  LNAME(put_shape)(F, j++, QSM_TD_WG_K(S, Pw->f, Pw->fe), one, xc, yc);
+  /* rc (feat_rc): c_b = ∓ρ ω v_b, c_f = ±ρ ω ω_z; bd and fl apart in the
+   * data-driven list */
+  const vd *w = s->w, *vb = s->vb, zero = (vd){0};
+  const vd cb = sp ? rho * w[0] * vb[1] : -rho * w[1] * vb[0];
+  const vd cf = sp ? rho * w[0] * w[2] : rho * w[1] * w[2];
+  const int nrc = dd ? 2 : 1;
+  for (int p = 0; p < nrc; p++) {
+    const vd b_ = dd && p == 1 ? zero : cb, f_ = dd && p == 0 ? zero : cf;
+    if (!sp)
+      LNAME(put3)(F, j + p, QSM_RC_F(b_, f_, m->S_c, m->S_cy), QSM_RC_M(b_, f_, m->S_cy, m->S_cyy),
+                  QSM_RC_MY(b_, f_, m->S_xmc, m->S_xmcy));
+    else
+      LNAME(put3)(F, j + p, QSM_RC_F(b_, f_, m->S_s, m->S_sx), QSM_RC_M(b_, f_, m->S_yms, m->S_ymsx),
+                  QSM_RC_MY(b_, f_, m->S_sx, m->S_sxx));
+  }
+  j += nrc;
+  if (dd) { /* rc_Wg (App. D) */
+    const vd *we = se->w;
+    if (!sp)
+      LNAME(put_shape)(F, j++, QSM_RC_WG_K(rho, we[1], w[1], Pw->k), zero + m->S_c,
+                       zero + m->S_xmc, zero + m->S_cy);
+    else
+      LNAME(put_shape)(F, j++, QSM_RC_WG_K(rho, we[0], w[0], Pw->k), zero + m->S_s,
+                       zero + m->S_sx, zero + m->S_yms);
+  }
+  /* rd */
+  if (!sp)
+    LNAME(put_shape)(F, j, QSM_RD_K(rho, w[1], LNAME(vabs)(w[1])), zero + m->S_xabsx,
+                     zero + m->S_xxabsx, zero + m->S_yxabsx);
+  else
+    LNAME(put_shape)(F, j, QSM_RD_K(rho, w[0], LNAME(vabs)(w[0])), zero + m->S_yabsy,
+                     zero + m->S_xyabsy, zero + m->S_yyabsy);
+}
+
+/* One wing's step on the lanes: the dynamic-pressure integrals, the
+ * Reynolds factors, the features of the fused kernel, F_z, M_x, M_y, the
+ * power and the global force and moment (qsm_eval.c value_pass; left: the
+ * mirrored world). out: F[3], M[3], P, P⁺, P_in⁺ of the step. */
+LFN void LNAME(vstep)(const lanes_vp *c, const vstate *s, const vstate *se, const vpoint *pt,
+                      const vd rh[3], int left, vd out[LANES_ACC_N]) {
+  const qsm_plan *pl = c->pl;
+  const wb_model *md = c->md;
+  const vd zero = (vd){0};
+  vd quad[2][4][3];
+  for (int sp = 0; sp < 2; sp++) {
+    const unsigned parts = pl->quad[sp];
+    if (!parts) continue;
+    /* quad_form */
+    const vd *w = s->w, *vb = s->vb;
+    const vd a0 = sp ? vb[1] : vb[0], b0 = sp ? w[2] : zero, c0 = sp ? zero : -w[2];
+    const vd a1 = vb[2], b1 = -w[1], c1 = w[0];
+    vd k[6];
+    QSM_QUAD_FORM(k, a0, b0, c0, a1, b1, c1);
+    for (int n = 0; n < 3; n++) {
+      const double *W = c->W[n];
+      if (parts & (1u << QSM_PART_ALL)) quad[sp][QSM_PART_ALL][n] = QSM_QUAD_ALL(k, W);
+      if (parts & (1u << QSM_PART_BD)) quad[sp][QSM_PART_BD][n] = QSM_QUAD_BD(k, W);
+      if (parts & (1u << QSM_PART_CP)) quad[sp][QSM_PART_CP][n] = QSM_QUAD_CP(k, W);
+      if (parts & (1u << QSM_PART_FL)) quad[sp][QSM_PART_FL][n] = QSM_QUAD_FL(k, W);
+    }
+  }
+  /* Reynolds factors (App. B): lane by lane, as wb_qsm_step_shared */
+  vd fg[QSM_FG_ONE + 1];
+  for (int g = 0; g <= QSM_FG_ONE; g++) fg[g] = zero + 1.0;
+  for (int k = 0; k < pl->nfg_live; k++) {
+    const int g = pl->fg_live[k];
+    for (int l = 0; l < LW; l++)
+      fg[g][l] = qsm_factor_eval(md->groups[g].factor, md->gamma[2 * g], md->gamma[2 * g + 1],
+                                 pt[pl->group_point[g]].re[pl->group_re[g]][l], NULL);
+  }
+  /* features (f, mx, my by slot) */
+  vd F[3 * QSM_MAX_BETA];
+  const vd xc = zero + c->xc, yc = zero + c->yc;
+  LNAME(put3)(F, 0, zero + 1.0, yc, -xc); /* b0 */
+  const int dd = pl->kernel == QSM_KERNEL_DATA_DRIVEN;
+  LNAME(trans_rot)(c, 0, s, se, pt, quad, F, 1, dd);
+  /* am: −π/4 ρ (a_bz S + (ψ_x + ω_y ω_z) S_y), π/4 ρ ψ_y (am_features) */
+  const int ja = dd ? 17 : 9;
+  const qsm_moments *m = c->m;
+  const double ka = -0.25 * WB_PI * c->rho;
+  const vd az = s->ab[2], kz = s->psi[0] + s->w[1] * s->w[2];
+  LNAME(put3)(F, ja, QSM_AM_TRANS(ka, az, kz, m->S_c, m->S_cy),
+              QSM_AM_TRANS(ka, az, kz, m->S_cy, m->S_cyy),
+              QSM_AM_TRANS(-ka, az, kz, m->S_xmc, m->S_xmcy));
+  LNAME(put_shape)(F, ja + 1, QSM_AM_ROT_K(c->rho, s->psi[1]), zero + m->S_xmc,
+                   zero + m->S_xmxmc, zero + m->S_xmcy);
+  if (dd) LNAME(trans_rot)(c, 1, s, se, pt, quad, F, 19, 1);
+  /* F_z = β0 + Σ_g f_Re,g Σ β_j φ_j (Eq. conventional_QSM / new_QSM), the
+   * live terms in model order (step_outputs) */
+  vd Fz = zero, Mx = zero, My = zero;
+  for (int k = 0; k < pl->nlive; k++) {
+    const qsm_term_sum *ts = &pl->live[k];
+    const double *b = md->beta + ts->j0;
+    const vd *pf = F + ts->j0, *px = F + QSM_MAX_BETA + ts->j0, *py = F + 2 * QSM_MAX_BETA + ts->j0;
+    vd sum, smx, smy;
+    QSM_BETA_SUM(sum, smx, smy, ts->n, b, pf, px, py);
+    Fz += fg[ts->fg] * sum;
+    Mx += fg[ts->fg] * smx;
+    My += fg[ts->fg] * smy;
+  }
+  const vd P = QSM_POWER(Fz, s->vb, s->w, Mx, My);
+  /* global force R (0, 0, F_z), moment r_hinge × F + R M */
+  const vd *R = s->R, M[3] = {Mx, My, zero};
+  vd Fg[3] = {Fz * R[2], Fz * R[5], Fz * R[8]}, Mg[3], rxF[3];
+  QSM_MATVEC3(R, M, Mg);
+  QSM_CROSS3(rh, Fg, rxF);
+  for (int i = 0; i < 3; i++) Mg[i] += rxF[i];
+  if (left) { /* wb_mirror_vector, wb_mirror_pseudovector */
+    Fg[1] = -Fg[1];
+    Mg[0] = -Mg[0];
+    Mg[2] = -Mg[2];
+  }
+  vd Pin = zero;
+  if (c->inertia) { /* ω · (I ψ) about the pivot */
+    vd Ipsi[3];
+    QSM_MATVEC3(c->inertia, s->psi, Ipsi);
+    Pin = QSM_DOT3(s->w, Ipsi);
+  }
+  for (int i = 0; i < 3; i++) {
+    out[i] = Fg[i];
+    out[3 + i] = Mg[i];
+  }
+  out[6] = P;
+  out[7] = SEL(vd, vl, (vl)(P > 0.0), P, zero);
+  out[8] = SEL(vd, vl, (vl)(Pin > 0.0), Pin, zero);
+}
+
+/* The sums of the value pass on the lanes: S += x (qsm_eval.c value_pass). */
+LFN void LNAME(vsum)(vd S[LANES_ACC_N], const vd *x) {
+  for (int i = 0; i < LANES_ACC_N; i++) S[i] += x[i];
+}
+
 /* The tables tb[0 .. b->n) of the block's rows: per step the states at t
  * and t_eq = t − T/8 of each computed wing, the pivots and the point
  * quantities; the times, the poses' wing slots and ω_b,w, ω_b of the
@@ -299,7 +519,7 @@ LFN void LNAME(points)(const wst_geometry *g, const unsigned *need, const vstate
 __attribute__((target(LISA))) static int LNAME(build)(const lanes_block *b, wst_table *tb,
                                                       int steps, double t0,
                                                       const unsigned *need,
-                                                      const wst_geometry *g) {
+                                                      const wst_geometry *g, lanes_vp *vp) {
   const vd f = LNAME(gather)(&b->freq[0], 1);
   const vd T = 1.0 / f, om = WB_TWO_PI * f;
   vl bad = (vl){0};
@@ -322,6 +542,12 @@ __attribute__((target(LISA))) static int LNAME(build)(const lanes_block *b, wst_
       vf[side].ag[i] = LNAME(gather)(d + LANES_FR_AG + i, LANES_FRAME_N);
     }
   }
+  /* the value pass on the lanes: the sums, and the hinge positions */
+  vd S[LANES_ACC_N], rh[2][3];
+  for (int k = 0; k < LANES_ACC_N; k++) S[k] = (vd){0};
+  for (int side = 0; side < b->nsides; side++)
+    for (int c = 0; c < 3; c++)
+      rh[side][c] = LNAME(gather)(&b->r_hinge[0][side][c], (size_t)(2 * 3));
   for (int i = 0; i < steps; i++) {
     const vd t = t0 + (double)i * T / (double)steps;
     vstate st[2][2]; /* [e][side] */
@@ -348,6 +574,8 @@ __attribute__((target(LISA))) static int LNAME(build)(const lanes_block *b, wst_
         wb_wing_state *dst[LW];
         for (int l = 0; l < n; l++) {
           struct wb_wing_state_table *w = &tb[l].wing[side];
+          dst[l] = NULL;
+          if (vp && l != b->posed) continue; /* no table: the lanes' value pass */
           dst[l] = e ? &w->state_eq[i] : &w->state[i];
           if (e) continue;
           for (int c = 0; c < 3; c++) w->r_hinge[3 * i + c] = b->r_hinge[l][side][c];
@@ -363,8 +591,37 @@ __attribute__((target(LISA))) static int LNAME(build)(const lanes_block *b, wst_
     }
     for (int side = 0; side < b->nsides; side++) {
       qsm_pointval *pv[LW];
-      for (int l = 0; l < n; l++) pv[l] = tb[l].wing[side].pv + (size_t)QSM_PT_COUNT * (size_t)i;
-      LNAME(points)(g, need, &st[0][side], &st[1][side], pv, n);
+      vpoint vpt[QSM_PT_COUNT];
+      for (int l = 0; l < n; l++)
+        pv[l] = vp && l != b->posed ? NULL
+                                    : tb[l].wing[side].pv + (size_t)QSM_PT_COUNT * (size_t)i;
+      LNAME(points)(g, need, &st[0][side], &st[1][side], pv, n, vpt);
+      if (!vp) continue;
+      /* the right wing's steps summed as they come, the left wing's after
+       * them (value_pass's order) */
+      vd x[LANES_ACC_N];
+      LNAME(vstep)(vp, &st[0][side], &st[1][side], vpt, rh[side], side, x);
+      if (side == 0)
+        LNAME(vsum)(S, x);
+      else
+        memcpy(vp->acc + (size_t)i * LANES_ACC_N * LW, x, sizeof x);
+    }
+  }
+  if (vp) {
+    for (int i = 0; b->nsides == 2 && i < steps; i++) {
+      vd x[LANES_ACC_N];
+      memcpy(x, vp->acc + (size_t)i * LANES_ACC_N * LW, sizeof x);
+      LNAME(vsum)(S, x);
+    }
+    for (int l = 0; l < n; l++) {
+      qsm_value_sums *o = &vp->S[l];
+      for (int c = 0; c < 3; c++) {
+        o->F[c] = S[c][l];
+        o->M[c] = S[3 + c][l];
+      }
+      o->P = S[6][l];
+      o->Ppos = S[7][l];
+      o->Pin = S[8][l];
     }
   }
   long long any = 0;

@@ -234,12 +234,7 @@ static void quad_form(const wb_wing_state *s, int spanwise, double k[6]) {
     a0 = vb[0], b0 = 0.0, c0 = -w[2];
   }
   double a1 = vb[2], b1 = -w[1], c1 = w[0];
-  k[0] = a0 * a0 + a1 * a1;
-  k[1] = 2 * (a0 * b0 + a1 * b1);
-  k[2] = 2 * (a0 * c0 + a1 * c1);
-  k[3] = b0 * b0 + b1 * b1;
-  k[4] = 2 * (b0 * c0 + b1 * c1);
-  k[5] = c0 * c0 + c1 * c1;
+  QSM_QUAD_FORM(k, a0, b0, c0, a1, b1, c1);
 }
 
 /* I0 = ∬ q dA, Ix = ∬ x q dA, Iy = ∬ y q dA of quad_form's q (qsm.h: the
@@ -253,15 +248,13 @@ static void quad_integrals(const qsm_moments *m, const wb_wing_state *s, int sp,
   qsm_quad_weights(m, W);
   /* part by part: each tested once, not per integral */
   if (parts & (1u << QSM_PART_ALL))
-    for (int n = 0; n < 3; n++)
-      I[QSM_PART_ALL][n] = k[0] * W[n][0] + k[1] * W[n][1] + k[2] * W[n][2] + k[3] * W[n][3] +
-                           k[4] * W[n][4] + k[5] * W[n][5];
+    for (int n = 0; n < 3; n++) I[QSM_PART_ALL][n] = QSM_QUAD_ALL(k, W[n]);
   if (parts & (1u << QSM_PART_BD))
-    for (int n = 0; n < 3; n++) I[QSM_PART_BD][n] = k[0] * W[n][0];
+    for (int n = 0; n < 3; n++) I[QSM_PART_BD][n] = QSM_QUAD_BD(k, W[n]);
   if (parts & (1u << QSM_PART_CP))
-    for (int n = 0; n < 3; n++) I[QSM_PART_CP][n] = k[1] * W[n][1] + k[2] * W[n][2];
+    for (int n = 0; n < 3; n++) I[QSM_PART_CP][n] = QSM_QUAD_CP(k, W[n]);
   if (parts & (1u << QSM_PART_FL))
-    for (int n = 0; n < 3; n++) I[QSM_PART_FL][n] = k[3] * W[n][3] + k[4] * W[n][4] + k[5] * W[n][5];
+    for (int n = 0; n < 3; n++) I[QSM_PART_FL][n] = QSM_QUAD_FL(k, W[n]);
 }
 
 void wb_qsm_table_geometry(const wb_qsm *q, wst_geometry *g) {
@@ -280,11 +273,10 @@ static void cop_integrals(const qsm_moments *m, const wb_wing_state *s, double Q
   const double *W[2] = {m->cop_le, m->cop_c};
   for (int n = 0; n < 2; n++) {
     const double *w = W[n];
-    Q[QSM_PART_ALL][n] =
-        k[0] * w[0] + k[1] * w[1] + k[2] * w[2] + k[3] * w[3] + k[4] * w[4] + k[5] * w[5];
-    Q[QSM_PART_BD][n] = k[0] * w[0];
-    Q[QSM_PART_CP][n] = k[1] * w[1] + k[2] * w[2];
-    Q[QSM_PART_FL][n] = k[3] * w[3] + k[4] * w[4] + k[5] * w[5];
+    Q[QSM_PART_ALL][n] = QSM_QUAD_ALL(k, w);
+    Q[QSM_PART_BD][n] = QSM_QUAD_BD(k, w);
+    Q[QSM_PART_CP][n] = QSM_QUAD_CP(k, w);
+    Q[QSM_PART_FL][n] = QSM_QUAD_FL(k, w);
   }
 }
 
@@ -418,12 +410,8 @@ static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wi
     const double f = sv->fg[ts->fg];
     /* 0 + makes a −0 sum +0 for the term's part; M_x, M_y (never −0) do
      * not see the sign of a zero. A term has one or two β (qsm_coef). */
-    double sum = 0.0 + b[0] * pf[0], smx = b[0] * px[0], smy = b[0] * py[0];
-    if (ts->n == 2) {
-      sum += b[1] * pf[1];
-      smx += b[1] * px[1];
-      smy += b[1] * py[1];
-    }
+    double sum, smx, smy;
+    QSM_BETA_SUM(sum, smx, smy, ts->n, b, pf, px, py);
     F += f * sum;
     Mx += f * smx;
     My += f * smy;
@@ -469,7 +457,7 @@ static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wi
       *power = -(F * s->v_b[2] + Fi * s->v_b[0] + Mx * s->omega[0] + My * s->omega[1] +
                  Mz * s->omega[2]);
     else
-      *power = -(F * s->v_b[2] + Mx * s->omega[0] + My * s->omega[1]);
+      *power = QSM_POWER(F, s->v_b, s->omega, Mx, My);
   }
 }
 
@@ -670,14 +658,9 @@ static void mirror_left(wb_qsm *q, int steps) {
   l->steps = r->steps;
 }
 
-/* Sums over the steps of the value pass (both wings). */
-typedef struct value_sums {
-  double F[3], M[3], P, Ppos, Pin;
-} value_sums;
-
 /* The value pass over one wing's table: per-step outputs and the sums. */
 static void value_pass(wb_qsm *q, const qsm_plan *plan, wb_side side, int steps,
-                       value_sums *S) {
+                       qsm_value_sums *S) {
   qsm_wing_buf *b = &q->wing_buf[side];
   const struct wb_wing_state_table *W = &q->table.wing[side];
   const wb_model *md = q->model;
@@ -759,9 +742,14 @@ void wb_qsm_eval_passes(wb_qsm *q, const qsm_plan *plan, int steps, wb_qsm_summa
   const int mirror = q->table.wing[WB_RIGHT].mirrored;
   for (int side = 0; side < (mirror ? 1 : 2); side++)
     buf_views(q, &q->wing_buf[side], q->wing_buf[side].mem, &q->table.wing[side]);
-  value_sums S = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0};
+  qsm_value_sums S = {{0, 0, 0}, {0, 0, 0}, 0, 0, 0};
   for (int side = 0; side < (mirror ? 1 : 2); side++) value_pass(q, plan, (wb_side)side, steps, &S);
   if (mirror) mirror_left(q, steps);
+  qsm_summary_of(&S, mirror, steps, summary);
+}
+
+void qsm_summary_of(const qsm_value_sums *S0, int mirror, int steps, wb_qsm_summary *summary) {
+  qsm_value_sums S = *S0;
   if (mirror) {
     /* the left wing's sums are the right's mirrored: F (x, −y, z), the
      * moment a pseudovector (−x, y, −z) */

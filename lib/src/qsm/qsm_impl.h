@@ -10,6 +10,7 @@
 #include "wingbeat/qsm.h"
 #include "wingbeat/record.h"
 #include "qsm/wing_state_table_impl.h"
+#include "qsm/qsm_formulas.h"
 
 /* ---- term descriptors ----------------------------------------------------- */
 
@@ -179,9 +180,8 @@ struct wb_model {
  * C_L = β1 cl[0] + β2 cl[1]. */
 static inline void qsm_cl_basis(double alpha, double cl[2]) {
   double a = fabs(alpha), s = alpha < 0.0 ? -1.0 : 1.0;
-  double h = a - 1.57079632679489661923;
-  cl[0] = s * a * h;
-  cl[1] = s * a * a * h;
+  cl[0] = QSM_CL0(a, s);
+  cl[1] = QSM_CL1(a, s);
 }
 
 /* Re^γ2 with the convention Re ≤ 0 → 0 (and its γ2 derivative 0): the exact
@@ -536,6 +536,12 @@ wb_status wb_qsm_eval_core(wb_qsm *q, const wst_source *src, const double hinge[
  * (NULL: none). The batch's lanes path (qsm_batch_lanes.c) builds the
  * table itself and runs this. */
 void wb_qsm_eval_passes(wb_qsm *q, const qsm_plan *plan, int steps, wb_qsm_summary *summary);
+/* Sums over the steps of the value pass (both wings computed, or the right
+ * wing's alone of a mirrored pair) and the summary they give (NULL: none). */
+typedef struct qsm_value_sums {
+  double F[3], M[3], P, Ppos, Pin;
+} qsm_value_sums;
+void qsm_summary_of(const qsm_value_sums *S, int mirror, int steps, wb_qsm_summary *summary);
 /* Frees q->lanes (qsm_batch_lanes.c; NULL: nothing). */
 void qsm_batch_lanes_free(struct qsm_lanes_tables *t);
 /* The derivative pass (qsm_deriv.c), after the value pass of the same

@@ -176,8 +176,8 @@ static inline void tc_coef(const qsm_rep_in *c, int sp, double k[2]) {
   }
   double cl[2];
   qsm_cl_basis(f.alpha, cl);
-  k[0] = 0.5 * c->rho * cl[0] * f.cos_a;
-  k[1] = 0.5 * c->rho * cl[1] * f.cos_a;
+  k[0] = QSM_TC_K(c->rho, cl[0], f.cos_a);
+  k[1] = QSM_TC_K(c->rho, cl[1], f.cos_a);
 }
 
 static inline void feat_tc(const qsm_rep_in *c, int sp, qsm_part part, const double k[2],
@@ -290,7 +290,7 @@ static inline double td_coef(const qsm_rep_in *c, int sp) {
     qsm_trans_shape(c->law, c->inplane, 0, &f, P->v[sp ? 1 : 0], g, dg);
     return 0.5 * c->rho * g[0];
   }
-  return 0.5 * c->rho * f.sin_a * f.sin_a * f.sin_a;
+  return QSM_TD_K(c->rho, f.sin_a);
 }
 
 static inline qsm_triple feat_td(const qsm_rep_in *c, int sp, qsm_part part, double k) {
@@ -380,12 +380,11 @@ static inline qsm_term_need td_wg_needs(const qsm_term_desc *d) {
 static inline void feat_tc_wg(const qsm_rep_in *c, int sp, const qsm_feat_out *o, int j0) {
   const qsm_pointval *P = &c->sv->pt[sp ? QSM_PT_WG_SP : QSM_PT_WG];
   const qsm_flow f = P->f, fe = P->fe;
-  double S = 0.5 * c->rho * P->k * c->m->M00, cl[2], cle[2];
+  double S = QSM_WG_S(c->rho, P->k, c->m->M00), cl[2], cle[2];
   qsm_cl_basis(f.alpha, cl);
   qsm_cl_basis(fe.alpha, cle);
   for (int j = 0; j < 2; j++)
-    qsm_put(o, j0 + j,
-            qsm_shape(S * (fe.speed * cle[j] - f.speed * cl[j]) * f.cos_a, 1.0, c->xc, c->yc));
+    qsm_put(o, j0 + j, qsm_shape(QSM_TC_WG_K(S, f, fe, cl[j], cle[j]), 1.0, c->xc, c->yc));
 }
 
 static inline void tc_wg_features(const qsm_rep_in *c, const qsm_term_desc *d,
@@ -397,9 +396,8 @@ static inline void tc_wg_features(const qsm_rep_in *c, const qsm_term_desc *d,
 static inline qsm_triple feat_td_wg(const qsm_rep_in *c, int sp) {
   const qsm_pointval *P = &c->sv->pt[sp ? QSM_PT_WG_SP : QSM_PT_WG];
   const qsm_flow f = P->f, fe = P->fe;
-  double S = 0.5 * c->rho * P->k * c->m->M00;
-  double k = S * (fe.speed * fe.sin_a * fe.sin_a - f.speed * f.sin_a * f.sin_a) * f.sin_a;
-  return qsm_shape(k, 1.0, c->xc, c->yc);
+  double S = QSM_WG_S(c->rho, P->k, c->m->M00);
+  return qsm_shape(QSM_TD_WG_K(S, f, fe), 1.0, c->xc, c->yc);
 }
 
 static inline void td_wg_features(const qsm_rep_in *c, const qsm_term_desc *d,
@@ -519,13 +517,13 @@ static inline qsm_triple feat_rc(const qsm_rep_in *c, int sp, qsm_part part) {
   if (!sp) {
     double cb = part == QSM_PART_FL ? 0.0 : -rho * w[1] * vb[0];
     double cf = part == QSM_PART_BD ? 0.0 : rho * w[1] * w[2];
-    return (qsm_triple){cb * m->S_c + cf * m->S_cy, cb * m->S_cy + cf * m->S_cyy,
-                        -(cb * m->S_xmc + cf * m->S_xmcy)};
+    return (qsm_triple){QSM_RC_F(cb, cf, m->S_c, m->S_cy), QSM_RC_M(cb, cf, m->S_cy, m->S_cyy),
+                        QSM_RC_MY(cb, cf, m->S_xmc, m->S_xmcy)};
   }
   double cb = part == QSM_PART_FL ? 0.0 : rho * w[0] * vb[1];
   double cf = part == QSM_PART_BD ? 0.0 : rho * w[0] * w[2];
-  return (qsm_triple){cb * m->S_s + cf * m->S_sx, cb * m->S_yms + cf * m->S_ymsx,
-                      -(cb * m->S_sx + cf * m->S_sxx)};
+  return (qsm_triple){QSM_RC_F(cb, cf, m->S_s, m->S_sx), QSM_RC_M(cb, cf, m->S_yms, m->S_ymsx),
+                      QSM_RC_MY(cb, cf, m->S_sx, m->S_sxx)};
 }
 
 static inline void rc_features(const qsm_rep_in *c, const qsm_term_desc *d,
@@ -613,8 +611,10 @@ static inline qsm_triple feat_rc_wg(const qsm_rep_in *c, int sp) {
   const qsm_moments *m = c->m;
   const double k = c->sv->pt[sp ? QSM_PT_WG_SP : QSM_PT_WG].k;
   if (!sp)
-    return qsm_shape(c->rho * (c->se->omega[1] - c->s->omega[1]) * k, m->S_c, m->S_xmc, m->S_cy);
-  return qsm_shape(c->rho * (c->se->omega[0] - c->s->omega[0]) * k, m->S_s, m->S_sx, m->S_yms);
+    return qsm_shape(QSM_RC_WG_K(c->rho, c->se->omega[1], c->s->omega[1], k), m->S_c, m->S_xmc,
+                     m->S_cy);
+  return qsm_shape(QSM_RC_WG_K(c->rho, c->se->omega[0], c->s->omega[0], k), m->S_s, m->S_sx,
+                   m->S_yms);
 }
 
 static inline void rc_wg_features(const qsm_rep_in *c, const qsm_term_desc *d,
@@ -674,8 +674,8 @@ static inline qsm_triple feat_rd(const qsm_rep_in *c, int sp) {
   const qsm_moments *m = c->m;
   const double *w = c->s->omega;
   if (!sp)
-    return qsm_shape(0.5 * c->rho * w[1] * fabs(w[1]), m->S_xabsx, m->S_xxabsx, m->S_yxabsx);
-  return qsm_shape(0.5 * c->rho * w[0] * fabs(w[0]), m->S_yabsy, m->S_xyabsy, m->S_yyabsy);
+    return qsm_shape(QSM_RD_K(c->rho, w[1], fabs(w[1])), m->S_xabsx, m->S_xxabsx, m->S_yxabsx);
+  return qsm_shape(QSM_RD_K(c->rho, w[0], fabs(w[0])), m->S_yabsy, m->S_xyabsy, m->S_yyabsy);
 }
 
 static inline void rd_features(const qsm_rep_in *c, const qsm_term_desc *d,
@@ -760,9 +760,10 @@ static inline void am_features(const qsm_rep_in *c, const qsm_term_desc *d,
   double k = -0.25 * WB_PI * c->rho, az, kz;
   am_rates(s, d, &az, &kz);
   qsm_put(o, j,
-          (qsm_triple){k * (az * m->S_c + kz * m->S_cy), k * (az * m->S_cy + kz * m->S_cyy),
-                       -k * (az * m->S_xmc + kz * m->S_xmcy)});
-  qsm_put(o, j + 1, qsm_shape(0.25 * WB_PI * c->rho * s->psi[1], m->S_xmc, m->S_xmxmc, m->S_xmcy));
+          (qsm_triple){QSM_AM_TRANS(k, az, kz, m->S_c, m->S_cy),
+                       QSM_AM_TRANS(k, az, kz, m->S_cy, m->S_cyy),
+                       QSM_AM_TRANS(-k, az, kz, m->S_xmc, m->S_xmcy)});
+  qsm_put(o, j + 1, qsm_shape(QSM_AM_ROT_K(c->rho, s->psi[1]), m->S_xmc, m->S_xmxmc, m->S_xmcy));
 }
 
 /* βt c (a_bz S + k_z S_y) + βr c2 ψ_y S */

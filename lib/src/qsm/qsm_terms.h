@@ -27,7 +27,7 @@ typedef struct qsm_triple {
 
 /* Shape integrals (∬ d, ∬ x d, ∬ y d) scaled by c → a triple. */
 static inline qsm_triple qsm_shape(double c, double I0, double Ix, double Iy) {
-  return (qsm_triple){c * I0, c * Iy, -c * Ix};
+  return (qsm_triple){QSM_SHAPE_F(c, I0), QSM_SHAPE_MX(c, Iy), QSM_SHAPE_MY(c, Ix)};
 }
 
 /* Where a step's features go: φ, mx, my by β slot (struct of arrays, so
