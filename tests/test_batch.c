@@ -281,9 +281,56 @@ static void check_levels(wb_qsm *q, const wb_kinematics *k, const double *P, int
   wb_context_destroy(ctx);
 }
 
+/* random_rows of k (seed) against single_rows at every level for the first
+ * Ks[c] rows, c < nk (Ks ascending). */
+static void check_random_rows(wb_qsm *q, const wb_kinematics *k, unsigned long long seed,
+                              const double hinge[3], const int *Ks, int nk) {
+  const int np = wb_kinematics_param_count(k), K = Ks[nk - 1];
+  double *P = malloc(sizeof(double) * (size_t)(K * np));
+  double *one = malloc(sizeof(double) * (size_t)(K * WB_QSM_FIGURE_COUNT));
+  assert_non_null(P);
+  assert_non_null(one);
+  random_rows(k, K, seed, P);
+  single_rows(q, k, P, K, hinge, one);
+  for (int c = 0; c < nk; c++) check_levels(q, k, P, Ks[c], hinge, one, 1);
+  free(P);
+  free(one);
+}
+
+/* The model of case c of test_lanes_random_rows, and its evaluator's mode
+ * (*be: blade elements). */
+static wb_model *lanes_case_model(int c, int *be, wb_context *ctx) {
+  wb_model *m = wb_test_literature_model(c == 1 || c == 3 || c == 6 ? WB_MODEL_DATA_DRIVEN
+                                                                    : WB_MODEL_CONVENTIONAL);
+  *be = c == 5;
+  if (c == 3 || c == 6) { /* every β ≠ 0: the terms the literature sets leave at 0 count */
+    double b[128];
+    const int nb = wb_model_beta_count(m);
+    assert_true(nb > 0 && nb <= 128);
+    for (int j = 0; j < nb; j++) b[j] = (j % 3 ? 0.5 : -0.3) * (1.0 + 0.05 * j);
+    assert_int_equal(wb_model_set_beta(m, b, ctx), WB_OK);
+  }
+  if (c == 2 || c == 3) { /* γ1, γ2 of every group: f_Re = exp(γ1 Re^γ2) or 1 + γ1 Re^γ2 */
+    double g[64];
+    const int ng = wb_model_gamma_count(m);
+    assert_true(ng > 0 && ng <= 64);
+    for (int j = 0; j < ng; j++) g[j] = j % 2 ? 0.3 - 0.01 * j : 0.02 * (j + 1);
+    assert_int_equal(wb_model_set_gamma(m, g, ctx), WB_OK);
+  }
+  if (c == 4)
+    assert_int_equal(wb_model_set_term_enabled(m, wb_model_term_index(m, "rd"), 0, ctx), WB_OK);
+  return m;
+}
+
 /* Random rows of the four configurations (both models, mirrored and
  * two-wing flight) for K = 1, 5, 64, 67: not a multiple of either lane
- * count, with blocks cut short. */
+ * count, with blocks cut short. Cases 0, 1: the literature sets. The value
+ * pass on the lanes (the rows other than the last summed on the lanes,
+ * qsm_batch_lanes.c lanes_vpass) also under Reynolds factors that vary (2,
+ * 3: γ ≠ 0 in every group) and every β ≠ 0 (3, 6: the data-driven terms
+ * the literature leaves out); the models it leaves to each row's own value
+ * pass on the lanes' tables: a term switched off (4), the blade-element
+ * mode (5, K = 5 alone). */
 static void test_lanes_random_rows(void **state) {
   (void)state;
   wb_context *ctx = wb_context_create(0);
@@ -293,86 +340,16 @@ static void test_lanes_random_rows(void **state) {
   assert_non_null(ka);
   assert_int_equal(wb_kinematics_set_symmetric(ka, 0, ctx), WB_OK);
   const wb_kinematics *kin[2] = {k, ka};
-  static const int KS[4] = {1, 5, 64, MAX_ROWS};
-  for (int kind = 0; kind < 2; kind++) {
-    wb_model *m = wb_test_literature_model(kind ? WB_MODEL_DATA_DRIVEN : WB_MODEL_CONVENTIONAL);
+  static const int KS[4] = {1, 5, 64, MAX_ROWS}, KS_MORE[2] = {5, MAX_ROWS};
+  for (int c = 0; c < 7; c++) {
+    int be;
+    wb_model *m = lanes_case_model(c, &be, ctx);
     wb_qsm *q = wb_qsm_create(m, ins->wing, ins->density, ins->viscosity, STEPS, ctx);
     assert_non_null(q);
-    for (int two = 0; two < 2; two++) {
-      const int np = wb_kinematics_param_count(kin[two]);
-      double *P = malloc(sizeof(double) * (size_t)(MAX_ROWS * np));
-      double *one = malloc(sizeof(double) * (size_t)(MAX_ROWS * WB_QSM_FIGURE_COUNT));
-      assert_non_null(P);
-      assert_non_null(one);
-      random_rows(kin[two], MAX_ROWS, 17u + 2u * (unsigned)kind + (unsigned)two, P);
-      single_rows(q, kin[two], P, MAX_ROWS, ins->hinge, one);
-      for (int c = 0; c < 4; c++) check_levels(q, kin[two], P, KS[c], ins->hinge, one, 1);
-      free(P);
-      free(one);
-    }
-    wb_qsm_destroy(q);
-    wb_model_destroy(m);
-  }
-  wb_kinematics_destroy(ka);
-  wb_kinematics_destroy(k);
-  wb_insect_destroy(ins);
-  wb_context_destroy(ctx);
-}
-
-/* The value pass on the lanes (the rows other than the last summed on the
- * lanes, qsm_batch_lanes.c lanes_vpass) under what it takes besides the
- * literature sets -- Reynolds factors that vary (γ ≠ 0 in every group, both
- * models), every β ≠ 0 (the data-driven terms the literature leaves out,
- * with and without γ) -- and the models it leaves to each row's own value pass on the
- * lanes' tables: a term switched off, the blade-element mode. Every SIMD level, mirrored and two-wing
- * flight, K = 5 and 67 (blocks cut short, the last row in a block of its
- * own or not). */
-static void test_lanes_value_pass(void **state) {
-  (void)state;
-  wb_context *ctx = wb_context_create(0);
-  wb_insect *ins = NULL;
-  wb_kinematics *k = read_hawkmoth(&ins, ctx);
-  wb_kinematics *ka = wb_kinematics_copy(k);
-  assert_non_null(ka);
-  assert_int_equal(wb_kinematics_set_symmetric(ka, 0, ctx), WB_OK);
-  const wb_kinematics *kin[2] = {k, ka};
-  for (int c = 0; c < 5; c++) {
-    wb_model *m = wb_test_literature_model(c == 1 || c == 4 ? WB_MODEL_DATA_DRIVEN
-                                                            : WB_MODEL_CONVENTIONAL);
-    if (c == 1 || c == 4) { /* every β ≠ 0: the terms the literature sets leave at 0 count */
-      double b[128];
-      const int nb = wb_model_beta_count(m);
-      assert_true(nb > 0 && nb <= 128);
-      for (int j = 0; j < nb; j++) b[j] = (j % 3 ? 0.5 : -0.3) * (1.0 + 0.05 * j);
-      assert_int_equal(wb_model_set_beta(m, b, ctx), WB_OK);
-    }
-    if (c <= 1) { /* γ1, γ2 of every group: f_Re = exp(γ1 Re^γ2) or 1 + γ1 Re^γ2 */
-      double g[64];
-      const int ng = wb_model_gamma_count(m);
-      assert_true(ng > 0 && ng <= 64);
-      for (int j = 0; j < ng; j++) g[j] = j % 2 ? 0.3 - 0.01 * j : 0.02 * (j + 1);
-      assert_int_equal(wb_model_set_gamma(m, g, ctx), WB_OK);
-    } else if (c == 2) {
-      assert_int_equal(wb_model_set_term_enabled(m, wb_model_term_index(m, "rd"), 0, ctx),
-                       WB_OK);
-    }
-    wb_qsm *q = wb_qsm_create(m, ins->wing, ins->density, ins->viscosity, STEPS, ctx);
-    assert_non_null(q);
-    if (c == 3) assert_int_equal(wb_qsm_set_mode(q, WB_QSM_BLADE_ELEMENT, ctx), WB_OK);
-    for (int two = 0; two < 2; two++) {
-      const int np = wb_kinematics_param_count(kin[two]);
-      const int K = c == 3 ? 5 : MAX_ROWS;
-      double *P = malloc(sizeof(double) * (size_t)(K * np));
-      double *one = malloc(sizeof(double) * (size_t)(K * WB_QSM_FIGURE_COUNT));
-      assert_non_null(P);
-      assert_non_null(one);
-      random_rows(kin[two], K, 41u + 2u * (unsigned)c + (unsigned)two, P);
-      single_rows(q, kin[two], P, K, ins->hinge, one);
-      check_levels(q, kin[two], P, K, ins->hinge, one, 1);
-      if (K > 5) check_levels(q, kin[two], P, 5, ins->hinge, one, 1);
-      free(P);
-      free(one);
-    }
+    if (be) assert_int_equal(wb_qsm_set_mode(q, WB_QSM_BLADE_ELEMENT, ctx), WB_OK);
+    for (int two = 0; two < 2; two++)
+      check_random_rows(q, kin[two], 17u + 2u * (unsigned)c + (unsigned)two, ins->hinge,
+                        c < 2 ? KS : KS_MORE, c < 2 ? 4 : be ? 1 : 2);
     wb_qsm_destroy(q);
     wb_model_destroy(m);
   }
@@ -501,7 +478,6 @@ int main(void) {
       cmocka_unit_test(test_batch_equals_single),
       cmocka_unit_test(test_batch_errors),
       cmocka_unit_test(test_lanes_random_rows),
-      cmocka_unit_test(test_lanes_value_pass),
       cmocka_unit_test(test_lanes_fallback),
   };
   return cmocka_run_group_tests_name("batch", tests, NULL, NULL);
