@@ -683,16 +683,18 @@ WB_EXPORT wb_status wb_qsm_reserve_params(wb_qsm *q, int max_params,
  * rows; the per-step outputs afterwards are the last row's.
  *
  * Where wb_qsm_batch_lanes says so, blocks of rows build their wing-state
- * tables across SIMD lanes (one row per lane) and each row's value pass
- * runs on its own table. The other rows run the single-wingbeat path with
- * its array stages on: the angles of attack of a wing's steps are taken
- * together through a SIMD arctangent. Both use AVX-512F (8 lanes) or AVX2
- * + FMA (4 lanes), chosen at run time from what the processor supports,
- * and rational approximations of sin, cos and atan with ~2e-16 relative
- * error, so summaries agree with wb_qsm_eval to ~1e-15 relative
- * (tests/test_batch.c checks 1e-14). The portable path (other
- * processors and compilers, or asked for) calls libm and gives
- * wb_qsm_eval's bits. The environment variable WB_SIMD=off (or portable,
+ * tables across SIMD lanes (one row per lane). For the shipped term lists
+ * in representative mode without extra terms, the rows other than the last
+ * take their summaries from a value pass across the lanes too; otherwise
+ * each row's value pass runs on its own table. Rows outside the lanes run
+ * the single-wingbeat path with its array stages on: the angles of attack
+ * of a wing's steps are taken together through a SIMD arctangent. Both
+ * use AVX-512F (8 lanes) or AVX2 + FMA (4 lanes), chosen at run time from
+ * what the processor supports, and rational approximations of sin, cos
+ * and atan with ~2e-16 relative error, so summaries agree with
+ * wb_qsm_eval to ~1e-15 relative (tests/test_batch.c checks 1e-14). The
+ * portable path (other processors and compilers, or asked for) calls libm
+ * and gives wb_qsm_eval's bits. The environment variable WB_SIMD=off (or portable,
  * avx2, avx512), read at the first batch call, or wb_qsm_set_batch_simd
  * chooses the level. Errors: those of wb_kinematics_set_params and
  * wb_qsm_eval for the first failing row, their message after "row R: "
@@ -718,8 +720,8 @@ WB_EXPORT wb_status wb_qsm_eval_batch_derivatives(wb_qsm *q, const wb_kinematics
 
 /* 1 when wb_qsm_eval_batch evaluates rows of k on q across SIMD lanes: a
  * block of 8 (AVX-512F) or 4 (AVX2 + FMA) rows builds its wing-state
- * tables together, one row per lane, and each row's value pass runs on its
- * own table. It needs a SIMD level above portable and every body channel
+ * tables together, one row per lane, and their value passes run across the
+ * lanes or on each row's own table (wb_qsm_eval_batch). It needs a SIMD level above portable and every body channel
  * of k constant; a block whose rows a lane cannot take (a body that
  * turns: roll, pitch or yaw not 0; rows that differ in mirror symmetry; a
  * parameter vector wb_kinematics_set_params refuses; a non-finite pose)

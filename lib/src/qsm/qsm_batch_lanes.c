@@ -2,8 +2,10 @@
  * (AVX2 + FMA) or 8 (AVX-512F) rows builds its wing-state tables together,
  * one row per SIMD lane -- at each step the rows share t's place in the
  * wingbeat, the insect and the kinematics' structure, only the parameters
- * differ -- and each row's value pass then runs on its own table
- * (wb_qsm_eval_passes). The tables hold the numbers of the single path up
+ * differ. The value pass of the rows other than the batch's last runs on
+ * the lanes as well where lanes_vpass takes the model (their summaries
+ * alone, no per-row table); the last row's, and every row's of another
+ * model, on its own table (wb_qsm_eval_passes). The tables hold the numbers of the single path up
  * to the rounding of the vector sine, cosine and arctangent (Cephes,
  * ~2e-16 relative, numerics/vmath_kernels.h) and of asin u written as
  * atan(u / sqrt(1 − u²)). Covered: parametric kinematics whose body
