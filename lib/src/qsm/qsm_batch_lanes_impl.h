@@ -513,9 +513,11 @@ LFN void LNAME(vsum)(vd S[LANES_ACC_N], const vd *x) {
  * and t_eq = t − T/8 of each computed wing, the pivots and the point
  * quantities; the times, the poses' wing slots and ω_b,w, ω_b of the
  * states in lane b->posed alone (the other rows' value passes read none of
- * them, and their tables are the lanes' scratch). Returns 0 when a lane met a non-finite
- * pose or a phase beyond the sincos range (the block then goes to the row
- * loop, which reports or handles it). */
+ * them, and their tables are the lanes' scratch). With vp (lanes_vpass)
+ * the rows other than b->posed get no table: their value pass runs here,
+ * step by step, into vp->S. Returns 0 when a lane met a non-finite pose or
+ * a phase beyond the sincos range (the block then goes to the row loop,
+ * which reports or handles it). */
 __attribute__((target(LISA))) static int LNAME(build)(const lanes_block *b, wst_table *tb,
                                                       int steps, double t0,
                                                       const unsigned *need,
