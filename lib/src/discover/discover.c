@@ -1434,6 +1434,16 @@ static void validation_gradient(const half *h, double *g) {
   }
 }
 
+/* The validation error at h->beta as nrmse² (mean squared error / y2) and
+ * its gradient, divided by y2 as well, into g (track_decide). */
+static double scaled_validation(wb_discover *w, half *h, double y2, double *g) {
+  double e;
+  half_errors(w, h, NULL, &e);
+  validation_gradient(h, g);
+  for (int i = 0; i < h->na; i++) g[i] /= y2;
+  return e * e;
+}
+
 /* Tracking's decision at the neighbour λ_j by conjugate gradients
  * (discover.h "Scale"): (R + λ_j I)β = b from β_k = h->z, preconditioned
  * by the kept single-precision factor of R + λ_k I (keep_factor). w->R
@@ -1477,11 +1487,7 @@ static int track_decide(wb_discover *w, half *h, int k, int j, double ek,
     if (rho <= rho_need || (it > 0 && it % TRACK_CHECK == 0)) {
       /* e(x) and the bound's first term, estimated with the single-precision
        * factor: the residual rho must reach for the decision to be certain */
-      double ex;
-      half_errors(w, h, NULL, &ex);
-      ex *= ex;
-      validation_gradient(h, u);
-      for (int i = 0; i < m; i++) u[i] /= y2;
+      const double ex = scaled_validation(w, h, y2, u);
       precondition(w, m, u, h->tmp);
       const double gpg = cblas_ddot(m, u, 1, h->tmp, 1);
       const double room = TRACK_SAFETY * fabs(ex - t) - TRACK_CLOSE * ex;
@@ -1503,11 +1509,7 @@ static int track_decide(wb_discover *w, half *h, int k, int j, double ek,
   }
   step->track_iterations += it;
   /* the bound on the true residual, with the double factor */
-  double ex;
-  half_errors(w, h, NULL, &ex);
-  ex = ex * ex; /* nrmse² = mean squared error / y2 */
-  validation_gradient(h, u);
-  for (int i = 0; i < m; i++) u[i] /= y2;
+  const double ex = scaled_validation(w, h, y2, u);
   memcpy(z, u, sizeof *z * (size_t)m);
   LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'U', m, 1, w->R, m, z, m);
   const double gp = cblas_ddot(m, u, 1, z, 1);
