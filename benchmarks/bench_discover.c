@@ -78,8 +78,11 @@
  * the reduction), BENCH_TRACK_PCG=K track_pcg_iterations (0: both
  * neighbours of a tracked λ by Cholesky; the figures count the neighbour
  * comparisons decided by conjugate gradients, those left to Cholesky and
- * their iterations); BENCH_SURVIVORS=FILE writes the survivors (rank,
- * candidate, importance) and each step's λ.
+ * their iterations); the figures include the steps' phase timers
+ * (wb_discover_step.seconds) summed over the steps above eig_all_limit
+ * columns (phase_NAME_above) and at or below (phase_NAME_below);
+ * BENCH_SURVIVORS=FILE writes the survivors (rank, candidate, importance)
+ * and each step's λ.
  *
  * Export layout (little-endian): "WBDISC02", then int64 rows, cols (Θ's
  * columns: conventional then candidates), nc (conventional columns),
@@ -315,6 +318,25 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   bench_report("pcg_solves", (double)pcg[0], "halves", 1, 0.0);
   bench_report("pcg_fallbacks", (double)pcg[1], "halves", 1, 0.0);
   bench_report("pcg_iterations", (double)pcg[2], "iterations", 1, 0.0);
+  /* the steps' phase timers, steps above eig_all_limit columns and at or below */
+  static const char *phase[WB_DISCOVER_PHASES] = {
+      "gather", "correlation", "track_chol", "track_neighbours", "pcg",
+      "chol", "reduction", "grid", "total"};
+  double sec[2][WB_DISCOVER_PHASES] = {{0}};
+  int nsteps[2] = {0, 0};
+  for (int i = 0; i < r.steps; i++) {
+    const int below = r.history[i].remaining + wb_discover_data_conv_count(d) <= o.eig_all_limit;
+    nsteps[below]++;
+    for (int k = 0; k < WB_DISCOVER_PHASES; k++) sec[below][k] += r.history[i].seconds[k];
+  }
+  for (int b = 0; b < 2; b++) {
+    snprintf(fig, sizeof fig, "steps_%s", b ? "below" : "above");
+    bench_report(fig, nsteps[b], "steps", 1, 0.0);
+    for (int k = 0; k < WB_DISCOVER_PHASES; k++) {
+      snprintf(fig, sizeof fig, "phase_%s_%s", phase[k], b ? "below" : "above");
+      bench_report(fig, sec[b][k], "s", 1, 0.0);
+    }
+  }
   const char *survivors = getenv("BENCH_SURVIVORS");
   FILE *sf = survivors ? fopen(survivors, "w") : NULL;
   if (sf) {

@@ -375,6 +375,25 @@ WB_EXPORT void wb_discover_prescale(const wb_discover *w, const double **mean,
 
 /* One step of the history (Fig. 5). Errors are normalized RMSE: RMSE over
  * half the range of y (max − min over all rows), means over the halves. */
+/* Phases of an elimination step timed in wb_discover_step.seconds (wall
+ * clock): the halves' Gram gathers, the correlation matrices built from
+ * them, λ tracking's Cholesky solve at λ_k and its neighbour decisions
+ * (a neighbour's Cholesky solve counted as CHOL), the later halves'
+ * conjugate gradients, the Cholesky solves, the tridiagonal reductions
+ * and the grid's back-substitutions, the step's total Gram (step_total). */
+typedef enum wb_discover_phase {
+  WB_DISCOVER_GATHER,
+  WB_DISCOVER_CORRELATION,
+  WB_DISCOVER_TRACK_CHOL,
+  WB_DISCOVER_TRACK_NEIGHBOURS,
+  WB_DISCOVER_PCG,
+  WB_DISCOVER_CHOL,
+  WB_DISCOVER_REDUCTION,
+  WB_DISCOVER_GRID,
+  WB_DISCOVER_TOTAL,
+  WB_DISCOVER_PHASES
+} wb_discover_phase;
+
 typedef struct wb_discover_step {
   int remaining;       /* candidates before this step's elimination */
   double train_error, validation_error;
@@ -390,6 +409,7 @@ typedef struct wb_discover_step {
                           conjugate gradients (track_pcg_iterations) */
   int track_fallbacks; /* those tried but left to the Cholesky solve */
   int track_iterations; /* iterations of both */
+  double seconds[WB_DISCOVER_PHASES]; /* wall time by phase */
 } wb_discover_step;
 
 typedef struct wb_discover_result {

@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include <cblas.h>
 #include <lapacke.h>
@@ -355,9 +356,20 @@ struct wb_discover {
   lapack_int lwork;
   double *lambdas;
   int blas_orig;             /* OpenBLAS threads before wb_discover_run */
+  wb_discover_step *timing;  /* the step under way (its phase timers), or NULL */
 };
 
 static void build_free(gram_build *b);
+
+/* Phase timers of the step under way (wb_discover_step.seconds). */
+static double tick(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+static void tock(const wb_discover *w, wb_discover_phase phase, double t0) {
+  if (w->timing) w->timing->seconds[phase] += tick() - t0;
+}
 
 /* Doubles of a packed upper triangle of n × n. */
 static size_t tri_size(size_t n) { return n * (n + 1) / 2; }
@@ -1015,6 +1027,7 @@ static void half_bind(const wb_discover *w, half *h, int na) {
  * correlation matrix of the standardized columns (a constant column, σ = 0,
  * gets a unit diagonal and zeros). */
 static void correlation_from_gram(wb_discover *w, const half *h) {
+  const double t0 = tick();
   const size_t m = (size_t)h->na;
   const double im = 1.0 / (double)h->mt;
   for (size_t j = 0; j < m; j++) {
@@ -1027,6 +1040,7 @@ static void correlation_from_gram(wb_discover *w, const half *h) {
       w->R[j * m + i] = v;
     }
   }
+  tock(w, WB_DISCOVER_CORRELATION, t0);
 }
 
 /* Builds A (training raw Gram), R (correlation), b, μ, σ, and the
@@ -1039,8 +1053,10 @@ static void half_setup(wb_discover *w, half *h, int na, const int *cols,
   const size_t m = (size_t)na;
   double sy, syy;
   long rows[2];
+  const double t0 = tick();
   gather(w, train, na, cols, w->A, h->mu, h->b, &sy, &syy, total ? NULL : w->V, h->Sv, h->Tv,
          &h->syv, &h->syyv, rows);
+  tock(w, WB_DISCOVER_GATHER, t0);
   h->mt = rows[0];
   h->mv = rows[1];
   const double im = 1.0 / (double)h->mt;
@@ -1091,6 +1107,7 @@ static double nrmse(const wb_discover *w, double mse) { return sqrt(mse) / w->yh
 static wb_status select_tridiag(wb_discover *w, half *h, double *lambda, double *etrain,
                                 double *eval, wb_context *ctx) {
   const int m = h->na;
+  double t0 = tick();
   lapack_int info = LAPACKE_dsytrd_work(LAPACK_COL_MAJOR, 'U', m, w->R, m, h->td, h->te,
                                         h->tau, w->work, w->lwork);
   if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "discover: dsytrd failed (%d)", (int)info);
@@ -1098,6 +1115,8 @@ static wb_status select_tridiag(wb_discover *w, half *h, double *lambda, double 
   info = LAPACKE_dormtr_work(LAPACK_COL_MAJOR, 'L', 'U', 'T', m, 1, w->R, m, h->tau, h->c, m,
                              w->work, w->lwork);
   if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "discover: dormtr failed (%d)", (int)info);
+  tock(w, WB_DISCOVER_REDUCTION, t0);
+  t0 = tick();
   double best = HUGE_VAL, uz = 0.0, zTz = 0.0;
   int lbest = -1;
   for (int l = 0; l < w->opt.n_lambda; l++) {
@@ -1125,6 +1144,7 @@ static wb_status select_tridiag(wb_discover *w, half *h, double *lambda, double 
       for (int k = 0; k + 1 < m; k++) zTz += 2.0 * h->te[k] * h->z[k] * h->z[k + 1];
     }
   }
+  tock(w, WB_DISCOVER_GRID, t0);
   if (lbest < 0)
     return wb_fail(ctx, WB_ERR_NUMERIC, "discover: ridge matrix not positive definite at any λ");
   *lambda = w->lambdas[lbest];
@@ -1167,6 +1187,7 @@ static int chol_at(wb_discover *w, half *h, double lambda) {
  * definite). R is overwritten. */
 static wb_status solve_chol(wb_discover *w, half *h, double *lambda, double *etrain,
                             double *eval, wb_context *ctx) {
+  const double t0 = tick();
   int l = 0;
   while (l < w->opt.n_lambda && w->lambdas[l] < *lambda * (1.0 - 1e-12)) l++;
   for (; l < w->opt.n_lambda; l++) {
@@ -1175,6 +1196,7 @@ static wb_status solve_chol(wb_discover *w, half *h, double *lambda, double *etr
     if (chol_at(w, h, w->lambdas[l]) == 0) {
       *lambda = w->lambdas[l];
       half_errors(w, h, etrain, eval);
+      tock(w, WB_DISCOVER_CHOL, t0);
       return WB_OK;
     }
     correlation_from_gram(w, h);
@@ -1554,23 +1576,37 @@ static int track_lambda(wb_discover *w, half *h, double lambda, double *etrain,
   const int m = h->na, nl = w->opt.n_lambda;
   int k = 0;
   while (k < nl && w->lambdas[k] != lambda) k++;
+  double t0 = tick();
   if (k == 0 || k == nl || !chol_safe(m, w->lambdas[k - 1]) || chol_at(w, h, lambda)) return 0;
   keep_factor(w, h, lambda);
   double ek, ej;
   half_errors(w, h, NULL, &ek); /* before the training error, which reuses Sv and Tv */
   memcpy(h->z, h->beta, sizeof *h->z * (size_t)m);
+  tock(w, WB_DISCOVER_TRACK_CHOL, t0);
+  t0 = tick();
   int factor_k = 1; /* w->R holds the factor at λ_k (track_decide) */
   for (int j = k - 1; j <= k + 1 && j < nl; j += 2) {
     int keep = factor_k ? track_decide(w, h, k, j, ek, step) : -1;
     if (keep < 0) {
       correlation_from_gram(w, h);
       factor_k = 0;
-      if (chol_at(w, h, w->lambdas[j])) return 0;
-      half_errors(w, h, NULL, &ej);
+      const double t1 = tick();
+      const int bad = chol_at(w, h, w->lambdas[j]);
+      if (!bad) half_errors(w, h, NULL, &ej);
+      tock(w, WB_DISCOVER_CHOL, t1);
+      t0 += tick() - t1; /* the neighbour's Cholesky solve is timed as such */
+      if (bad) {
+        tock(w, WB_DISCOVER_TRACK_NEIGHBOURS, t0);
+        return 0;
+      }
       keep = ek < ej * (1.0 - TRACK_MARGIN);
     }
-    if (!keep) return 0;
+    if (!keep) {
+      tock(w, WB_DISCOVER_TRACK_NEIGHBOURS, t0);
+      return 0;
+    }
   }
+  tock(w, WB_DISCOVER_TRACK_NEIGHBOURS, t0);
   memcpy(h->beta, h->z, sizeof *h->beta * (size_t)m);
   half_errors(w, h, etrain, NULL);
   *eval = ek;
@@ -1581,7 +1617,10 @@ static int track_lambda(wb_discover *w, half *h, double lambda, double *etrain,
  * conjugate gradients, else by Cholesky. */
 static wb_status solve_later(wb_discover *w, half *h, double *lambda, double *etrain,
                              double *eval, wb_discover_step *step, wb_context *ctx) {
-  if (!solve_pcg(w, h, *lambda, step)) return solve_chol(w, h, lambda, etrain, eval, ctx);
+  const double t0 = tick();
+  const int ok = solve_pcg(w, h, *lambda, step);
+  tock(w, WB_DISCOVER_PCG, t0);
+  if (!ok) return solve_chol(w, h, lambda, etrain, eval, ctx);
   half_errors(w, h, etrain, eval);
   return WB_OK;
 }
@@ -1775,7 +1814,9 @@ static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const i
       }
       lam0 = lam;
       step->lambda = lam;
+      const double t0 = tick();
       if (validation_by_total(w, na)) step_total(w, na);
+      tock(w, WB_DISCOVER_TOTAL, t0);
     }
     double norm1 = 0.0;
     for (int j = 0; j < na; j++) norm1 += fabs(h.beta[j]);
@@ -1822,7 +1863,9 @@ static wb_status discover_run(wb_discover *w, uint64_t seed, wb_discover_result 
       int want = na <= BLAS_SMALL_COLUMNS ? 1 : w->blas_orig;
       if (openblas_get_num_threads() != want) openblas_set_num_threads(want);
     }
+    w->timing = &step;
     st = importance_round(w, &rng, na, cols, since == 0, &kept, imp, &step, ctx);
+    w->timing = NULL;
     if (st != WB_OK) break;
     out->history[out->steps++] = step;
     if (w->opt.progress) {
