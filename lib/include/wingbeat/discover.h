@@ -292,6 +292,14 @@ typedef struct wb_discover_options {
                           of a neighbour's comparison before it is left
                           to the Cholesky solve (see top; default 40); 0
                           solves both neighbours by Cholesky */
+  int compact_columns; /* at most this many columns left (1,200), and at
+                          most half of those the gathers read, the group
+                          Grams are copied restricted to them for the
+                          rest of the run (G n² / 2 doubles for n such
+                          columns; the gathers then read contiguous
+                          stretches, not single elements spread over the
+                          library's columns); the same results to the
+                          bit. 0: never */
 } wb_discover_options;
 
 /* The defaults above. */
@@ -376,11 +384,13 @@ WB_EXPORT void wb_discover_prescale(const wb_discover *w, const double **mean,
 /* One step of the history (Fig. 5). Errors are normalized RMSE: RMSE over
  * half the range of y (max − min over all rows), means over the halves. */
 /* Phases of an elimination step timed in wb_discover_step.seconds (wall
- * clock): the halves' Gram gathers, the correlation matrices built from
- * them, λ tracking's Cholesky solve at λ_k and its neighbour decisions
- * (a neighbour's Cholesky solve counted as CHOL), the later halves'
- * conjugate gradients, the Cholesky solves, the tridiagonal reductions
- * and the grid's back-substitutions, the step's total Gram (step_total). */
+ * clock): the halves' Gram gathers with their correlation matrices (built
+ * column by column while the gathered column is in cache), the
+ * correlation matrices rebuilt after a factorization, λ tracking's
+ * Cholesky solve at λ_k and its neighbour decisions (a neighbour's
+ * Cholesky solve counted as CHOL), the later halves' conjugate gradients,
+ * the Cholesky solves, the tridiagonal reductions and the grid's
+ * back-substitutions, the step's total Gram (step_total). */
 typedef enum wb_discover_phase {
   WB_DISCOVER_GATHER,
   WB_DISCOVER_CORRELATION,
@@ -410,6 +420,8 @@ typedef struct wb_discover_step {
   int track_fallbacks; /* those tried but left to the Cholesky solve */
   int track_iterations; /* iterations of both */
   double seconds[WB_DISCOVER_PHASES]; /* wall time by phase */
+  int store_columns;   /* columns of the group Grams the gathers read
+                          (compact_columns: fewer than Θ's once copied) */
 } wb_discover_step;
 
 typedef struct wb_discover_result {

@@ -296,6 +296,7 @@ void wb_discover_options_default(wb_discover_options *o) {
   o->lambda_every = 1;
   o->lambda_track = 1;
   o->track_pcg_iterations = 40;
+  o->compact_columns = 1200;
   o->block_rows = 1024;
   o->data_seed = 1;
   o->progress = NULL;
@@ -357,9 +358,17 @@ struct wb_discover {
   double *lambdas;
   int blas_orig;             /* OpenBLAS threads before wb_discover_run */
   wb_discover_step *timing;  /* the step under way (its phase timers), or NULL */
+  /* the group Grams the gathers read (compact_store): G packed upper
+   * triangles of sn columns, the pass's (gram, n) or a copy restricted to
+   * the columns of spos (per column its position there, −1: not there;
+   * NULL: the pass's numbering) */
+  double *sgram;
+  int sn, *spos;
+  int *scols;                /* cols in the store's numbering, n */
 };
 
 static void build_free(gram_build *b);
+static void release_store(wb_discover *w);
 
 /* Phase timers of the step under way (wb_discover_step.seconds). */
 static double tick(void) {
@@ -377,6 +386,7 @@ static size_t tri_size(size_t n) { return n * (n + 1) / 2; }
 void wb_discover_destroy(wb_discover *w) {
   if (!w) return;
   build_free(w->build);
+  release_store(w);
   free(w->mean);
   free(w->gram);
   free(w->grows);
@@ -387,6 +397,7 @@ void wb_discover_destroy(wb_discover *w) {
   free(w->vec);
   free(w->pre);
   free(w->runs);
+  free(w->scols);
   free(w->lambdas);
   free(w);
 }
@@ -523,11 +534,12 @@ static wb_status build_buffer(gram_build *b, size_t n, wb_context *ctx) {
 static wb_status check_options(const wb_discover_options *o, wb_context *ctx) {
   if (o->groups < 2 || o->groups % 2 || o->groups > 256 || o->n_ave < 1 || o->n_lambda < 1 ||
       o->keep < 1 || o->block_rows < 1 || o->pcg_max_iterations < 0 ||
-      o->track_pcg_iterations < 0 || o->lambda_every < 1 || o->lambda_track < 0 ||
-      o->lambda_track > 1 || !(o->lambda_min > 0) || !(o->lambda_max >= o->lambda_min))
+      o->track_pcg_iterations < 0 || o->compact_columns < 0 ||
+      o->lambda_every < 1 || o->lambda_track < 0 || o->lambda_track > 1 || !(o->lambda_min > 0) || !(o->lambda_max >= o->lambda_min))
     return wb_fail(ctx, WB_ERR_DOMAIN, "discover: invalid options (groups even in [2, 256], n_ave, "
                                        "n_lambda, keep, block_rows, lambda_every ≥ 1, "
-                                       "pcg_max_iterations, track_pcg_iterations ≥ 0, "
+                                       "pcg_max_iterations, track_pcg_iterations, "
+                                       "compact_columns ≥ 0, "
                                        "lambda_track 0 or 1, 0 < lambda_min ≤ lambda_max)");
   return WB_OK;
 }
@@ -862,7 +874,10 @@ static wb_status alloc_workspaces(wb_discover *w, wb_context *ctx) {
   w->vec = malloc(sizeof(double) * HALF_VECTORS * n);
   w->pre = malloc(sizeof(double) * 5 * n);
   w->runs = malloc(sizeof(int) * (2 * n + 1));
-  if (!w->A || !w->R || !w->V || !w->vec || !w->pre || !w->runs)
+  w->scols = malloc(sizeof(int) * n);
+  w->sgram = w->gram;
+  w->sn = w->n;
+  if (!w->A || !w->R || !w->V || !w->vec || !w->pre || !w->runs || !w->scols)
     return wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory (groups × columns² / 2 doubles)");
   double q1 = 0.0, q2 = 0.0;
   const lapack_int ln = (lapack_int)n;
@@ -968,40 +983,6 @@ static void gather_column(const double *src, const int *run, int j, int first,
   }
 }
 
-/* Sums of the group statistics restricted to cols (ascending), in one pass
- * over the group Grams: training groups (train[g] != 0) into A, S, T, sy,
- * syy, the others into V (unless V is NULL), Sv, Tv, syv, syyv (Grams
- * na × na, upper; columns outermost, so each output column stays in cache
- * while the groups are added, in ascending group order). Row counts into
- * rows[0] (training) and rows[1]. */
-static void gather(const wb_discover *w, const unsigned char *train, int na, const int *cols,
-                   double *A, double *S, double *T, double *sy, double *syy, double *V,
-                   double *Sv, double *Tv, double *syv, double *syyv, long rows[2]) {
-  const size_t n = (size_t)w->n, m = (size_t)na;
-  int *run = w->runs;
-  column_runs(na, cols, run);
-  for (size_t j = 0; j < m; j++) {
-    int first[2] = {1, 1};
-    for (int g = 0; g < w->G; g++) {
-      const int t = train[g] != 0;
-      const double *src = w->gram + (size_t)g * tri_size(n) + tri_size((size_t)cols[j]);
-      if (t || V) gather_column(src, run, (int)j, first[t], (t ? A : V) + j * m);
-      double *s = t ? S : Sv, *x = t ? T : Tv;
-      s[j] = (first[t] ? 0.0 : s[j]) + w->colsum[(size_t)g * n + (size_t)cols[j]];
-      x[j] = (first[t] ? 0.0 : x[j]) + w->xty[(size_t)g * n + (size_t)cols[j]];
-      first[t] = 0;
-    }
-  }
-  *sy = *syy = *syv = *syyv = 0.0;
-  rows[0] = rows[1] = 0;
-  for (int g = 0; g < w->G; g++) {
-    const int t = train[g] != 0;
-    *(t ? sy : syv) += w->sy[g];
-    *(t ? syy : syyv) += w->syy[g];
-    rows[!t] += w->grows[g];
-  }
-}
-
 /* Training standardization and validation statistics of one half, and
  * the vectors of the λ selection (select_tridiag). */
 typedef struct half {
@@ -1023,24 +1004,136 @@ static void half_bind(const wb_discover *w, half *h, int na) {
   for (int k = 0; k < HALF_VECTORS; k++) *slot[k] = v + (size_t)k * m;
 }
 
-/* R (upper triangle) from the training Gram A and the training μ, σ: the
- * correlation matrix of the standardized columns (a constant column, σ = 0,
- * gets a unit diagonal and zeros). */
+/* Column j of R (upper part) from column j of the training Gram A and the
+ * training μ, σ: the correlation matrix of the standardized columns (a
+ * constant column, σ = 0, gets a unit diagonal and zeros). */
+static void correlation_column(const half *h, const double *A, double *R, size_t j) {
+  const size_t m = (size_t)h->na;
+  const double im = 1.0 / (double)h->mt, sj = h->sig[j];
+  for (size_t i = 0; i <= j; i++) {
+    const double si = h->sig[i];
+    double v;
+    if (sj == 0.0 || si == 0.0) v = i == j ? 1.0 : 0.0;
+    else v = (A[j * m + i] * im - h->mu[i] * h->mu[j]) / (si * sj);
+    R[j * m + i] = v;
+  }
+}
+
+/* R (upper triangle) from the training Gram A (a factorization overwrote it). */
 static void correlation_from_gram(wb_discover *w, const half *h) {
   const double t0 = tick();
-  const size_t m = (size_t)h->na;
-  const double im = 1.0 / (double)h->mt;
+  for (size_t j = 0; j < (size_t)h->na; j++) correlation_column(h, w->A, w->R, j);
+  tock(w, WB_DISCOVER_CORRELATION, t0);
+}
+
+/* Column c (store numbering) of group g's Gram in the store the gathers
+ * read: the pass's group Grams over all n columns, or during a run their
+ * copy restricted to the surviving columns (compact_store). */
+static const double *store_column(const wb_discover *w, int g, int c) {
+  return w->sgram + (size_t)g * tri_size((size_t)w->sn) + tri_size((size_t)c);
+}
+
+/* The store's numbering of cols (ascending) into w->scols, their runs
+ * into w->runs (column_runs). */
+static void store_cols(const wb_discover *w, int na, const int *cols) {
+  for (int i = 0; i < na; i++) w->scols[i] = w->spos ? w->spos[cols[i]] : cols[i];
+  column_runs(na, w->scols, w->runs);
+}
+
+/* The store restricted to cols (ascending, all in the store), when at most
+ * compact_columns remain and at most half the store's: the gathers then
+ * read contiguous stretches instead of single elements spread over the
+ * pass's columns (memory traffic; values copied, so every sum is the
+ * same to the bit). Kept as it is when out of memory. */
+static void compact_store(wb_discover *w, int na, const int *cols) {
+  if (na > w->opt.compact_columns || 2 * (size_t)na > (size_t)w->sn) return;
+  const size_t m = (size_t)na, t = tri_size(m);
+  store_cols(w, na, cols); /* in the old numbering */
+  int *pos = w->spos ? w->spos : malloc(sizeof *pos * (size_t)w->n);
+  double *to = pos ? malloc(sizeof *to * (size_t)w->G * t) : NULL;
+  if (!to) {
+    if (pos != w->spos) free(pos);
+    return;
+  }
+  for (int g = 0; g < w->G; g++)
+    for (size_t j = 0; j < m; j++) {
+      const double *src = store_column(w, g, w->scols[j]);
+      double *dst = to + (size_t)g * t + tri_size(j);
+      for (size_t i = 0; i <= j; i++) dst[i] = src[w->scols[i]];
+    }
+  if (w->sgram != w->gram) free(w->sgram);
+  w->sgram = to;
+  w->sn = na;
+  w->spos = pos;
+  for (int c = 0; c < w->n; c++) w->spos[c] = -1;
+  for (int j = 0; j < na; j++) w->spos[cols[j]] = j;
+}
+
+/* Back to the pass's group Grams (the end of a run). */
+static void release_store(wb_discover *w) {
+  if (w->sgram != w->gram) free(w->sgram);
+  w->sgram = w->gram;
+  w->sn = w->n;
+  free(w->spos);
+  w->spos = NULL;
+}
+
+/* The vector sums of a half restricted to cols (ascending) over the group
+ * statistics: training groups (train[g] != 0) into S, T, sy, syy, the
+ * others into Sv, Tv, syv, syyv, row counts into rows[0] (training) and
+ * rows[1]; and the training Gram's diagonal into A (na × na), summed as
+ * gather_columns sums the rest (copied from the first group, then added
+ * in ascending group order), which the standardization needs first.
+ * store_cols has run. */
+static void gather_sums(const wb_discover *w, const unsigned char *train, int na, const int *cols,
+                        double *A, double *S, double *T, double *sy, double *syy, double *Sv,
+                        double *Tv, double *syv, double *syyv, long rows[2]) {
+  const size_t n = (size_t)w->n, m = (size_t)na;
   for (size_t j = 0; j < m; j++) {
-    const double sj = h->sig[j];
-    for (size_t i = 0; i <= j; i++) {
-      const double si = h->sig[i];
-      double v;
-      if (sj == 0.0 || si == 0.0) v = i == j ? 1.0 : 0.0;
-      else v = (w->A[j * m + i] * im - h->mu[i] * h->mu[j]) / (si * sj);
-      w->R[j * m + i] = v;
+    const size_t c = (size_t)cols[j];
+    int first[2] = {1, 1};
+    for (int g = 0; g < w->G; g++) {
+      const int t = train[g] != 0;
+      if (t) {
+        const double a = store_column(w, g, w->scols[j])[w->scols[j]];
+        if (first[1]) A[j * m + j] = a;
+        else A[j * m + j] += a;
+      }
+      double *s = t ? S : Sv, *x = t ? T : Tv;
+      s[j] = (first[t] ? 0.0 : s[j]) + w->colsum[(size_t)g * n + c];
+      x[j] = (first[t] ? 0.0 : x[j]) + w->xty[(size_t)g * n + c];
+      first[t] = 0;
     }
   }
-  tock(w, WB_DISCOVER_CORRELATION, t0);
+  *sy = *syy = *syv = *syyv = 0.0;
+  rows[0] = rows[1] = 0;
+  for (int g = 0; g < w->G; g++) {
+    const int t = train[g] != 0;
+    *(t ? sy : syv) += w->sy[g];
+    *(t ? syy : syyv) += w->syy[g];
+    rows[!t] += w->grows[g];
+  }
+}
+
+/* A half's Grams in one pass over the store: training groups into A, the
+ * others into V (unless V is NULL; upper, na × na; columns outermost, so
+ * each output column stays in cache while the groups are added, in
+ * ascending group order), and R's column from A's (correlation_column)
+ * while it is in cache. store_cols has run. */
+static void gather_columns(const wb_discover *w, const half *h, const unsigned char *train,
+                           double *V) {
+  const size_t m = (size_t)h->na;
+  for (size_t j = 0; j < m; j++) {
+    int first[2] = {1, 1};
+    for (int g = 0; g < w->G; g++) {
+      const int t = train[g] != 0;
+      if (t || V)
+        gather_column(store_column(w, g, w->scols[j]), w->runs, (int)j, first[t],
+                      (t ? w->A : V) + j * m);
+      first[t] = 0;
+    }
+    correlation_column(h, w->A, w->R, j);
+  }
 }
 
 /* Builds A (training raw Gram), R (correlation), b, μ, σ, and the
@@ -1054,9 +1147,9 @@ static void half_setup(wb_discover *w, half *h, int na, const int *cols,
   double sy, syy;
   long rows[2];
   const double t0 = tick();
-  gather(w, train, na, cols, w->A, h->mu, h->b, &sy, &syy, total ? NULL : w->V, h->Sv, h->Tv,
-         &h->syv, &h->syyv, rows);
-  tock(w, WB_DISCOVER_GATHER, t0);
+  store_cols(w, na, cols);
+  gather_sums(w, train, na, cols, w->A, h->mu, h->b, &sy, &syy, h->Sv, h->Tv, &h->syv, &h->syyv,
+              rows);
   h->mt = rows[0];
   h->mv = rows[1];
   const double im = 1.0 / (double)h->mt;
@@ -1067,7 +1160,8 @@ static void half_setup(wb_discover *w, half *h, int na, const int *cols,
     double var = w->A[j * m + j] * im - h->mu[j] * h->mu[j];
     h->sig[j] = var > 1e-24 ? sqrt(var) : 0.0; /* 0 marks a constant column */
   }
-  correlation_from_gram(w, h);
+  gather_columns(w, h, train, total ? NULL : w->V);
+  tock(w, WB_DISCOVER_GATHER, t0);
   for (size_t j = 0; j < m; j++) {
     const double sj = h->sig[j];
     h->b[j] = sj == 0.0 ? 0.0 : (h->b[j] * im - h->mu[j] * h->muy) / sj;
@@ -1863,6 +1957,8 @@ static wb_status discover_run(wb_discover *w, uint64_t seed, wb_discover_result 
       int want = na <= BLAS_SMALL_COLUMNS ? 1 : w->blas_orig;
       if (openblas_get_num_threads() != want) openblas_set_num_threads(want);
     }
+    compact_store(w, na, cols);
+    step.store_columns = w->sn;
     w->timing = &step;
     st = importance_round(w, &rng, na, cols, since == 0, &kept, imp, &step, ctx);
     w->timing = NULL;
@@ -1904,6 +2000,7 @@ static wb_status discover_run(wb_discover *w, uint64_t seed, wb_discover_result 
     remaining -= ne;
   }
   if (w->opt.progress) fprintf(w->opt.progress, "\n");
+  release_store(w);
   free(cols);
   free(imp);
   free(items);
