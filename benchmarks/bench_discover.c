@@ -78,7 +78,8 @@
  * the reduction), BENCH_TRACK_PCG=K track_pcg_iterations (0: both
  * neighbours of a tracked λ by Cholesky; the figures count the neighbour
  * comparisons decided by conjugate gradients, those left to Cholesky and
- * their iterations); BENCH_COMPACT=K sets compact_columns (0: the gathers read the
+ * their iterations); BENCH_THREADS=K sets threads (1: the halves on one
+ * thread), BENCH_COMPACT=K compact_columns (0: the gathers read the
  * pass's group Grams throughout); the figures include the steps' phase
  * timers (wb_discover_step.seconds) summed over the steps above
  * eig_all_limit columns (phase_NAME_above) and at or below
@@ -280,6 +281,7 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   if (getenv("BENCH_LAMBDA_EVERY")) o.lambda_every = atoi(getenv("BENCH_LAMBDA_EVERY"));
   if (getenv("BENCH_LAMBDA_TRACK")) o.lambda_track = atoi(getenv("BENCH_LAMBDA_TRACK"));
   if (getenv("BENCH_TRACK_PCG")) o.track_pcg_iterations = atoi(getenv("BENCH_TRACK_PCG"));
+  if (getenv("BENCH_THREADS")) o.threads = atoi(getenv("BENCH_THREADS"));
   if (getenv("BENCH_COMPACT")) o.compact_columns = atoi(getenv("BENCH_COMPACT"));
   if (export && !export_problem(export, c, d, &o, 1)) {
     fprintf(stderr, "bench_discover: cannot write %s\n", export);

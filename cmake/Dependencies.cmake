@@ -33,6 +33,9 @@ if(WB_BUILD_TESTS)
   wb_require_pkg(CMOCKA cmocka libcmocka-dev)
 endif()
 find_library(WB_LIBM m)
+# POSIX threads for the discovery's gathers and halves (discover.c)
+set(THREADS_PREFER_PTHREAD_FLAG ON)
+find_package(Threads REQUIRED)
 
 # MPI (optional) for the CLI's distributed sweep, multistart, discovery and
 # reference forces.

@@ -46,7 +46,7 @@ target_include_directories(wingbeat_objects
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(wingbeat_objects
   PRIVATE wb_build_flags PkgConfig::INIH PkgConfig::CJSON PkgConfig::LAPACKE
-          PkgConfig::OPENBLAS)
+          PkgConfig::OPENBLAS Threads::Threads)
 set_target_properties(wingbeat_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
                       C_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 if(BUILD_SHARED_LIBS)
@@ -63,7 +63,7 @@ target_include_directories(wingbeat
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(wingbeat
   PRIVATE $<BUILD_INTERFACE:wb_build_flags>
-          PkgConfig::INIH PkgConfig::CJSON PkgConfig::LAPACKE PkgConfig::OPENBLAS
+          PkgConfig::INIH PkgConfig::CJSON PkgConfig::LAPACKE PkgConfig::OPENBLAS Threads::Threads
   PUBLIC ${WB_LIBM})
 set_target_properties(wingbeat PROPERTIES VERSION ${PROJECT_VERSION}
                       SOVERSION ${PROJECT_VERSION_MAJOR} LINKER_LANGUAGE C
@@ -92,7 +92,7 @@ if(WB_BUILD_TESTS)
     PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${WB_GENERATED_INCLUDE})
   target_link_libraries(wingbeat_internal
     PUBLIC PkgConfig::INIH PkgConfig::CJSON PkgConfig::LAPACKE PkgConfig::OPENBLAS
-           ${WB_LIBM})
+           Threads::Threads ${WB_LIBM})
   set_target_properties(wingbeat_internal PROPERTIES LINKER_LANGUAGE C)
 endif()
 

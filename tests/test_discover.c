@@ -894,37 +894,46 @@ static void test_track_pcg(void **state) {
   small_free(&s);
 }
 
-/* test_compact_store's runs: the gathers from the pass's group Grams
- * throughout (compact_columns 0), then from their copy at 100 columns and
- * fewer; grid 0: every step at or below eig_all_limit, 1: every step
- * above. */
-static void compact_store_variant(wb_discover_options *o, int k, int grid) {
+/* test_threads_and_store's runs: one thread and the pass's group Grams
+ * throughout (threads 1, compact_columns 0), then two threads and the
+ * Grams copied at 100 columns and fewer; grid 0: every step at or below
+ * eig_all_limit (the halves on threads), 1: every step above. OpenBLAS on
+ * one thread (blas_threads 1), where the halves run on threads. */
+static void threads_store_variant(wb_discover_options *o, int k, int grid) {
+  o->blas_threads = 1;
+  o->threads = k ? 2 : 1;
   o->compact_columns = k ? 100 : 0;
   if (!grid) o->eig_all_limit = 800;
 }
 
-/* The gathers from the group Grams copied to the surviving columns
- * (compact_columns) against the pass's Grams: the same run to the bit (λ
- * per step, survivors, order, importances and errors), with the Grams
- * copied twice (130 columns: at 65 and at 32 left). */
-static void test_compact_store(void **state) {
+/* The halves on threads (options.threads) and the gathers from the group
+ * Grams copied to the surviving columns (compact_columns) against one
+ * thread and the pass's Grams: the same run to the bit (λ per step,
+ * survivors, order, importances and errors), with the Grams copied twice
+ * (130 columns: at 65 and at 32 left) and, at or below eig_all_limit, every
+ * step's halves on two threads. */
+static void test_threads_and_store(void **state) {
   (void)state;
   small s;
   small_above_limit(&s);
   for (int grid = 0; grid < 2; grid++) {
     wb_discover_result r[2];
-    run_variants(&s, compact_store_variant, grid, r);
+    run_variants(&s, threads_store_variant, grid, r);
     assert_true(assert_same_run(&r[0], &r[1]) == 0.0);
-    int copies = 0;
+    int copies = 0, on_threads = 0;
     for (int i = 0; i < r[1].steps; i++) {
-      const wb_discover_step *b = &r[1].history[i];
-      assert_int_equal(r[0].history[i].store_columns, 130);
+      const wb_discover_step *a = &r[0].history[i], *b = &r[1].history[i];
+      assert_int_equal(a->store_columns, 130);
+      assert_int_equal(a->threads, 1);
       copies += i > 0 && b->store_columns != r[1].history[i - 1].store_columns;
       assert_true(b->store_columns >= b->remaining + 10);
+      on_threads += b->threads == 2;
     }
-    print_message("compact store (%s): %d steps, Grams copied %d times\n",
-                  grid ? "above eig_all_limit" : "at or below", r[1].steps, copies);
+    print_message("threads and store (%s): %d steps, Grams copied %d times, halves on two "
+                  "threads in %d steps\n",
+                  grid ? "above eig_all_limit" : "at or below", r[1].steps, copies, on_threads);
     assert_int_equal(copies, 2);
+    assert_int_equal(on_threads, grid ? 0 : r[1].steps);
     for (int k = 0; k < 2; k++) wb_discover_result_free(&r[k]);
   }
   small_free(&s);
@@ -1752,7 +1761,7 @@ int main(void) {
       cmocka_unit_test(test_cholesky_halves), cmocka_unit_test(test_pcg_halves),
       cmocka_unit_test(test_lambda_every), cmocka_unit_test(test_lambda_track),
       cmocka_unit_test(test_track_pcg),
-      cmocka_unit_test(test_compact_store),
+      cmocka_unit_test(test_threads_and_store),
       cmocka_unit_test(test_spread),
       cmocka_unit_test(test_qsm_rows),     cmocka_unit_test(test_record_rows),
       cmocka_unit_test(test_export),       cmocka_unit_test(test_lagged_library),

@@ -292,6 +292,14 @@ typedef struct wb_discover_options {
                           of a neighbour's comparison before it is left
                           to the Cholesky solve (see top; default 40); 0
                           solves both neighbours by Cholesky */
+  int threads;         /* threads of the halves of a step at or below
+                          eig_all_limit columns while OpenBLAS runs one
+                          thread (blas_threads −1 sets one there): each half
+                          on one thread with its own workspaces (3 m² + 15 m
+                          doubles more per thread, m = eig_all_limit); the
+                          results are the same to the bit for every count.
+                          0 (default): OpenBLAS's thread count at
+                          wb_discover_run; 1: one thread */
   int compact_columns; /* at most this many columns left (1,200), and at
                           most half of those the gathers read, the group
                           Grams are copied restricted to them for the
@@ -419,9 +427,11 @@ typedef struct wb_discover_step {
                           conjugate gradients (track_pcg_iterations) */
   int track_fallbacks; /* those tried but left to the Cholesky solve */
   int track_iterations; /* iterations of both */
-  double seconds[WB_DISCOVER_PHASES]; /* wall time by phase */
+  double seconds[WB_DISCOVER_PHASES]; /* wall time by phase, summed over
+                          the threads of the halves (threads) */
   int store_columns;   /* columns of the group Grams the gathers read
                           (compact_columns: fewer than Θ's once copied) */
+  int threads;         /* threads the halves ran on (options.threads) */
 } wb_discover_step;
 
 typedef struct wb_discover_result {

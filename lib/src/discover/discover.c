@@ -3,6 +3,7 @@
  * never stored (wingbeat/discover.h "Scale"). */
 #include <float.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -296,6 +297,7 @@ void wb_discover_options_default(wb_discover_options *o) {
   o->lambda_every = 1;
   o->lambda_track = 1;
   o->track_pcg_iterations = 40;
+  o->threads = 0;
   o->compact_columns = 1200;
   o->block_rows = 1024;
   o->data_seed = 1;
@@ -322,6 +324,7 @@ int wb_discover_elim_count(int n) {
 /* ---- Gram accumulation ------------------------------------------------------------ */
 
 enum { HALF_VECTORS = 15 }; /* vectors of length n per half (half_bind) */
+enum { MAX_LANES = 16 };    /* threads of halves_concurrent */
 
 typedef struct gram_build gram_build; /* the Gram pass under way (discover_next) */
 
@@ -358,6 +361,7 @@ struct wb_discover {
   double *lambdas;
   int blas_orig;             /* OpenBLAS threads before wb_discover_run */
   wb_discover_step *timing;  /* the step under way (its phase timers), or NULL */
+  int threads;               /* threads of the halves (options.threads) */
   /* the group Grams the gathers read (compact_store): G packed upper
    * triangles of sn columns, the pass's (gram, n) or a copy restricted to
    * the columns of spos (per column its position there, −1: not there;
@@ -365,6 +369,10 @@ struct wb_discover {
   double *sgram;
   int sn, *spos;
   int *scols;                /* cols in the store's numbering, n */
+  /* the halves on threads (halves_concurrent): the workspaces of threads
+   * 1.. for lane_m columns, and the halves' β */
+  double *lane_buf;
+  int lane_m;
 };
 
 static void build_free(gram_build *b);
@@ -387,6 +395,7 @@ void wb_discover_destroy(wb_discover *w) {
   if (!w) return;
   build_free(w->build);
   release_store(w);
+  free(w->lane_buf);
   free(w->mean);
   free(w->gram);
   free(w->grows);
@@ -534,11 +543,11 @@ static wb_status build_buffer(gram_build *b, size_t n, wb_context *ctx) {
 static wb_status check_options(const wb_discover_options *o, wb_context *ctx) {
   if (o->groups < 2 || o->groups % 2 || o->groups > 256 || o->n_ave < 1 || o->n_lambda < 1 ||
       o->keep < 1 || o->block_rows < 1 || o->pcg_max_iterations < 0 ||
-      o->track_pcg_iterations < 0 || o->compact_columns < 0 ||
+      o->track_pcg_iterations < 0 || o->threads < 0 || o->compact_columns < 0 ||
       o->lambda_every < 1 || o->lambda_track < 0 || o->lambda_track > 1 || !(o->lambda_min > 0) || !(o->lambda_max >= o->lambda_min))
     return wb_fail(ctx, WB_ERR_DOMAIN, "discover: invalid options (groups even in [2, 256], n_ave, "
                                        "n_lambda, keep, block_rows, lambda_every ≥ 1, "
-                                       "pcg_max_iterations, track_pcg_iterations, "
+                                       "pcg_max_iterations, track_pcg_iterations, threads, "
                                        "compact_columns ≥ 0, "
                                        "lambda_track 0 or 1, 0 < lambda_min ≤ lambda_max)");
   return WB_OK;
@@ -558,6 +567,7 @@ static wb_discover *discover_alloc(const wb_candidates *c, const wb_discover_dat
   w->data = d;
   w->lagged = lagged;
   w->opt = *opt;
+  w->threads = opt->threads > 0 ? opt->threads : 1; /* wb_discover_run resolves 0 */
   w->nc = d->nc;
   w->n = d->nc + wb_candidates_count(c);
   w->G = opt->groups;
@@ -1869,6 +1879,129 @@ static void draw_half(uint64_t *s, int G, unsigned char *train) {
   for (int g = 0; g < G; g++) train[perm[g]] = g < G / 2;
 }
 
+/* The halves of a step at or below eig_all_limit columns are independent
+ * (each selects its own λ, select_tridiag): with OpenBLAS on one thread
+ * they run on w->threads threads, each half entirely on one, with its own
+ * workspaces, and are combined in their order afterwards, so the step is
+ * the same to the bit (measured: the gathers are bounded by memory
+ * traffic, the reductions by one core). */
+typedef struct halves_job {
+  const wb_discover *w;
+  int na, lanes;
+  const int *cols;
+  const unsigned char *train; /* n_ave × G */
+  double *beta, *lambda, *etrain, *eval; /* n_ave × na, n_ave each */
+} halves_job;
+
+typedef struct lane {
+  const halves_job *job;
+  wb_discover w;           /* w with this lane's workspaces and timers */
+  wb_discover_step step;
+  int first;
+  wb_status st;
+} lane;
+
+static void *lane_run(void *arg) {
+  lane *L = arg;
+  const halves_job *j = L->job;
+  const size_t m = (size_t)j->na;
+  for (int l = L->first; l < L->w.opt.n_ave; l += j->lanes) {
+    half h;
+    half_setup(&L->w, &h, j->na, j->cols, j->train + (size_t)l * (size_t)L->w.G, 0);
+    j->etrain[l] = j->eval[l] = 0.0;
+    L->st = select_tridiag(&L->w, &h, &j->lambda[l], &j->etrain[l], &j->eval[l], NULL);
+    if (L->st != WB_OK) return NULL;
+    memcpy(j->beta + (size_t)l * m, h.beta, sizeof *h.beta * m);
+  }
+  return NULL;
+}
+
+/* Doubles of one lane's workspaces for m columns (A, R, V, the half's
+ * vectors, LAPACK's work, runs and scols as doubles). */
+static size_t lane_size(const wb_discover *w, size_t m) {
+  return 3 * m * m + HALF_VECTORS * m + (size_t)w->lwork + (3 * m + 2) / 2 + 1;
+}
+
+/* Whether the step's halves run on threads (halves_concurrent). */
+static int halves_on_threads(const wb_discover *w, int na) {
+  return w->threads > 1 && w->opt.n_ave > 1 && na <= w->opt.eig_all_limit &&
+         openblas_get_num_threads() == 1;
+}
+
+/* The step's halves on threads; WB_OK, or a failure (nothing of the step
+ * kept: the caller runs it on one thread, which reports it). */
+static wb_status halves_concurrent(wb_discover *w, uint64_t *rng, int na, const int *cols,
+                                   double *kept, double *imp, wb_discover_step *step) {
+  const int T = w->threads < MAX_LANES ? w->threads : MAX_LANES, nave = w->opt.n_ave, G = w->G;
+  const size_t m = (size_t)na;
+  if (na > w->lane_m) {
+    /* sized once for the largest step that runs here */
+    const size_t mw = (size_t)(w->n < w->opt.eig_all_limit ? w->n : w->opt.eig_all_limit);
+    free(w->lane_buf);
+    w->lane_m = 0;
+    w->lane_buf = malloc(sizeof(double) * ((size_t)(T - 1) * lane_size(w, mw) +
+                                           (size_t)nave * (mw + 3)) +
+                         (size_t)nave * (size_t)G);
+    if (!w->lane_buf) return WB_ERR_NOMEM;
+    w->lane_m = (int)mw;
+  }
+  const size_t mw = (size_t)w->lane_m, per = lane_size(w, mw);
+  double *res = w->lane_buf + (size_t)(T - 1) * per;
+  halves_job job = {w, na, T, cols, (unsigned char *)(res + (size_t)nave * (mw + 3)),
+                    res, res + (size_t)nave * mw, res + (size_t)nave * (mw + 1),
+                    res + (size_t)nave * (mw + 2)};
+  uint64_t r = *rng;
+  for (int l = 0; l < nave; l++) draw_half(&r, G, (unsigned char *)job.train + (size_t)l * G);
+  lane L[MAX_LANES];
+  pthread_t tid[MAX_LANES];
+  int started[MAX_LANES] = {0};
+  for (int t = 0; t < T; t++) {
+    L[t] = (lane){.job = &job, .w = *w, .first = t, .st = WB_OK};
+    L[t].w.timing = &L[t].step;
+    if (t > 0) {
+      double *b = w->lane_buf + (size_t)(t - 1) * per;
+      L[t].w.A = b;
+      L[t].w.R = b + mw * mw;
+      L[t].w.V = b + 2 * mw * mw;
+      L[t].w.vec = b + 3 * mw * mw;
+      L[t].w.work = L[t].w.vec + HALF_VECTORS * mw;
+      L[t].w.runs = (int *)(L[t].w.work + w->lwork);
+      L[t].w.scols = L[t].w.runs + 2 * mw + 1;
+      started[t] = pthread_create(&tid[t], NULL, lane_run, &L[t]) == 0;
+    }
+  }
+  lane_run(&L[0]);
+  wb_status st = L[0].st;
+  for (int t = 1; t < T; t++) {
+    if (started[t]) pthread_join(tid[t], NULL);
+    else lane_run(&L[t]); /* no thread: its halves here */
+    if (L[t].st != WB_OK) st = L[t].st;
+  }
+  for (int t = 0; t < T; t++)
+    for (int k = 0; k < WB_DISCOVER_PHASES; k++) step->seconds[k] += L[t].step.seconds[k];
+  if (st != WB_OK) return st;
+  /* importance_round's combination, in the halves' order */
+  *rng = r;
+  step->threads = T;
+  memset(imp, 0, sizeof *imp * m);
+  step->train_error = step->validation_error = 0.0;
+  for (int l = 0; l < nave; l++) {
+    const double *beta = job.beta + (size_t)l * m;
+    if (l == 0) {
+      half h0 = {.na = na};
+      keep_reduction(w, &h0, job.lambda[0]); /* none at this column count */
+      *kept = step->lambda = job.lambda[0];
+    }
+    double norm1 = 0.0;
+    for (size_t j = 0; j < m; j++) norm1 += fabs(beta[j]);
+    if (norm1 > 0.0)
+      for (size_t j = 0; j < m; j++) imp[j] += (w->opt.magnitude ? fabs(beta[j]) : beta[j]) / norm1;
+    step->train_error += job.etrain[l] / nave;
+    step->validation_error += job.eval[l] / nave;
+  }
+  return WB_OK;
+}
+
 /* n_ave halves on cols: importance per column (imp, na values) and the
  * mean errors and first λ. *kept: the λ of the last selection; with
  * select 0 (above eig_all_limit only) the first half is solved at it by
@@ -1877,6 +2010,8 @@ static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const i
                                   int select, double *kept, double *imp,
                                   wb_discover_step *step, wb_context *ctx) {
   unsigned char train[256];
+  if (halves_on_threads(w, na) && halves_concurrent(w, rng, na, cols, kept, imp, step) == WB_OK)
+    return WB_OK;
   double lam0 = *kept;
   memset(imp, 0, sizeof *imp * (size_t)na);
   step->train_error = step->validation_error = 0.0;
@@ -1959,6 +2094,7 @@ static wb_status discover_run(wb_discover *w, uint64_t seed, wb_discover_result 
     }
     compact_store(w, na, cols);
     step.store_columns = w->sn;
+    step.threads = 1;
     w->timing = &step;
     st = importance_round(w, &rng, na, cols, since == 0, &kept, imp, &step, ctx);
     w->timing = NULL;
@@ -2047,6 +2183,10 @@ wb_status wb_discover_run(wb_discover *w, uint64_t seed, wb_discover_result *out
   if (w && w->build) return check_ready(w, ctx);
   /* automatic: the count follows the shrinking column set (discover_run) */
   if (w) w->blas_orig = w->opt.blas_threads < 0 ? openblas_get_num_threads() : 0;
+  if (w) w->threads = w->opt.threads > 0    ? w->opt.threads
+                      : w->blas_orig > 0    ? w->blas_orig
+                      : w->opt.blas_threads ? w->opt.blas_threads
+                                            : openblas_get_num_threads();
   int prev = w && w->opt.blas_threads > 0 ? blas_enter(&w->opt, w->n) : 0;
   wb_status st = discover_run(w, seed, out, ctx);
   blas_leave(prev);
