@@ -389,8 +389,6 @@ WB_EXPORT const double *wb_discover_group_gram(const wb_discover *w, int g, cons
 WB_EXPORT void wb_discover_prescale(const wb_discover *w, const double **mean,
                                     const double **scale);
 
-/* One step of the history (Fig. 5). Errors are normalized RMSE: RMSE over
- * half the range of y (max − min over all rows), means over the halves. */
 /* Phases of an elimination step timed in wb_discover_step.seconds (wall
  * clock): the halves' Gram gathers with their correlation matrices (built
  * column by column while the gathered column is in cache), the
@@ -412,6 +410,8 @@ typedef enum wb_discover_phase {
   WB_DISCOVER_PHASES
 } wb_discover_phase;
 
+/* One step of the history (Fig. 5). Errors are normalized RMSE: RMSE over
+ * half the range of y (max − min over all rows), means over the halves. */
 typedef struct wb_discover_step {
   int remaining;       /* candidates before this step's elimination */
   double train_error, validation_error;
