@@ -936,6 +936,27 @@ static void test_threads_and_store(void **state) {
     assert_int_equal(on_threads, grid ? 0 : r[1].steps);
     for (int k = 0; k < 2; k++) wb_discover_result_free(&r[k]);
   }
+  /* after a run that shrank the work matrices (to 65² at 65 columns), a
+   * ridge on all 130 columns is the one before the run */
+  wb_discover_options o;
+  above_limit_options(&o);
+  threads_store_variant(&o, 1, 0);
+  wb_discover *w = wb_discover_create(s.cand, s.data, &o, NULL);
+  assert_non_null(w);
+  int cols[130];
+  unsigned char train[8] = {1, 0, 1, 0, 0, 1, 1, 0};
+  double beta[2][130], lam[2];
+  for (int j = 0; j < 130; j++) cols[j] = j;
+  assert_int_equal(wb_discover_ridge(w, 130, cols, train, beta[0], &lam[0], NULL, NULL, NULL),
+                   WB_OK);
+  wb_discover_result res;
+  assert_int_equal(wb_discover_run(w, 4, &res, NULL), WB_OK);
+  assert_int_equal(wb_discover_ridge(w, 130, cols, train, beta[1], &lam[1], NULL, NULL, NULL),
+                   WB_OK);
+  assert_true(lam[0] == lam[1]);
+  for (int j = 0; j < 130; j++) assert_true(beta[0][j] == beta[1][j]);
+  wb_discover_result_free(&res);
+  wb_discover_destroy(w);
   small_free(&s);
 }
 

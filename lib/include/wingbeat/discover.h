@@ -300,14 +300,16 @@ typedef struct wb_discover_options {
                           results are the same to the bit for every count.
                           0 (default): OpenBLAS's thread count at
                           wb_discover_run; 1: one thread */
-  int compact_columns; /* at most this many columns left (1,200), and at
-                          most half of those the gathers read, the group
-                          Grams are copied restricted to them for the
-                          rest of the run (G n² / 2 doubles for n such
-                          columns; the gathers then read contiguous
-                          stretches, not single elements spread over the
-                          library's columns); the same results to the
-                          bit. 0: never */
+  int compact_columns; /* at most this many columns left (default: any
+                          number), and at most half of those the gathers
+                          read, the group Grams are copied restricted to
+                          them for the rest of the run (G m² / 2 doubles
+                          for m such columns; the gathers then read
+                          contiguous stretches, not single elements spread
+                          over the library's columns), and the three
+                          work matrices of n² doubles shrink to m² for the
+                          rest of the run, which frees more than the copy
+                          takes; the same results to the bit. 0: never */
 } wb_discover_options;
 
 /* The defaults above. */

@@ -2,6 +2,7 @@
  * elimination") on group Gram matrices: Θ is evaluated block by block and
  * never stored (wingbeat/discover.h "Scale"). */
 #include <float.h>
+#include <limits.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
@@ -298,7 +299,7 @@ void wb_discover_options_default(wb_discover_options *o) {
   o->lambda_track = 1;
   o->track_pcg_iterations = 40;
   o->threads = 0;
-  o->compact_columns = 1200;
+  o->compact_columns = INT_MAX;
   o->block_rows = 1024;
   o->data_seed = 1;
   o->progress = NULL;
@@ -368,6 +369,8 @@ struct wb_discover {
    * NULL: the pass's numbering) */
   double *sgram;
   int sn, *spos;
+  int ws_cols;               /* A, R and V hold ws_cols² doubles (n but during a
+                                run with a copied store, fit_workspaces) */
   int *scols;                /* cols in the store's numbering, n */
   /* the halves on threads (halves_concurrent): the workspaces of threads
    * 1.. for lane_m columns, and the halves' β */
@@ -887,6 +890,7 @@ static wb_status alloc_workspaces(wb_discover *w, wb_context *ctx) {
   w->scols = malloc(sizeof(int) * n);
   w->sgram = w->gram;
   w->sn = w->n;
+  w->ws_cols = w->n;
   if (!w->A || !w->R || !w->V || !w->vec || !w->pre || !w->runs || !w->scols)
     return wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory (groups × columns² / 2 doubles)");
   double q1 = 0.0, q2 = 0.0;
@@ -1055,9 +1059,27 @@ static void store_cols(const wb_discover *w, int na, const int *cols) {
  * read contiguous stretches instead of single elements spread over the
  * pass's columns (memory traffic; values copied, so every sum is the
  * same to the bit). Kept as it is when out of memory. */
+/* A, R and V resized to m² doubles: shrunk for the rest of a run, where
+ * at most m columns remain (the copied store takes the memory freed:
+ * G m² / 2 doubles against 3 (n² − m²) at m ≤ n / 2), or grown back to n²
+ * after it. Returns 0 when a buffer could not grow (ws_cols then stays
+ * below n; check_ready refuses the object). */
+static int fit_workspaces(wb_discover *w, int m) {
+  double **buf[3] = {&w->A, &w->R, &w->V};
+  int ok = 1;
+  for (int k = 0; k < 3; k++) {
+    double *p = realloc(*buf[k], sizeof(double) * (size_t)m * (size_t)m);
+    if (p) *buf[k] = p;
+    else if (m > w->ws_cols) ok = 0; /* a shrink that failed keeps the larger buffer */
+  }
+  if (ok) w->ws_cols = m;
+  return ok;
+}
+
 static void compact_store(wb_discover *w, int na, const int *cols) {
   if (na > w->opt.compact_columns || 2 * (size_t)na > (size_t)w->sn) return;
   const size_t m = (size_t)na, t = tri_size(m);
+  fit_workspaces(w, na);
   store_cols(w, na, cols); /* in the old numbering */
   int *pos = w->spos ? w->spos : malloc(sizeof *pos * (size_t)w->n);
   double *to = pos ? malloc(sizeof *to * (size_t)w->G * t) : NULL;
@@ -1732,9 +1754,12 @@ static wb_status solve_later(wb_discover *w, half *h, double *lambda, double *et
 /* The elimination and the ridges need the complete Gram pass. */
 static wb_status check_ready(const wb_discover *w, wb_context *ctx) {
   if (!w) return wb_fail(ctx, WB_ERR_NULL, "discover: NULL object");
-  return w->build ? wb_fail(ctx, WB_ERR_DOMAIN, "discover: the Gram pass is not complete "
-                                                "(wb_discover_next)")
-                  : WB_OK;
+  if (w->build)
+    return wb_fail(ctx, WB_ERR_DOMAIN, "discover: the Gram pass is not complete "
+                                       "(wb_discover_next)");
+  return w->ws_cols < w->n ? wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory (the "
+                                                         "workspaces did not grow back)")
+                           : WB_OK;
 }
 
 static wb_status check_cols(const wb_discover *w, int ncols, const int *cols,
@@ -2137,6 +2162,8 @@ static wb_status discover_run(wb_discover *w, uint64_t seed, wb_discover_result 
   }
   if (w->opt.progress) fprintf(w->opt.progress, "\n");
   release_store(w);
+  if (w->ws_cols < w->n && !fit_workspaces(w, w->n) && st == WB_OK)
+    st = wb_fail(ctx, WB_ERR_NOMEM, "discover run: out of memory (workspaces)");
   free(cols);
   free(imp);
   free(items);
