@@ -78,7 +78,12 @@
  * the reduction), BENCH_TRACK_PCG=K track_pcg_iterations (0: both
  * neighbours of a tracked λ by Cholesky; the figures count the neighbour
  * comparisons decided by conjugate gradients, those left to Cholesky and
- * their iterations); BENCH_SURVIVORS=FILE writes the survivors (rank,
+ * their iterations); BENCH_THREADS=K sets threads (1: the halves on one
+ * thread), BENCH_COMPACT=K compact_columns (0: the gathers read the
+ * pass's group Grams throughout); the figures include the steps' phase
+ * timers (wb_discover_step.seconds) summed over the steps above
+ * eig_all_limit columns (phase_NAME_above) and at or below
+ * (phase_NAME_below); BENCH_SURVIVORS=FILE writes the survivors (rank,
  * candidate, importance) and each step's λ.
  *
  * Export layout (little-endian): "WBDISC02", then int64 rows, cols (Θ's
@@ -276,6 +281,8 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   if (getenv("BENCH_LAMBDA_EVERY")) o.lambda_every = atoi(getenv("BENCH_LAMBDA_EVERY"));
   if (getenv("BENCH_LAMBDA_TRACK")) o.lambda_track = atoi(getenv("BENCH_LAMBDA_TRACK"));
   if (getenv("BENCH_TRACK_PCG")) o.track_pcg_iterations = atoi(getenv("BENCH_TRACK_PCG"));
+  if (getenv("BENCH_THREADS")) o.threads = atoi(getenv("BENCH_THREADS"));
+  if (getenv("BENCH_COMPACT")) o.compact_columns = atoi(getenv("BENCH_COMPACT"));
   if (export && !export_problem(export, c, d, &o, 1)) {
     fprintf(stderr, "bench_discover: cannot write %s\n", export);
     return 1;
@@ -315,6 +322,25 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   bench_report("pcg_solves", (double)pcg[0], "halves", 1, 0.0);
   bench_report("pcg_fallbacks", (double)pcg[1], "halves", 1, 0.0);
   bench_report("pcg_iterations", (double)pcg[2], "iterations", 1, 0.0);
+  /* the steps' phase timers, steps above eig_all_limit columns and at or below */
+  static const char *phase[WB_DISCOVER_PHASES] = {
+      "gather", "correlation", "track_chol", "track_neighbours", "pcg",
+      "chol", "reduction", "grid", "total"};
+  double sec[2][WB_DISCOVER_PHASES] = {{0}};
+  int nsteps[2] = {0, 0};
+  for (int i = 0; i < r.steps; i++) {
+    const int below = r.history[i].remaining + wb_discover_data_conv_count(d) <= o.eig_all_limit;
+    nsteps[below]++;
+    for (int k = 0; k < WB_DISCOVER_PHASES; k++) sec[below][k] += r.history[i].seconds[k];
+  }
+  for (int b = 0; b < 2; b++) {
+    snprintf(fig, sizeof fig, "steps_%s", b ? "below" : "above");
+    bench_report(fig, nsteps[b], "steps", 1, 0.0);
+    for (int k = 0; k < WB_DISCOVER_PHASES; k++) {
+      snprintf(fig, sizeof fig, "phase_%s_%s", phase[k], b ? "below" : "above");
+      bench_report(fig, sec[b][k], "s", 1, 0.0);
+    }
+  }
   const char *survivors = getenv("BENCH_SURVIVORS");
   FILE *sf = survivors ? fopen(survivors, "w") : NULL;
   if (sf) {

@@ -292,6 +292,24 @@ typedef struct wb_discover_options {
                           of a neighbour's comparison before it is left
                           to the Cholesky solve (see top; default 40); 0
                           solves both neighbours by Cholesky */
+  int threads;         /* threads of the halves of a step at or below
+                          eig_all_limit columns while OpenBLAS runs one
+                          thread (blas_threads −1 sets one there): each half
+                          on one thread with its own workspaces (3 m² + 15 m
+                          doubles more per thread, m = eig_all_limit); the
+                          results are the same to the bit for every count.
+                          0 (default): OpenBLAS's thread count at
+                          wb_discover_run; 1: one thread */
+  int compact_columns; /* at most this many columns left (default: any
+                          number), and at most half of those the gathers
+                          read, the group Grams are copied restricted to
+                          them for the rest of the run (G m² / 2 doubles
+                          for m such columns; the gathers then read
+                          contiguous stretches, not single elements spread
+                          over the library's columns), and the three
+                          work matrices of n² doubles shrink to m² for the
+                          rest of the run, which frees more than the copy
+                          takes; the same results to the bit. 0: never */
 } wb_discover_options;
 
 /* The defaults above. */
@@ -373,6 +391,27 @@ WB_EXPORT const double *wb_discover_group_gram(const wb_discover *w, int g, cons
 WB_EXPORT void wb_discover_prescale(const wb_discover *w, const double **mean,
                                     const double **scale);
 
+/* Phases of an elimination step timed in wb_discover_step.seconds (wall
+ * clock): the halves' Gram gathers with their correlation matrices (built
+ * column by column while the gathered column is in cache), the
+ * correlation matrices rebuilt after a factorization, λ tracking's
+ * Cholesky solve at λ_k and its neighbour decisions (a neighbour's
+ * Cholesky solve counted as CHOL), the later halves' conjugate gradients,
+ * the Cholesky solves, the tridiagonal reductions and the grid's
+ * back-substitutions, the step's total Gram (step_total). */
+typedef enum wb_discover_phase {
+  WB_DISCOVER_GATHER,
+  WB_DISCOVER_CORRELATION,
+  WB_DISCOVER_TRACK_CHOL,
+  WB_DISCOVER_TRACK_NEIGHBOURS,
+  WB_DISCOVER_PCG,
+  WB_DISCOVER_CHOL,
+  WB_DISCOVER_REDUCTION,
+  WB_DISCOVER_GRID,
+  WB_DISCOVER_TOTAL,
+  WB_DISCOVER_PHASES
+} wb_discover_phase;
+
 /* One step of the history (Fig. 5). Errors are normalized RMSE: RMSE over
  * half the range of y (max − min over all rows), means over the halves. */
 typedef struct wb_discover_step {
@@ -390,6 +429,11 @@ typedef struct wb_discover_step {
                           conjugate gradients (track_pcg_iterations) */
   int track_fallbacks; /* those tried but left to the Cholesky solve */
   int track_iterations; /* iterations of both */
+  double seconds[WB_DISCOVER_PHASES]; /* wall time by phase, summed over
+                          the threads of the halves (threads) */
+  int store_columns;   /* columns of the group Grams the gathers read
+                          (compact_columns: fewer than Θ's once copied) */
+  int threads;         /* threads the halves ran on (options.threads) */
 } wb_discover_step;
 
 typedef struct wb_discover_result {

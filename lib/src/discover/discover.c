@@ -2,9 +2,12 @@
  * elimination") on group Gram matrices: Θ is evaluated block by block and
  * never stored (wingbeat/discover.h "Scale"). */
 #include <float.h>
+#include <limits.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include <cblas.h>
 #include <lapacke.h>
@@ -295,6 +298,8 @@ void wb_discover_options_default(wb_discover_options *o) {
   o->lambda_every = 1;
   o->lambda_track = 1;
   o->track_pcg_iterations = 40;
+  o->threads = 0;
+  o->compact_columns = INT_MAX;
   o->block_rows = 1024;
   o->data_seed = 1;
   o->progress = NULL;
@@ -320,6 +325,7 @@ int wb_discover_elim_count(int n) {
 /* ---- Gram accumulation ------------------------------------------------------------ */
 
 enum { HALF_VECTORS = 15 }; /* vectors of length n per half (half_bind) */
+enum { MAX_LANES = 16 };    /* threads of halves_concurrent */
 
 typedef struct gram_build gram_build; /* the Gram pass under way (discover_next) */
 
@@ -355,9 +361,35 @@ struct wb_discover {
   lapack_int lwork;
   double *lambdas;
   int blas_orig;             /* OpenBLAS threads before wb_discover_run */
+  wb_discover_step *timing;  /* the step under way (its phase timers), or NULL */
+  int threads;               /* threads of the halves (options.threads) */
+  /* the group Grams the gathers read (compact_store): G packed upper
+   * triangles of sn columns, the pass's (gram, n) or a copy restricted to
+   * the columns of spos (per column its position there, −1: not there;
+   * NULL: the pass's numbering) */
+  double *sgram;
+  int sn, *spos;
+  int ws_cols;               /* A, R and V hold ws_cols² doubles (n but during a
+                                run with a copied store, fit_workspaces) */
+  int *scols;                /* cols in the store's numbering, n */
+  /* the halves on threads (halves_concurrent): the workspaces of threads
+   * 1.. for lane_m columns, and the halves' β */
+  double *lane_buf;
+  int lane_m;
 };
 
 static void build_free(gram_build *b);
+static void release_store(wb_discover *w);
+
+/* Phase timers of the step under way (wb_discover_step.seconds). */
+static double tick(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+static void tock(const wb_discover *w, wb_discover_phase phase, double t0) {
+  if (w->timing) w->timing->seconds[phase] += tick() - t0;
+}
 
 /* Doubles of a packed upper triangle of n × n. */
 static size_t tri_size(size_t n) { return n * (n + 1) / 2; }
@@ -365,6 +397,8 @@ static size_t tri_size(size_t n) { return n * (n + 1) / 2; }
 void wb_discover_destroy(wb_discover *w) {
   if (!w) return;
   build_free(w->build);
+  release_store(w);
+  free(w->lane_buf);
   free(w->mean);
   free(w->gram);
   free(w->grows);
@@ -375,6 +409,7 @@ void wb_discover_destroy(wb_discover *w) {
   free(w->vec);
   free(w->pre);
   free(w->runs);
+  free(w->scols);
   free(w->lambdas);
   free(w);
 }
@@ -511,11 +546,12 @@ static wb_status build_buffer(gram_build *b, size_t n, wb_context *ctx) {
 static wb_status check_options(const wb_discover_options *o, wb_context *ctx) {
   if (o->groups < 2 || o->groups % 2 || o->groups > 256 || o->n_ave < 1 || o->n_lambda < 1 ||
       o->keep < 1 || o->block_rows < 1 || o->pcg_max_iterations < 0 ||
-      o->track_pcg_iterations < 0 || o->lambda_every < 1 || o->lambda_track < 0 ||
-      o->lambda_track > 1 || !(o->lambda_min > 0) || !(o->lambda_max >= o->lambda_min))
+      o->track_pcg_iterations < 0 || o->threads < 0 || o->compact_columns < 0 ||
+      o->lambda_every < 1 || o->lambda_track < 0 || o->lambda_track > 1 || !(o->lambda_min > 0) || !(o->lambda_max >= o->lambda_min))
     return wb_fail(ctx, WB_ERR_DOMAIN, "discover: invalid options (groups even in [2, 256], n_ave, "
                                        "n_lambda, keep, block_rows, lambda_every ≥ 1, "
-                                       "pcg_max_iterations, track_pcg_iterations ≥ 0, "
+                                       "pcg_max_iterations, track_pcg_iterations, threads, "
+                                       "compact_columns ≥ 0, "
                                        "lambda_track 0 or 1, 0 < lambda_min ≤ lambda_max)");
   return WB_OK;
 }
@@ -534,6 +570,7 @@ static wb_discover *discover_alloc(const wb_candidates *c, const wb_discover_dat
   w->data = d;
   w->lagged = lagged;
   w->opt = *opt;
+  w->threads = opt->threads > 0 ? opt->threads : 1; /* wb_discover_run resolves 0 */
   w->nc = d->nc;
   w->n = d->nc + wb_candidates_count(c);
   w->G = opt->groups;
@@ -850,7 +887,11 @@ static wb_status alloc_workspaces(wb_discover *w, wb_context *ctx) {
   w->vec = malloc(sizeof(double) * HALF_VECTORS * n);
   w->pre = malloc(sizeof(double) * 5 * n);
   w->runs = malloc(sizeof(int) * (2 * n + 1));
-  if (!w->A || !w->R || !w->V || !w->vec || !w->pre || !w->runs)
+  w->scols = malloc(sizeof(int) * n);
+  w->sgram = w->gram;
+  w->sn = w->n;
+  w->ws_cols = w->n;
+  if (!w->A || !w->R || !w->V || !w->vec || !w->pre || !w->runs || !w->scols)
     return wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory (groups × columns² / 2 doubles)");
   double q1 = 0.0, q2 = 0.0;
   const lapack_int ln = (lapack_int)n;
@@ -956,40 +997,6 @@ static void gather_column(const double *src, const int *run, int j, int first,
   }
 }
 
-/* Sums of the group statistics restricted to cols (ascending), in one pass
- * over the group Grams: training groups (train[g] != 0) into A, S, T, sy,
- * syy, the others into V (unless V is NULL), Sv, Tv, syv, syyv (Grams
- * na × na, upper; columns outermost, so each output column stays in cache
- * while the groups are added, in ascending group order). Row counts into
- * rows[0] (training) and rows[1]. */
-static void gather(const wb_discover *w, const unsigned char *train, int na, const int *cols,
-                   double *A, double *S, double *T, double *sy, double *syy, double *V,
-                   double *Sv, double *Tv, double *syv, double *syyv, long rows[2]) {
-  const size_t n = (size_t)w->n, m = (size_t)na;
-  int *run = w->runs;
-  column_runs(na, cols, run);
-  for (size_t j = 0; j < m; j++) {
-    int first[2] = {1, 1};
-    for (int g = 0; g < w->G; g++) {
-      const int t = train[g] != 0;
-      const double *src = w->gram + (size_t)g * tri_size(n) + tri_size((size_t)cols[j]);
-      if (t || V) gather_column(src, run, (int)j, first[t], (t ? A : V) + j * m);
-      double *s = t ? S : Sv, *x = t ? T : Tv;
-      s[j] = (first[t] ? 0.0 : s[j]) + w->colsum[(size_t)g * n + (size_t)cols[j]];
-      x[j] = (first[t] ? 0.0 : x[j]) + w->xty[(size_t)g * n + (size_t)cols[j]];
-      first[t] = 0;
-    }
-  }
-  *sy = *syy = *syv = *syyv = 0.0;
-  rows[0] = rows[1] = 0;
-  for (int g = 0; g < w->G; g++) {
-    const int t = train[g] != 0;
-    *(t ? sy : syv) += w->sy[g];
-    *(t ? syy : syyv) += w->syy[g];
-    rows[!t] += w->grows[g];
-  }
-}
-
 /* Training standardization and validation statistics of one half, and
  * the vectors of the λ selection (select_tridiag). */
 typedef struct half {
@@ -1011,21 +1018,153 @@ static void half_bind(const wb_discover *w, half *h, int na) {
   for (int k = 0; k < HALF_VECTORS; k++) *slot[k] = v + (size_t)k * m;
 }
 
-/* R (upper triangle) from the training Gram A and the training μ, σ: the
- * correlation matrix of the standardized columns (a constant column, σ = 0,
- * gets a unit diagonal and zeros). */
-static void correlation_from_gram(wb_discover *w, const half *h) {
+/* Column j of R (upper part) from column j of the training Gram A and the
+ * training μ, σ: the correlation matrix of the standardized columns (a
+ * constant column, σ = 0, gets a unit diagonal and zeros). */
+static void correlation_column(const half *h, const double *A, double *R, size_t j) {
   const size_t m = (size_t)h->na;
-  const double im = 1.0 / (double)h->mt;
-  for (size_t j = 0; j < m; j++) {
-    const double sj = h->sig[j];
-    for (size_t i = 0; i <= j; i++) {
-      const double si = h->sig[i];
-      double v;
-      if (sj == 0.0 || si == 0.0) v = i == j ? 1.0 : 0.0;
-      else v = (w->A[j * m + i] * im - h->mu[i] * h->mu[j]) / (si * sj);
-      w->R[j * m + i] = v;
+  const double im = 1.0 / (double)h->mt, sj = h->sig[j];
+  for (size_t i = 0; i <= j; i++) {
+    const double si = h->sig[i];
+    double v;
+    if (sj == 0.0 || si == 0.0) v = i == j ? 1.0 : 0.0;
+    else v = (A[j * m + i] * im - h->mu[i] * h->mu[j]) / (si * sj);
+    R[j * m + i] = v;
+  }
+}
+
+/* R (upper triangle) from the training Gram A (a factorization overwrote it). */
+static void correlation_from_gram(wb_discover *w, const half *h) {
+  const double t0 = tick();
+  for (size_t j = 0; j < (size_t)h->na; j++) correlation_column(h, w->A, w->R, j);
+  tock(w, WB_DISCOVER_CORRELATION, t0);
+}
+
+/* Column c (store numbering) of group g's Gram in the store the gathers
+ * read: the pass's group Grams over all n columns, or during a run their
+ * copy restricted to the surviving columns (compact_store). */
+static const double *store_column(const wb_discover *w, int g, int c) {
+  return w->sgram + (size_t)g * tri_size((size_t)w->sn) + tri_size((size_t)c);
+}
+
+/* The store's numbering of cols (ascending) into w->scols, their runs
+ * into w->runs (column_runs). */
+static void store_cols(const wb_discover *w, int na, const int *cols) {
+  for (int i = 0; i < na; i++) w->scols[i] = w->spos ? w->spos[cols[i]] : cols[i];
+  column_runs(na, w->scols, w->runs);
+}
+
+/* The store restricted to cols (ascending, all in the store), when at most
+ * compact_columns remain and at most half the store's: the gathers then
+ * read contiguous stretches instead of single elements spread over the
+ * pass's columns (memory traffic; values copied, so every sum is the
+ * same to the bit). Kept as it is when out of memory. */
+/* A, R and V resized to m² doubles: shrunk for the rest of a run, where
+ * at most m columns remain (the copied store takes the memory freed:
+ * G m² / 2 doubles against 3 (n² − m²) at m ≤ n / 2), or grown back to n²
+ * after it. Returns 0 when a buffer could not grow (ws_cols then stays
+ * below n; check_ready refuses the object). */
+static int fit_workspaces(wb_discover *w, int m) {
+  double **buf[3] = {&w->A, &w->R, &w->V};
+  int ok = 1;
+  for (int k = 0; k < 3; k++) {
+    double *p = realloc(*buf[k], sizeof(double) * (size_t)m * (size_t)m);
+    if (p) *buf[k] = p;
+    else if (m > w->ws_cols) ok = 0; /* a shrink that failed keeps the larger buffer */
+  }
+  if (ok) w->ws_cols = m;
+  return ok;
+}
+
+static void compact_store(wb_discover *w, int na, const int *cols) {
+  if (na > w->opt.compact_columns || 2 * (size_t)na > (size_t)w->sn) return;
+  const size_t m = (size_t)na, t = tri_size(m);
+  fit_workspaces(w, na);
+  store_cols(w, na, cols); /* in the old numbering */
+  int *pos = w->spos ? w->spos : malloc(sizeof *pos * (size_t)w->n);
+  double *to = pos ? malloc(sizeof *to * (size_t)w->G * t) : NULL;
+  if (!to) {
+    if (pos != w->spos) free(pos);
+    return;
+  }
+  for (int g = 0; g < w->G; g++)
+    for (size_t j = 0; j < m; j++) {
+      const double *src = store_column(w, g, w->scols[j]);
+      double *dst = to + (size_t)g * t + tri_size(j);
+      for (size_t i = 0; i <= j; i++) dst[i] = src[w->scols[i]];
     }
+  if (w->sgram != w->gram) free(w->sgram);
+  w->sgram = to;
+  w->sn = na;
+  w->spos = pos;
+  for (int c = 0; c < w->n; c++) w->spos[c] = -1;
+  for (int j = 0; j < na; j++) w->spos[cols[j]] = j;
+}
+
+/* Back to the pass's group Grams (the end of a run). */
+static void release_store(wb_discover *w) {
+  if (w->sgram != w->gram) free(w->sgram);
+  w->sgram = w->gram;
+  w->sn = w->n;
+  free(w->spos);
+  w->spos = NULL;
+}
+
+/* The vector sums of a half restricted to cols (ascending) over the group
+ * statistics: training groups (train[g] != 0) into S, T, sy, syy, the
+ * others into Sv, Tv, syv, syyv, row counts into rows[0] (training) and
+ * rows[1]; and the training Gram's diagonal into A (na × na), summed as
+ * gather_columns sums the rest (copied from the first group, then added
+ * in ascending group order), which the standardization needs first.
+ * store_cols has run. */
+static void gather_sums(const wb_discover *w, const unsigned char *train, int na, const int *cols,
+                        double *A, double *S, double *T, double *sy, double *syy, double *Sv,
+                        double *Tv, double *syv, double *syyv, long rows[2]) {
+  const size_t n = (size_t)w->n, m = (size_t)na;
+  for (size_t j = 0; j < m; j++) {
+    const size_t c = (size_t)cols[j];
+    int first[2] = {1, 1};
+    for (int g = 0; g < w->G; g++) {
+      const int t = train[g] != 0;
+      if (t) {
+        const double a = store_column(w, g, w->scols[j])[w->scols[j]];
+        if (first[1]) A[j * m + j] = a;
+        else A[j * m + j] += a;
+      }
+      double *s = t ? S : Sv, *x = t ? T : Tv;
+      s[j] = (first[t] ? 0.0 : s[j]) + w->colsum[(size_t)g * n + c];
+      x[j] = (first[t] ? 0.0 : x[j]) + w->xty[(size_t)g * n + c];
+      first[t] = 0;
+    }
+  }
+  *sy = *syy = *syv = *syyv = 0.0;
+  rows[0] = rows[1] = 0;
+  for (int g = 0; g < w->G; g++) {
+    const int t = train[g] != 0;
+    *(t ? sy : syv) += w->sy[g];
+    *(t ? syy : syyv) += w->syy[g];
+    rows[!t] += w->grows[g];
+  }
+}
+
+/* A half's Grams in one pass over the store: training groups into A, the
+ * others into V (unless V is NULL; upper, na × na; columns outermost, so
+ * each output column stays in cache while the groups are added, in
+ * ascending group order), and R's column from A's (correlation_column)
+ * while it is in cache. store_cols has run. */
+static void gather_columns(const wb_discover *w, const half *h, const unsigned char *train,
+                           double *V) {
+  const size_t m = (size_t)h->na;
+  for (size_t j = 0; j < m; j++) {
+    int first[2] = {1, 1};
+    for (int g = 0; g < w->G; g++) {
+      const int t = train[g] != 0;
+      if (t || V)
+        gather_column(store_column(w, g, w->scols[j]), w->runs, (int)j, first[t],
+                      (t ? w->A : V) + j * m);
+      first[t] = 0;
+    }
+    correlation_column(h, w->A, w->R, j);
   }
 }
 
@@ -1039,8 +1178,10 @@ static void half_setup(wb_discover *w, half *h, int na, const int *cols,
   const size_t m = (size_t)na;
   double sy, syy;
   long rows[2];
-  gather(w, train, na, cols, w->A, h->mu, h->b, &sy, &syy, total ? NULL : w->V, h->Sv, h->Tv,
-         &h->syv, &h->syyv, rows);
+  const double t0 = tick();
+  store_cols(w, na, cols);
+  gather_sums(w, train, na, cols, w->A, h->mu, h->b, &sy, &syy, h->Sv, h->Tv, &h->syv, &h->syyv,
+              rows);
   h->mt = rows[0];
   h->mv = rows[1];
   const double im = 1.0 / (double)h->mt;
@@ -1051,7 +1192,8 @@ static void half_setup(wb_discover *w, half *h, int na, const int *cols,
     double var = w->A[j * m + j] * im - h->mu[j] * h->mu[j];
     h->sig[j] = var > 1e-24 ? sqrt(var) : 0.0; /* 0 marks a constant column */
   }
-  correlation_from_gram(w, h);
+  gather_columns(w, h, train, total ? NULL : w->V);
+  tock(w, WB_DISCOVER_GATHER, t0);
   for (size_t j = 0; j < m; j++) {
     const double sj = h->sig[j];
     h->b[j] = sj == 0.0 ? 0.0 : (h->b[j] * im - h->mu[j] * h->muy) / sj;
@@ -1091,6 +1233,7 @@ static double nrmse(const wb_discover *w, double mse) { return sqrt(mse) / w->yh
 static wb_status select_tridiag(wb_discover *w, half *h, double *lambda, double *etrain,
                                 double *eval, wb_context *ctx) {
   const int m = h->na;
+  double t0 = tick();
   lapack_int info = LAPACKE_dsytrd_work(LAPACK_COL_MAJOR, 'U', m, w->R, m, h->td, h->te,
                                         h->tau, w->work, w->lwork);
   if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "discover: dsytrd failed (%d)", (int)info);
@@ -1098,6 +1241,8 @@ static wb_status select_tridiag(wb_discover *w, half *h, double *lambda, double 
   info = LAPACKE_dormtr_work(LAPACK_COL_MAJOR, 'L', 'U', 'T', m, 1, w->R, m, h->tau, h->c, m,
                              w->work, w->lwork);
   if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "discover: dormtr failed (%d)", (int)info);
+  tock(w, WB_DISCOVER_REDUCTION, t0);
+  t0 = tick();
   double best = HUGE_VAL, uz = 0.0, zTz = 0.0;
   int lbest = -1;
   for (int l = 0; l < w->opt.n_lambda; l++) {
@@ -1125,6 +1270,7 @@ static wb_status select_tridiag(wb_discover *w, half *h, double *lambda, double 
       for (int k = 0; k + 1 < m; k++) zTz += 2.0 * h->te[k] * h->z[k] * h->z[k + 1];
     }
   }
+  tock(w, WB_DISCOVER_GRID, t0);
   if (lbest < 0)
     return wb_fail(ctx, WB_ERR_NUMERIC, "discover: ridge matrix not positive definite at any λ");
   *lambda = w->lambdas[lbest];
@@ -1167,6 +1313,7 @@ static int chol_at(wb_discover *w, half *h, double lambda) {
  * definite). R is overwritten. */
 static wb_status solve_chol(wb_discover *w, half *h, double *lambda, double *etrain,
                             double *eval, wb_context *ctx) {
+  const double t0 = tick();
   int l = 0;
   while (l < w->opt.n_lambda && w->lambdas[l] < *lambda * (1.0 - 1e-12)) l++;
   for (; l < w->opt.n_lambda; l++) {
@@ -1175,6 +1322,7 @@ static wb_status solve_chol(wb_discover *w, half *h, double *lambda, double *etr
     if (chol_at(w, h, w->lambdas[l]) == 0) {
       *lambda = w->lambdas[l];
       half_errors(w, h, etrain, eval);
+      tock(w, WB_DISCOVER_CHOL, t0);
       return WB_OK;
     }
     correlation_from_gram(w, h);
@@ -1554,23 +1702,37 @@ static int track_lambda(wb_discover *w, half *h, double lambda, double *etrain,
   const int m = h->na, nl = w->opt.n_lambda;
   int k = 0;
   while (k < nl && w->lambdas[k] != lambda) k++;
+  double t0 = tick();
   if (k == 0 || k == nl || !chol_safe(m, w->lambdas[k - 1]) || chol_at(w, h, lambda)) return 0;
   keep_factor(w, h, lambda);
   double ek, ej;
   half_errors(w, h, NULL, &ek); /* before the training error, which reuses Sv and Tv */
   memcpy(h->z, h->beta, sizeof *h->z * (size_t)m);
+  tock(w, WB_DISCOVER_TRACK_CHOL, t0);
+  t0 = tick();
   int factor_k = 1; /* w->R holds the factor at λ_k (track_decide) */
   for (int j = k - 1; j <= k + 1 && j < nl; j += 2) {
     int keep = factor_k ? track_decide(w, h, k, j, ek, step) : -1;
     if (keep < 0) {
       correlation_from_gram(w, h);
       factor_k = 0;
-      if (chol_at(w, h, w->lambdas[j])) return 0;
-      half_errors(w, h, NULL, &ej);
+      const double t1 = tick();
+      const int bad = chol_at(w, h, w->lambdas[j]);
+      if (!bad) half_errors(w, h, NULL, &ej);
+      tock(w, WB_DISCOVER_CHOL, t1);
+      t0 += tick() - t1; /* the neighbour's Cholesky solve is timed as such */
+      if (bad) {
+        tock(w, WB_DISCOVER_TRACK_NEIGHBOURS, t0);
+        return 0;
+      }
       keep = ek < ej * (1.0 - TRACK_MARGIN);
     }
-    if (!keep) return 0;
+    if (!keep) {
+      tock(w, WB_DISCOVER_TRACK_NEIGHBOURS, t0);
+      return 0;
+    }
   }
+  tock(w, WB_DISCOVER_TRACK_NEIGHBOURS, t0);
   memcpy(h->beta, h->z, sizeof *h->beta * (size_t)m);
   half_errors(w, h, etrain, NULL);
   *eval = ek;
@@ -1581,7 +1743,10 @@ static int track_lambda(wb_discover *w, half *h, double lambda, double *etrain,
  * conjugate gradients, else by Cholesky. */
 static wb_status solve_later(wb_discover *w, half *h, double *lambda, double *etrain,
                              double *eval, wb_discover_step *step, wb_context *ctx) {
-  if (!solve_pcg(w, h, *lambda, step)) return solve_chol(w, h, lambda, etrain, eval, ctx);
+  const double t0 = tick();
+  const int ok = solve_pcg(w, h, *lambda, step);
+  tock(w, WB_DISCOVER_PCG, t0);
+  if (!ok) return solve_chol(w, h, lambda, etrain, eval, ctx);
   half_errors(w, h, etrain, eval);
   return WB_OK;
 }
@@ -1589,9 +1754,12 @@ static wb_status solve_later(wb_discover *w, half *h, double *lambda, double *et
 /* The elimination and the ridges need the complete Gram pass. */
 static wb_status check_ready(const wb_discover *w, wb_context *ctx) {
   if (!w) return wb_fail(ctx, WB_ERR_NULL, "discover: NULL object");
-  return w->build ? wb_fail(ctx, WB_ERR_DOMAIN, "discover: the Gram pass is not complete "
-                                                "(wb_discover_next)")
-                  : WB_OK;
+  if (w->build)
+    return wb_fail(ctx, WB_ERR_DOMAIN, "discover: the Gram pass is not complete "
+                                       "(wb_discover_next)");
+  return w->ws_cols < w->n ? wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory (the "
+                                                         "workspaces did not grow back)")
+                           : WB_OK;
 }
 
 static wb_status check_cols(const wb_discover *w, int ncols, const int *cols,
@@ -1736,6 +1904,129 @@ static void draw_half(uint64_t *s, int G, unsigned char *train) {
   for (int g = 0; g < G; g++) train[perm[g]] = g < G / 2;
 }
 
+/* The halves of a step at or below eig_all_limit columns are independent
+ * (each selects its own λ, select_tridiag): with OpenBLAS on one thread
+ * they run on w->threads threads, each half entirely on one, with its own
+ * workspaces, and are combined in their order afterwards, so the step is
+ * the same to the bit (measured: the gathers are bounded by memory
+ * traffic, the reductions by one core). */
+typedef struct halves_job {
+  const wb_discover *w;
+  int na, lanes;
+  const int *cols;
+  const unsigned char *train; /* n_ave × G */
+  double *beta, *lambda, *etrain, *eval; /* n_ave × na, n_ave each */
+} halves_job;
+
+typedef struct lane {
+  const halves_job *job;
+  wb_discover w;           /* w with this lane's workspaces and timers */
+  wb_discover_step step;
+  int first;
+  wb_status st;
+} lane;
+
+static void *lane_run(void *arg) {
+  lane *L = arg;
+  const halves_job *j = L->job;
+  const size_t m = (size_t)j->na;
+  for (int l = L->first; l < L->w.opt.n_ave; l += j->lanes) {
+    half h;
+    half_setup(&L->w, &h, j->na, j->cols, j->train + (size_t)l * (size_t)L->w.G, 0);
+    j->etrain[l] = j->eval[l] = 0.0;
+    L->st = select_tridiag(&L->w, &h, &j->lambda[l], &j->etrain[l], &j->eval[l], NULL);
+    if (L->st != WB_OK) return NULL;
+    memcpy(j->beta + (size_t)l * m, h.beta, sizeof *h.beta * m);
+  }
+  return NULL;
+}
+
+/* Doubles of one lane's workspaces for m columns (A, R, V, the half's
+ * vectors, LAPACK's work, runs and scols as doubles). */
+static size_t lane_size(const wb_discover *w, size_t m) {
+  return 3 * m * m + HALF_VECTORS * m + (size_t)w->lwork + (3 * m + 2) / 2 + 1;
+}
+
+/* Whether the step's halves run on threads (halves_concurrent). */
+static int halves_on_threads(const wb_discover *w, int na) {
+  return w->threads > 1 && w->opt.n_ave > 1 && na <= w->opt.eig_all_limit &&
+         openblas_get_num_threads() == 1;
+}
+
+/* The step's halves on threads; WB_OK, or a failure (nothing of the step
+ * kept: the caller runs it on one thread, which reports it). */
+static wb_status halves_concurrent(wb_discover *w, uint64_t *rng, int na, const int *cols,
+                                   double *kept, double *imp, wb_discover_step *step) {
+  const int T = w->threads < MAX_LANES ? w->threads : MAX_LANES, nave = w->opt.n_ave, G = w->G;
+  const size_t m = (size_t)na;
+  if (na > w->lane_m) {
+    /* sized once for the largest step that runs here */
+    const size_t mw = (size_t)(w->n < w->opt.eig_all_limit ? w->n : w->opt.eig_all_limit);
+    free(w->lane_buf);
+    w->lane_m = 0;
+    w->lane_buf = malloc(sizeof(double) * ((size_t)(T - 1) * lane_size(w, mw) +
+                                           (size_t)nave * (mw + 3)) +
+                         (size_t)nave * (size_t)G);
+    if (!w->lane_buf) return WB_ERR_NOMEM;
+    w->lane_m = (int)mw;
+  }
+  const size_t mw = (size_t)w->lane_m, per = lane_size(w, mw);
+  double *res = w->lane_buf + (size_t)(T - 1) * per;
+  halves_job job = {w, na, T, cols, (unsigned char *)(res + (size_t)nave * (mw + 3)),
+                    res, res + (size_t)nave * mw, res + (size_t)nave * (mw + 1),
+                    res + (size_t)nave * (mw + 2)};
+  uint64_t r = *rng;
+  for (int l = 0; l < nave; l++) draw_half(&r, G, (unsigned char *)job.train + (size_t)l * G);
+  lane L[MAX_LANES];
+  pthread_t tid[MAX_LANES];
+  int started[MAX_LANES] = {0};
+  for (int t = 0; t < T; t++) {
+    L[t] = (lane){.job = &job, .w = *w, .first = t, .st = WB_OK};
+    L[t].w.timing = &L[t].step;
+    if (t > 0) {
+      double *b = w->lane_buf + (size_t)(t - 1) * per;
+      L[t].w.A = b;
+      L[t].w.R = b + mw * mw;
+      L[t].w.V = b + 2 * mw * mw;
+      L[t].w.vec = b + 3 * mw * mw;
+      L[t].w.work = L[t].w.vec + HALF_VECTORS * mw;
+      L[t].w.runs = (int *)(L[t].w.work + w->lwork);
+      L[t].w.scols = L[t].w.runs + 2 * mw + 1;
+      started[t] = pthread_create(&tid[t], NULL, lane_run, &L[t]) == 0;
+    }
+  }
+  lane_run(&L[0]);
+  wb_status st = L[0].st;
+  for (int t = 1; t < T; t++) {
+    if (started[t]) pthread_join(tid[t], NULL);
+    else lane_run(&L[t]); /* no thread: its halves here */
+    if (L[t].st != WB_OK) st = L[t].st;
+  }
+  for (int t = 0; t < T; t++)
+    for (int k = 0; k < WB_DISCOVER_PHASES; k++) step->seconds[k] += L[t].step.seconds[k];
+  if (st != WB_OK) return st;
+  /* importance_round's combination, in the halves' order */
+  *rng = r;
+  step->threads = T;
+  memset(imp, 0, sizeof *imp * m);
+  step->train_error = step->validation_error = 0.0;
+  for (int l = 0; l < nave; l++) {
+    const double *beta = job.beta + (size_t)l * m;
+    if (l == 0) {
+      half h0 = {.na = na};
+      keep_reduction(w, &h0, job.lambda[0]); /* none at this column count */
+      *kept = step->lambda = job.lambda[0];
+    }
+    double norm1 = 0.0;
+    for (size_t j = 0; j < m; j++) norm1 += fabs(beta[j]);
+    if (norm1 > 0.0)
+      for (size_t j = 0; j < m; j++) imp[j] += (w->opt.magnitude ? fabs(beta[j]) : beta[j]) / norm1;
+    step->train_error += job.etrain[l] / nave;
+    step->validation_error += job.eval[l] / nave;
+  }
+  return WB_OK;
+}
+
 /* n_ave halves on cols: importance per column (imp, na values) and the
  * mean errors and first λ. *kept: the λ of the last selection; with
  * select 0 (above eig_all_limit only) the first half is solved at it by
@@ -1744,6 +2035,8 @@ static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const i
                                   int select, double *kept, double *imp,
                                   wb_discover_step *step, wb_context *ctx) {
   unsigned char train[256];
+  if (halves_on_threads(w, na) && halves_concurrent(w, rng, na, cols, kept, imp, step) == WB_OK)
+    return WB_OK;
   double lam0 = *kept;
   memset(imp, 0, sizeof *imp * (size_t)na);
   step->train_error = step->validation_error = 0.0;
@@ -1775,7 +2068,9 @@ static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const i
       }
       lam0 = lam;
       step->lambda = lam;
+      const double t0 = tick();
       if (validation_by_total(w, na)) step_total(w, na);
+      tock(w, WB_DISCOVER_TOTAL, t0);
     }
     double norm1 = 0.0;
     for (int j = 0; j < na; j++) norm1 += fabs(h.beta[j]);
@@ -1822,7 +2117,12 @@ static wb_status discover_run(wb_discover *w, uint64_t seed, wb_discover_result 
       int want = na <= BLAS_SMALL_COLUMNS ? 1 : w->blas_orig;
       if (openblas_get_num_threads() != want) openblas_set_num_threads(want);
     }
+    compact_store(w, na, cols);
+    step.store_columns = w->sn;
+    step.threads = 1;
+    w->timing = &step;
     st = importance_round(w, &rng, na, cols, since == 0, &kept, imp, &step, ctx);
+    w->timing = NULL;
     if (st != WB_OK) break;
     out->history[out->steps++] = step;
     if (w->opt.progress) {
@@ -1861,6 +2161,9 @@ static wb_status discover_run(wb_discover *w, uint64_t seed, wb_discover_result 
     remaining -= ne;
   }
   if (w->opt.progress) fprintf(w->opt.progress, "\n");
+  release_store(w);
+  if (w->ws_cols < w->n && !fit_workspaces(w, w->n) && st == WB_OK)
+    st = wb_fail(ctx, WB_ERR_NOMEM, "discover run: out of memory (workspaces)");
   free(cols);
   free(imp);
   free(items);
@@ -1907,6 +2210,10 @@ wb_status wb_discover_run(wb_discover *w, uint64_t seed, wb_discover_result *out
   if (w && w->build) return check_ready(w, ctx);
   /* automatic: the count follows the shrinking column set (discover_run) */
   if (w) w->blas_orig = w->opt.blas_threads < 0 ? openblas_get_num_threads() : 0;
+  if (w) w->threads = w->opt.threads > 0    ? w->opt.threads
+                      : w->blas_orig > 0    ? w->blas_orig
+                      : w->opt.blas_threads ? w->opt.blas_threads
+                                            : openblas_get_num_threads();
   int prev = w && w->opt.blas_threads > 0 ? blas_enter(&w->opt, w->n) : 0;
   wb_status st = discover_run(w, seed, out, ctx);
   blas_leave(prev);
