@@ -547,7 +547,8 @@ static wb_status check_options(const wb_discover_options *o, wb_context *ctx) {
   if (o->groups < 2 || o->groups % 2 || o->groups > 256 || o->n_ave < 1 || o->n_lambda < 1 ||
       o->keep < 1 || o->block_rows < 1 || o->pcg_max_iterations < 0 ||
       o->track_pcg_iterations < 0 || o->threads < 0 || o->compact_columns < 0 ||
-      o->lambda_every < 1 || o->lambda_track < 0 || o->lambda_track > 1 || !(o->lambda_min > 0) || !(o->lambda_max >= o->lambda_min))
+      o->lambda_every < 1 || o->lambda_track < 0 || o->lambda_track > 1 ||
+      !(o->lambda_min > 0) || !(o->lambda_max >= o->lambda_min))
     return wb_fail(ctx, WB_ERR_DOMAIN, "discover: invalid options (groups even in [2, 256], n_ave, "
                                        "n_lambda, keep, block_rows, lambda_every ≥ 1, "
                                        "pcg_max_iterations, track_pcg_iterations, threads, "
@@ -1054,11 +1055,6 @@ static void store_cols(const wb_discover *w, int na, const int *cols) {
   column_runs(na, w->scols, w->runs);
 }
 
-/* The store restricted to cols (ascending, all in the store), when at most
- * compact_columns remain and at most half the store's: the gathers then
- * read contiguous stretches instead of single elements spread over the
- * pass's columns (memory traffic; values copied, so every sum is the
- * same to the bit). Kept as it is when out of memory. */
 /* A, R and V resized to m² doubles: shrunk for the rest of a run, where
  * at most m columns remain (the copied store takes the memory freed:
  * G m² / 2 doubles against 3 (n² − m²) at m ≤ n / 2), or grown back to n²
@@ -1076,6 +1072,11 @@ static int fit_workspaces(wb_discover *w, int m) {
   return ok;
 }
 
+/* The store restricted to cols (ascending, all in the store), when at most
+ * compact_columns remain and at most half the store's: the gathers then
+ * read contiguous stretches instead of single elements spread over the
+ * pass's columns (memory traffic; values copied, so every sum is the
+ * same to the bit). Kept as it is when out of memory. */
 static void compact_store(wb_discover *w, int na, const int *cols) {
   if (na > w->opt.compact_columns || 2 * (size_t)na > (size_t)w->sn) return;
   const size_t m = (size_t)na, t = tri_size(m);
@@ -1904,6 +1905,16 @@ static void draw_half(uint64_t *s, int G, unsigned char *train) {
   for (int g = 0; g < G; g++) train[perm[g]] = g < G / 2;
 }
 
+/* One half's share of the importance index I_j (discover.h, the paper's
+ * I_j = Σ_l |β_l,j| / ‖β_l‖₁): I_j += |β_j| / ‖β‖₁, or β_j / ‖β‖₁ with
+ * signed importance. */
+static void add_importance(const wb_discover *w, const double *beta, int na, double *imp) {
+  double norm1 = 0.0;
+  for (int j = 0; j < na; j++) norm1 += fabs(beta[j]);
+  if (norm1 > 0.0)
+    for (int j = 0; j < na; j++) imp[j] += (w->opt.magnitude ? fabs(beta[j]) : beta[j]) / norm1;
+}
+
 /* The halves of a step at or below eig_all_limit columns are independent
  * (each selects its own λ, select_tridiag): with OpenBLAS on one thread
  * they run on w->threads threads, each half entirely on one, with its own
@@ -2011,16 +2022,12 @@ static wb_status halves_concurrent(wb_discover *w, uint64_t *rng, int na, const 
   memset(imp, 0, sizeof *imp * m);
   step->train_error = step->validation_error = 0.0;
   for (int l = 0; l < nave; l++) {
-    const double *beta = job.beta + (size_t)l * m;
     if (l == 0) {
       half h0 = {.na = na};
       keep_reduction(w, &h0, job.lambda[0]); /* none at this column count */
       *kept = step->lambda = job.lambda[0];
     }
-    double norm1 = 0.0;
-    for (size_t j = 0; j < m; j++) norm1 += fabs(beta[j]);
-    if (norm1 > 0.0)
-      for (size_t j = 0; j < m; j++) imp[j] += (w->opt.magnitude ? fabs(beta[j]) : beta[j]) / norm1;
+    add_importance(w, job.beta + (size_t)l * m, na, imp);
     step->train_error += job.etrain[l] / nave;
     step->validation_error += job.eval[l] / nave;
   }
@@ -2072,11 +2079,7 @@ static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const i
       if (validation_by_total(w, na)) step_total(w, na);
       tock(w, WB_DISCOVER_TOTAL, t0);
     }
-    double norm1 = 0.0;
-    for (int j = 0; j < na; j++) norm1 += fabs(h.beta[j]);
-    if (norm1 > 0.0)
-      for (int j = 0; j < na; j++)
-        imp[j] += (w->opt.magnitude ? fabs(h.beta[j]) : h.beta[j]) / norm1;
+    add_importance(w, h.beta, na, imp);
     step->train_error += et / w->opt.n_ave;
     step->validation_error += ev / w->opt.n_ave;
   }
