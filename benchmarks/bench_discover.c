@@ -40,7 +40,10 @@
  *                                   the overlap of the signed and magnitude
  *                                   survivors; time per seed. Per seed, the
  *                                   rank or drop point of each ("# ... per
- *                                   seed:" lines). BENCH_LAGGED=1 adds every
+ *                                   seed:" lines), its time and the --size
+ *                                   run's history figures (counts, phase
+ *                                   timers; "[seed=S,RULE]" appended to the
+ *                                   names). BENCH_LAGGED=1 adds every
  *                                   lagged candidate (wingbeat discover
  *                                   --lagged) and follows the rotational
  *                                   Wagner effect's lagged half;
@@ -79,7 +82,9 @@
  * neighbours of a tracked λ by Cholesky; the figures count the neighbour
  * comparisons decided by conjugate gradients, those left to Cholesky and
  * their iterations); BENCH_THREADS=K sets threads (1: the halves on one
- * thread), BENCH_COMPACT=K compact_columns (0: the gathers read the
+ * thread), BENCH_OWN_PCG=K own_pcg_iterations (also with --families; 0:
+ * a later half whose conjugate gradients did not converge goes straight
+ * to Cholesky), BENCH_COMPACT=K compact_columns (0: the gathers read the
  * pass's group Grams throughout); the figures include the steps' phase
  * timers (wb_discover_step.seconds) summed over the steps above
  * eig_all_limit columns (phase_NAME_above) and at or below
@@ -262,6 +267,68 @@ static int gram_scaling(int quick) {
   return 0;
 }
 
+/* bench_report with `suffix` appended to the figure's name. */
+static void bench_report_suffixed(const char *name, double value, const char *unit, int n,
+                                  double spread, const char *suffix) {
+  char fig[192];
+  snprintf(fig, sizeof fig, "%s%s", name, suffix);
+  bench_report(fig, value, unit, n, spread);
+}
+
+/* The figures of one run's history (name + suffix): step count, λ tracking
+ * and conjugate-gradient counts, and the steps' phase timers
+ * (wb_discover_step.seconds) summed over the steps above eig_all_limit
+ * columns and those at or below. */
+static void report_history(const wb_discover_result *r, const wb_discover_data *d,
+                           int eig_all_limit, const char *suffix) {
+  char fig[128];
+  bench_report_suffixed("elimination_steps", r->steps, "steps", 1, 0.0, suffix);
+  long pcg[3] = {0, 0, 0}, own[3] = {0, 0, 0}, track[2] = {0, 0}, tcg[3] = {0, 0, 0};
+  for (int i = 0; i < r->steps; i++) {
+    pcg[0] += r->history[i].pcg_solves;
+    pcg[1] += r->history[i].pcg_fallbacks;
+    pcg[2] += r->history[i].pcg_iterations;
+    own[0] += r->history[i].own_solves;
+    own[1] += r->history[i].own_fallbacks;
+    own[2] += r->history[i].own_iterations;
+    track[0] += r->history[i].lambda_tracked > 0;
+    track[1] += r->history[i].lambda_tracked < 0;
+    tcg[0] += r->history[i].track_decisions;
+    tcg[1] += r->history[i].track_fallbacks;
+    tcg[2] += r->history[i].track_iterations;
+  }
+  bench_report_suffixed("lambda_tracked", (double)track[0], "steps", 1, 0.0, suffix);
+  bench_report_suffixed("lambda_reduced_after_tracking", (double)track[1], "steps", 1, 0.0, suffix);
+  bench_report_suffixed("track_pcg_decisions", (double)tcg[0], "neighbours", 1, 0.0, suffix);
+  bench_report_suffixed("track_pcg_fallbacks", (double)tcg[1], "neighbours", 1, 0.0, suffix);
+  bench_report_suffixed("track_pcg_iterations", (double)tcg[2], "iterations", 1, 0.0, suffix);
+  bench_report_suffixed("pcg_solves", (double)pcg[0], "halves", 1, 0.0, suffix);
+  bench_report_suffixed("pcg_fallbacks", (double)pcg[1], "halves", 1, 0.0, suffix);
+  bench_report_suffixed("pcg_iterations", (double)pcg[2], "iterations", 1, 0.0, suffix);
+  bench_report_suffixed("own_solves", (double)own[0], "halves", 1, 0.0, suffix);
+  bench_report_suffixed("own_fallbacks", (double)own[1], "halves", 1, 0.0, suffix);
+  bench_report_suffixed("own_iterations", (double)own[2], "iterations", 1, 0.0, suffix);
+  /* the steps' phase timers, steps above eig_all_limit columns and at or below */
+  static const char *phase[WB_DISCOVER_PHASES] = {
+      "gather", "correlation", "track_chol", "track_neighbours", "pcg",
+      "chol", "own", "reduction", "grid", "total"};
+  double sec[2][WB_DISCOVER_PHASES] = {{0}};
+  int nsteps[2] = {0, 0};
+  for (int i = 0; i < r->steps; i++) {
+    const int below = r->history[i].remaining + wb_discover_data_conv_count(d) <= eig_all_limit;
+    nsteps[below]++;
+    for (int k = 0; k < WB_DISCOVER_PHASES; k++) sec[below][k] += r->history[i].seconds[k];
+  }
+  for (int b = 0; b < 2; b++) {
+    snprintf(fig, sizeof fig, "steps_%s", b ? "below" : "above");
+    bench_report_suffixed(fig, nsteps[b], "steps", 1, 0.0, suffix);
+    for (int k = 0; k < WB_DISCOVER_PHASES; k++) {
+      snprintf(fig, sizeof fig, "phase_%s_%s", phase[k], b ? "below" : "above");
+      bench_report_suffixed(fig, sec[b][k], "s", 1, 0.0, suffix);
+    }
+  }
+}
+
 /* One size: Gram pass and elimination (seed 1), figures; with `export`,
  * the problem and our survivors are written and the loop time reported. */
 static int run_size(long rows, int ncand, int keep, const char *export) {
@@ -283,6 +350,7 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   if (getenv("BENCH_TRACK_PCG")) o.track_pcg_iterations = atoi(getenv("BENCH_TRACK_PCG"));
   if (getenv("BENCH_THREADS")) o.threads = atoi(getenv("BENCH_THREADS"));
   if (getenv("BENCH_COMPACT")) o.compact_columns = atoi(getenv("BENCH_COMPACT"));
+  if (getenv("BENCH_OWN_PCG")) o.own_pcg_iterations = atoi(getenv("BENCH_OWN_PCG"));
   if (export && !export_problem(export, c, d, &o, 1)) {
     fprintf(stderr, "bench_discover: cannot write %s\n", export);
     return 1;
@@ -302,45 +370,7 @@ static int run_size(long rows, int ncand, int keep, const char *export) {
   double t3 = bench_now(), c3 = bench_cpu_now();
   snprintf(fig, sizeof fig, "eliminate_%ldx%d_to_%d", rows, ncand, keep);
   bench_report(fig, t3 - t2, "s", 1, 0.0);
-  bench_report("elimination_steps", r.steps, "steps", 1, 0.0);
-  long pcg[3] = {0, 0, 0}, track[2] = {0, 0}, tcg[3] = {0, 0, 0};
-  for (int i = 0; i < r.steps; i++) {
-    pcg[0] += r.history[i].pcg_solves;
-    pcg[1] += r.history[i].pcg_fallbacks;
-    pcg[2] += r.history[i].pcg_iterations;
-    track[0] += r.history[i].lambda_tracked > 0;
-    track[1] += r.history[i].lambda_tracked < 0;
-    tcg[0] += r.history[i].track_decisions;
-    tcg[1] += r.history[i].track_fallbacks;
-    tcg[2] += r.history[i].track_iterations;
-  }
-  bench_report("lambda_tracked", (double)track[0], "steps", 1, 0.0);
-  bench_report("lambda_reduced_after_tracking", (double)track[1], "steps", 1, 0.0);
-  bench_report("track_pcg_decisions", (double)tcg[0], "neighbours", 1, 0.0);
-  bench_report("track_pcg_fallbacks", (double)tcg[1], "neighbours", 1, 0.0);
-  bench_report("track_pcg_iterations", (double)tcg[2], "iterations", 1, 0.0);
-  bench_report("pcg_solves", (double)pcg[0], "halves", 1, 0.0);
-  bench_report("pcg_fallbacks", (double)pcg[1], "halves", 1, 0.0);
-  bench_report("pcg_iterations", (double)pcg[2], "iterations", 1, 0.0);
-  /* the steps' phase timers, steps above eig_all_limit columns and at or below */
-  static const char *phase[WB_DISCOVER_PHASES] = {
-      "gather", "correlation", "track_chol", "track_neighbours", "pcg",
-      "chol", "reduction", "grid", "total"};
-  double sec[2][WB_DISCOVER_PHASES] = {{0}};
-  int nsteps[2] = {0, 0};
-  for (int i = 0; i < r.steps; i++) {
-    const int below = r.history[i].remaining + wb_discover_data_conv_count(d) <= o.eig_all_limit;
-    nsteps[below]++;
-    for (int k = 0; k < WB_DISCOVER_PHASES; k++) sec[below][k] += r.history[i].seconds[k];
-  }
-  for (int b = 0; b < 2; b++) {
-    snprintf(fig, sizeof fig, "steps_%s", b ? "below" : "above");
-    bench_report(fig, nsteps[b], "steps", 1, 0.0);
-    for (int k = 0; k < WB_DISCOVER_PHASES; k++) {
-      snprintf(fig, sizeof fig, "phase_%s_%s", phase[k], b ? "below" : "above");
-      bench_report(fig, sec[b][k], "s", 1, 0.0);
-    }
-  }
+  report_history(&r, d, o.eig_all_limit, "");
   const char *survivors = getenv("BENCH_SURVIVORS");
   FILE *sf = survivors ? fopen(survivors, "w") : NULL;
   if (sf) {
@@ -544,6 +574,7 @@ static int run_families(int ncand, int keep, int seeds, int nrec, char **recs) {
     o.keep = keep;
     o.magnitude = mag;
     o.progress = getenv("BENCH_PROGRESS") ? stderr : NULL;
+    if (getenv("BENCH_OWN_PCG")) o.own_pcg_iterations = atoi(getenv("BENCH_OWN_PCG"));
     const double tg = bench_now();
     wb_discover *w = wb_discover_create(c, d, &o, ctx);
     if (!w) return fail(ctx);
@@ -551,12 +582,16 @@ static int run_families(int ncand, int keep, int seeds, int nrec, char **recs) {
     res[mag] = calloc((size_t)seeds, sizeof *res[mag]);
     int *kept = calloc((size_t)n, sizeof *kept);
     double t0 = bench_now();
-    for (int s = 0; s < seeds; s++) {
-      if (wb_discover_run(w, (uint64_t)s + 1, &res[mag][s], ctx) != WB_OK) return fail(ctx);
-      for (int i = 0; i < res[mag][s].count; i++) kept[res[mag][s].survivor[i]]++;
-    }
     const char *how = mag ? "magnitude" : "signed";
     char fig[160];
+    for (int s = 0; s < seeds; s++) {
+      const double ts = bench_now();
+      if (wb_discover_run(w, (uint64_t)s + 1, &res[mag][s], ctx) != WB_OK) return fail(ctx);
+      for (int i = 0; i < res[mag][s].count; i++) kept[res[mag][s].survivor[i]]++;
+      snprintf(fig, sizeof fig, "[seed=%d,%s]", s + 1, how);
+      bench_report_suffixed("families_seed_time", bench_now() - ts, "s", 1, 0.0, fig);
+      report_history(&res[mag][s], d, o.eig_all_limit, fig);
+    }
     snprintf(fig, sizeof fig, "families_seed_time_%s", how);
     bench_report(fig, (bench_now() - t0) / seeds, "s", seeds, 0.0);
     const wb_discover_result *r1 = &res[mag][0];

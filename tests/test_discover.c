@@ -638,13 +638,15 @@ static double rel_diff(double a, double b) {
 /* Sum over r's steps of the later halves' conjugate-gradient counts:
  * solves (what 0), fallbacks (1), iterations (2); of λ tracking's
  * neighbour comparisons by conjugate gradients: decided (3), left to the
- * Cholesky solve (4), iterations (5). */
+ * Cholesky solve (4), iterations (5); of the fallen-back halves' own
+ * single-precision factor: solves (6), fallbacks (7), iterations (8). */
 static int step_sum(const wb_discover_result *r, int what) {
   int t = 0;
   for (int i = 0; i < r->steps; i++) {
     const wb_discover_step *h = &r->history[i];
-    const int v[6] = {h->pcg_solves,      h->pcg_fallbacks,   h->pcg_iterations,
-                      h->track_decisions, h->track_fallbacks, h->track_iterations};
+    const int v[9] = {h->pcg_solves,      h->pcg_fallbacks,   h->pcg_iterations,
+                      h->track_decisions, h->track_fallbacks, h->track_iterations,
+                      h->own_solves,      h->own_fallbacks,   h->own_iterations};
     t += v[what];
   }
   return t;
@@ -733,19 +735,29 @@ static void track_variant(wb_discover_options *o, int k, int grid) {
  * the same survivors, ranks, eliminations and λ per step, importances and
  * errors to rounding (1e-9 relative; the largest differences seen are
  * printed). With a short iteration limit some halves do not converge and
- * fall back to Cholesky; at a λ below the factorization's safe bound none
- * is tried. */
+ * fall back: without own_pcg_iterations to Cholesky; with it (the
+ * default, 20) to conjugate gradients on their own single-precision
+ * factor, which converge in every one of them, and with one such
+ * iteration the factor's failures go to Cholesky on R rebuilt. With the
+ * own factor, a step stops trying the first half's preconditioner once
+ * more than three times as many of its halves fell back as converged:
+ * never at the limit 40, where all converge. At a λ below the
+ * factorization's safe bound none is tried. */
+enum { PCG_RUNS = 6 };
 static void test_pcg_halves(void **state) {
   (void)state;
   small s;
   small_above_limit(&s);
-  const int limits[3] = {0, 40, 3}; /* Cholesky, default, short */
+  /* Cholesky, default, short (each without the own factor), short with
+   * the own factor, short with one own iteration, default with it */
+  const int limits[PCG_RUNS] = {0, 40, 3, 3, 3, 40}, own[PCG_RUNS] = {0, 0, 0, 20, 1, 20};
   for (int tiny = 0; tiny < 2; tiny++) {
-    wb_discover_result r[3];
-    for (int k = 0; k < 3; k++) {
+    wb_discover_result r[PCG_RUNS];
+    for (int k = 0; k < PCG_RUNS; k++) {
       wb_discover_options o;
       above_limit_options(&o);
       o.pcg_max_iterations = limits[k];
+      o.own_pcg_iterations = own[k];
       if (tiny) { /* one λ, below 2 m(m + 1) u (1 + λ) at m ≥ 21 columns */
         o.n_lambda = 1;
         o.lambda_min = o.lambda_max = 1e-13;
@@ -754,12 +766,20 @@ static void test_pcg_halves(void **state) {
     }
     const int halves = (10 - 1) * r[0].steps; /* n_ave 10 */
     print_message("pcg (%s): %d later halves; limit 40: %d solved in %d iterations, %d fell "
-                  "back; limit 3: %d solved, %d fell back\n",
+                  "back; limit 3: %d solved, %d fell back; by their own factor %d solved in "
+                  "%d iterations, %d fell back (with one iteration %d solved, %d fell back)\n",
                   tiny ? "λ 1e-13" : "grid", halves, step_sum(&r[1], 0), step_sum(&r[1], 2),
-                  step_sum(&r[1], 1), step_sum(&r[2], 0), step_sum(&r[2], 1));
-    assert_int_equal(step_sum(&r[0], 0) + step_sum(&r[0], 1) + step_sum(&r[0], 2), 0);
+                  step_sum(&r[1], 1), step_sum(&r[2], 0), step_sum(&r[2], 1),
+                  step_sum(&r[3], 6), step_sum(&r[3], 8), step_sum(&r[3], 7),
+                  step_sum(&r[4], 6), step_sum(&r[4], 7));
+    for (int w = 0; w < 9; w++) assert_int_equal(step_sum(&r[0], w), 0);
+    for (int k = 0; k < 3; k++)
+      for (int w = 6; w < 9; w++) assert_int_equal(step_sum(&r[k], w), 0);
     if (tiny) {
-      for (int k = 1; k < 3; k++) assert_int_equal(step_sum(&r[k], 0) + step_sum(&r[k], 1), 0);
+      for (int k = 1; k < PCG_RUNS; k++) {
+        assert_int_equal(step_sum(&r[k], 0) + step_sum(&r[k], 1), 0);
+        assert_int_equal(step_sum(&r[k], 6) + step_sum(&r[k], 7), 0);
+      }
     } else {
       /* tried at the same halves (the steps' λ are the same), converged in
        * at most 25 iterations on average with the limit 40 */
@@ -769,11 +789,25 @@ static void test_pcg_halves(void **state) {
       assert_true(step_sum(&r[1], 2) <= 25 * tried);
       assert_true(step_sum(&r[2], 0) > 0 && step_sum(&r[2], 1) > 0);
       assert_int_equal(step_sum(&r[2], 0) + step_sum(&r[2], 1), tried);
+      /* every half that fell back or was not tried on the first half's
+       * preconditioner goes to its own factor and converges there, in at
+       * most 6 iterations on average; one iteration is not enough for
+       * some; where every half converges, the first half's
+       * preconditioner is tried in every half */
+      for (int k = 3; k < 5; k++) {
+        assert_true(step_sum(&r[k], 0) + step_sum(&r[k], 1) < tried);
+        assert_int_equal(step_sum(&r[k], 0) + step_sum(&r[k], 6) + step_sum(&r[k], 7), tried);
+      }
+      assert_int_equal(step_sum(&r[3], 7), 0);
+      assert_true(step_sum(&r[3], 8) <= 6 * step_sum(&r[3], 6));
+      assert_true(step_sum(&r[4], 7) > 0);
+      for (int w = 0; w < 9; w++) assert_int_equal(step_sum(&r[5], w), step_sum(&r[1], w));
     }
-    for (int k = 1; k < 3; k++)
-      print_message("pcg (%s), limit %d against Cholesky: largest relative difference %.1e\n",
-                    tiny ? "λ 1e-13" : "grid", limits[k], assert_same_run(&r[0], &r[k]));
-    for (int k = 0; k < 3; k++) wb_discover_result_free(&r[k]);
+    for (int k = 1; k < PCG_RUNS; k++)
+      print_message("pcg (%s), limit %d, own %d against Cholesky: largest relative difference "
+                    "%.1e\n",
+                    tiny ? "λ 1e-13" : "grid", limits[k], own[k], assert_same_run(&r[0], &r[k]));
+    for (int k = 0; k < PCG_RUNS; k++) wb_discover_result_free(&r[k]);
   }
   small_free(&s);
 }

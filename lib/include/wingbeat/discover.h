@@ -310,6 +310,11 @@ typedef struct wb_discover_options {
                           work matrices of n² doubles shrink to m² for the
                           rest of the run, which frees more than the copy
                           takes; the same results to the bit. 0: never */
+  int own_pcg_iterations; /* a later half whose conjugate gradients on the
+                          first half's preconditioner did not converge:
+                          iterations on its own single-precision Cholesky
+                          factor before the double-precision solve (see
+                          top; default 20); 0 goes straight to it */
 } wb_discover_options;
 
 /* The defaults above. */
@@ -397,7 +402,8 @@ WB_EXPORT void wb_discover_prescale(const wb_discover *w, const double **mean,
  * correlation matrices rebuilt after a factorization, λ tracking's
  * Cholesky solve at λ_k and its neighbour decisions (a neighbour's
  * Cholesky solve counted as CHOL), the later halves' conjugate gradients,
- * the Cholesky solves, the tridiagonal reductions and the grid's
+ * the Cholesky solves, the later halves' single-precision factorizations
+ * with their conjugate gradients (OWN), the tridiagonal reductions and the grid's
  * back-substitutions, the step's total Gram (step_total). */
 typedef enum wb_discover_phase {
   WB_DISCOVER_GATHER,
@@ -406,6 +412,7 @@ typedef enum wb_discover_phase {
   WB_DISCOVER_TRACK_NEIGHBOURS,
   WB_DISCOVER_PCG,
   WB_DISCOVER_CHOL,
+  WB_DISCOVER_OWN,
   WB_DISCOVER_REDUCTION,
   WB_DISCOVER_GRID,
   WB_DISCOVER_TOTAL,
@@ -422,6 +429,11 @@ typedef struct wb_discover_step {
   int pcg_fallbacks;   /* later halves whose iterations did not converge
                           (then solved by Cholesky) */
   int pcg_iterations;  /* iterations of both */
+  int own_solves;      /* later halves that fell back solved by conjugate
+                          gradients on their own single-precision factor
+                          (own_pcg_iterations) */
+  int own_fallbacks;   /* those tried there but solved by Cholesky */
+  int own_iterations;  /* iterations of both */
   int lambda_tracked;  /* 1: λ kept by tracking (lambda_track), −1: tracking
                           could not keep it and the reduction selected, 0:
                           not tried */

@@ -300,6 +300,7 @@ void wb_discover_options_default(wb_discover_options *o) {
   o->track_pcg_iterations = 40;
   o->threads = 0;
   o->compact_columns = INT_MAX;
+  o->own_pcg_iterations = 20;
   o->block_rows = 1024;
   o->data_seed = 1;
   o->progress = NULL;
@@ -546,12 +547,14 @@ static wb_status build_buffer(gram_build *b, size_t n, wb_context *ctx) {
 static wb_status check_options(const wb_discover_options *o, wb_context *ctx) {
   if (o->groups < 2 || o->groups % 2 || o->groups > 256 || o->n_ave < 1 || o->n_lambda < 1 ||
       o->keep < 1 || o->block_rows < 1 || o->pcg_max_iterations < 0 ||
-      o->track_pcg_iterations < 0 || o->threads < 0 || o->compact_columns < 0 ||
+      o->track_pcg_iterations < 0 || o->own_pcg_iterations < 0 || o->threads < 0 ||
+      o->compact_columns < 0 ||
       o->lambda_every < 1 || o->lambda_track < 0 || o->lambda_track > 1 ||
       !(o->lambda_min > 0) || !(o->lambda_max >= o->lambda_min))
     return wb_fail(ctx, WB_ERR_DOMAIN, "discover: invalid options (groups even in [2, 256], n_ave, "
                                        "n_lambda, keep, block_rows, lambda_every ≥ 1, "
-                                       "pcg_max_iterations, track_pcg_iterations, threads, "
+                                       "pcg_max_iterations, track_pcg_iterations, "
+                                       "own_pcg_iterations, threads, "
                                        "compact_columns ≥ 0, "
                                        "lambda_track 0 or 1, 0 < lambda_min ≤ lambda_max)");
   return WB_OK;
@@ -1464,94 +1467,42 @@ static void ridge_apply(const wb_discover *w, int m, double lambda, const double
   cblas_dsymv(CblasColMajor, CblasUpper, m, 1.0, w->R, m, p, 1, lambda, q, 1);
 }
 
+/* The half's own factor R + λI ≈ UᵀU in single precision (own_factor),
+ * in w->R's first m²/2 doubles as an m × m float matrix. */
+static const float *own_U(const wb_discover *w) { return (const float *)w->R; }
+
+/* z = (UᵀU)⁻¹ r with the half's own single-precision factor. */
+static void own_precondition(const wb_discover *w, int m, const double *r, double *z) {
+  float *x = (float *)(w->pre + 4 * (size_t)m);
+  for (int j = 0; j < m; j++) x[j] = (float)r[j];
+  cblas_strsv(CblasColMajor, CblasUpper, CblasTrans, CblasNonUnit, m, own_U(w), m, x, 1);
+  cblas_strsv(CblasColMajor, CblasUpper, CblasNoTrans, CblasNonUnit, m, own_U(w), m, x, 1);
+  for (int j = 0; j < m; j++) z[j] = x[j];
+}
+
+/* The two preconditioners of a later half's conjugate gradients: the
+ * first half's (R₁ + λI)⁻¹ (precondition), or the half's own factor. */
+enum pcg_kind { PCG_FIRST_HALF, PCG_OWN };
+static void pcg_precondition(const wb_discover *w, enum pcg_kind kind, int m, const double *r,
+                             double *z) {
+  if (kind == PCG_OWN) own_precondition(w, m, r, z);
+  else precondition(w, m, r, z);
+}
+
 /* One conjugate-gradient step of length alpha along p (q = (R + λI) p,
  * rho = rᵀz): x, r, z = the preconditioned r, and the next direction p;
  * returns the new rᵀz. */
-static double pcg_advance(const wb_discover *w, int m, double alpha, double rho, double *x,
-                          double *r, double *z, double *p, const double *q) {
+static double pcg_advance(const wb_discover *w, enum pcg_kind kind, int m, double alpha,
+                          double rho, double *x, double *r, double *z, double *p,
+                          const double *q) {
   cblas_daxpy(m, alpha, p, 1, x, 1);
   cblas_daxpy(m, -alpha, q, 1, r, 1);
-  precondition(w, m, r, z);
+  pcg_precondition(w, kind, m, r, z);
   /* Polak-Ribière: robust to the preconditioner's rounding (flexible CG) */
   const double rho1 = cblas_ddot(m, r, 1, z, 1), beta = -alpha * cblas_ddot(m, q, 1, z, 1) / rho;
   for (int j = 0; j < m; j++) p[j] = z[j] + beta * p[j];
   return rho1;
 }
-
-/* Normwise backward error accepted by solve_pcg: ‖b − (R + λI)β‖ ≤ tol
- * (‖R + λI‖ ‖β‖ + ‖b‖), ‖R + λI‖ ≈ ‖T₁ + λI‖∞ (Rigal-Gaches). A Cholesky
- * solve's is bounded by about 3m u (Higham Thm. 10.4), smaller in practice;
- * 1e-12 keeps the importances within 1e-10 of it (test_discover). */
-static const double PCG_BACKWARD_ERROR = 1e-12;
-
-/* Iterations after which solve_pcg gives up when the mean rate so far
- * would need more than pcg_max_iterations: where the halves differ too
- * much (few rows per column: 12,000 × 5,615 did not converge in 40), the
- * fallback then costs this many iterations, not the limit. */
-enum { PCG_PROBE = 5 };
-
-/* Preconditioned conjugate gradients (discover.h "Scale") for
- * (R + λI)β = b at the kept reduction's λ, from β₁, into h->beta; at most
- * pcg_max_iterations. Returns 1 if converged (R is left intact), 0 if
- * not tried -- no reduction at this λ and column count, or λ at which
- * the Cholesky factorization could fail (discover.h) -- or not
- * converged. Vectors: h's λ-selection ones. */
-static int solve_pcg(wb_discover *w, half *h, double lambda, wb_discover_step *step) {
-  const int m = h->na, maxit = w->opt.pcg_max_iterations;
-  if (maxit < 1 || w->pre_m != m || w->pre_lambda != lambda || !chol_safe(m, lambda)) return 0;
-  double *x = h->beta, *r = h->c, *z = h->z, *p = h->td, *q = h->te;
-  const double bn = cblas_dnrm2(m, h->b, 1), hn = w->pre_norm;
-  memcpy(x, w->pre + 3 * (size_t)m, sizeof *x * (size_t)m);
-  ridge_apply(w, m, lambda, x, r);
-  for (int j = 0; j < m; j++) r[j] = h->b[j] - r[j];
-  precondition(w, m, r, z);
-  memcpy(p, z, sizeof *p * (size_t)m);
-  double rho = cblas_ddot(m, r, 1, z, 1), eta0 = 0.0;
-  for (int it = 0;; it++) {
-    const double eta = cblas_dnrm2(m, r, 1) / (hn * cblas_dnrm2(m, x, 1) + bn);
-    if (it == 0) eta0 = eta;
-    if (eta <= PCG_BACKWARD_ERROR) {
-      /* accepted on the true residual, not the recurrence's */
-      ridge_apply(w, m, lambda, x, q);
-      for (int j = 0; j < m; j++) q[j] = h->b[j] - q[j];
-      const int ok =
-          cblas_dnrm2(m, q, 1) <= PCG_BACKWARD_ERROR * (hn * cblas_dnrm2(m, x, 1) + bn);
-      step->pcg_solves += ok;
-      step->pcg_fallbacks += !ok;
-      step->pcg_iterations += it;
-      return ok;
-    }
-    const int slow = it >= PCG_PROBE && !(eta < eta0 && it * log(PCG_BACKWARD_ERROR / eta0) /
-                                                             log(eta / eta0) <= maxit);
-    if (it == maxit || slow || !(rho > 0.0)) {
-      step->pcg_fallbacks++;
-      step->pcg_iterations += it;
-      return 0;
-    }
-    ridge_apply(w, m, lambda, p, q);
-    const double pq = cblas_ddot(m, p, 1, q, 1);
-    if (!(pq > 0.0)) {
-      step->pcg_fallbacks++;
-      step->pcg_iterations += it + 1;
-      return 0;
-    }
-    rho = pcg_advance(w, m, rho / pq, rho, x, r, z, p, q);
-  }
-}
-
-/* Validation errors closer than this (relative) to the tracking
- * decision's threshold are left to the Cholesky solve (track_decide):
- * the conjugate gradients' matrix R + λI differs from the Cholesky
- * path's by rounding, as do the two paths' errors (measured, discover.h:
- * 1.5e-13 relative between the Cholesky and reduction paths' errors). */
-static const double TRACK_CLOSE = 1e-9;
-
-/* Share of the distance between e(x) and the decision's threshold that
- * the estimated bound must fall below before track_decide checks it. */
-static const double TRACK_SAFETY = 0.5;
-
-/* Iterations between track_decide's estimates of e(x). */
-enum { TRACK_CHECK = 4 };
 
 /* q = (R + λI) p with R the correlation matrix of the training raw Gram A
  * (upper triangle; A's strict lower triangle may hold the kept floats),
@@ -1567,6 +1518,136 @@ static void correlation_apply(const wb_discover *w, const half *h, double lambda
   for (int j = 0; j < m; j++)
     q[j] = (h->sig[j] > 0.0 ? (q[j] - h->mu[j] * mu_u) / h->sig[j] : p[j]) + lambda * p[j];
 }
+
+/* q = (R + λI) p for a later half's conjugate gradients: from w->R, or
+ * (PCG_OWN, w->R holds the factor) from the raw training Gram; u scratch. */
+static void pcg_apply(const wb_discover *w, const half *h, enum pcg_kind kind, double lambda,
+                      const double *p, double *u, double *q) {
+  if (kind == PCG_OWN) correlation_apply(w, h, lambda, p, u, q);
+  else ridge_apply(w, h->na, lambda, p, q);
+}
+
+/* Normwise backward error accepted by solve_pcg: ‖b − (R + λI)β‖ ≤ tol
+ * (‖R + λI‖ ‖β‖ + ‖b‖), ‖R + λI‖ ≈ ‖T₁ + λI‖∞ (Rigal-Gaches). A Cholesky
+ * solve's is bounded by about 3m u (Higham Thm. 10.4), smaller in practice;
+ * 1e-12 keeps the importances within 1e-10 of it (test_discover). */
+static const double PCG_BACKWARD_ERROR = 1e-12;
+
+/* Iterations after which solve_pcg gives up when the mean rate so far
+ * would need more than pcg_max_iterations: where the halves differ too
+ * much (few rows per column: 12,000 × 5,615 did not converge in 40), the
+ * fallback then costs this many iterations, not the limit. */
+enum { PCG_PROBE = 5 };
+
+/* Preconditioned conjugate gradients (discover.h "Scale") for
+ * (R + λI)β = b at the kept reduction's λ, from β₁, into h->beta: with the
+ * first half's preconditioner (PCG_FIRST_HALF, at most pcg_max_iterations;
+ * R + λI applied from w->R) or the half's own single-precision factor
+ * (PCG_OWN, own_factor, at most own_pcg_iterations; R + λI applied from
+ * the raw training Gram, as w->R holds the factor). Returns 1 if
+ * converged, 0 if not tried -- no reduction at this λ and column count,
+ * or λ at which the Cholesky factorization could fail (discover.h) -- or
+ * not converged. Vectors: h's λ-selection ones. */
+static int solve_pcg(wb_discover *w, half *h, enum pcg_kind kind, double lambda,
+                     int *solves, int *fallbacks, int *iterations) {
+  const int m = h->na;
+  double *x = h->beta, *r = h->c, *z = h->z, *p = h->td, *q = h->te, *u = h->el;
+  const int maxit = kind == PCG_OWN ? w->opt.own_pcg_iterations : w->opt.pcg_max_iterations;
+  const double bn = cblas_dnrm2(m, h->b, 1), hn = w->pre_norm;
+  memcpy(x, w->pre + 3 * (size_t)m, sizeof *x * (size_t)m);
+  pcg_apply(w, h, kind, lambda, x, u, r);
+  for (int j = 0; j < m; j++) r[j] = h->b[j] - r[j];
+  pcg_precondition(w, kind, m, r, z);
+  memcpy(p, z, sizeof *p * (size_t)m);
+  double rho = cblas_ddot(m, r, 1, z, 1), eta0 = 0.0;
+  for (int it = 0;; it++) {
+    const double eta = cblas_dnrm2(m, r, 1) / (hn * cblas_dnrm2(m, x, 1) + bn);
+    if (it == 0) eta0 = eta;
+    if (eta <= PCG_BACKWARD_ERROR) {
+      /* accepted on the true residual, not the recurrence's */
+      pcg_apply(w, h, kind, lambda, x, u, q);
+      for (int j = 0; j < m; j++) q[j] = h->b[j] - q[j];
+      const int ok =
+          cblas_dnrm2(m, q, 1) <= PCG_BACKWARD_ERROR * (hn * cblas_dnrm2(m, x, 1) + bn);
+      *solves += ok;
+      *fallbacks += !ok;
+      *iterations += it;
+      return ok;
+    }
+    const int slow = it >= PCG_PROBE && !(eta < eta0 && it * log(PCG_BACKWARD_ERROR / eta0) /
+                                                             log(eta / eta0) <= maxit);
+    if (it == maxit || slow || !(rho > 0.0)) {
+      (*fallbacks)++;
+      *iterations += it;
+      return 0;
+    }
+    pcg_apply(w, h, kind, lambda, p, u, q);
+    const double pq = cblas_ddot(m, p, 1, q, 1);
+    if (!(pq > 0.0)) {
+      (*fallbacks)++;
+      *iterations += it + 1;
+      return 0;
+    }
+    rho = pcg_advance(w, kind, m, rho / pq, rho, x, r, z, p, q);
+  }
+}
+
+/* Whether a later half's conjugate gradients can run: the kept first half
+ * at this λ and column count, a λ at which the Cholesky factorization
+ * cannot fail (the Cholesky path's problem, discover.h), iterations. */
+static int pcg_ready(const wb_discover *w, int m, double lambda, int maxit) {
+  return maxit > 0 && w->pre_m == m && w->pre_lambda == lambda && chol_safe(m, lambda);
+}
+
+/* The half's own factor R + λI ≈ UᵀU (spotrf, half the time of dpotrf on
+ * this machine) into own_U, converted in place from w->R's upper triangle:
+ * float e of the m × m float matrix lies in double ⌊e/2⌋, read before it
+ * in this order (memcpy: no type punning). Returns 0 if the factorization
+ * failed. */
+static int own_factor(wb_discover *w, int m, double lambda) {
+  unsigned char *R = (unsigned char *)w->R;
+  for (size_t j = 0; j < (size_t)m; j++)
+    for (size_t i = 0; i <= j; i++) {
+      const size_t e = j * (size_t)m + i;
+      double v;
+      memcpy(&v, R + e * sizeof v, sizeof v);
+      const float f = (float)(i == j ? v + lambda : v);
+      memcpy(R + e * sizeof f, &f, sizeof f);
+    }
+  return LAPACKE_spotrf_work(LAPACK_COL_MAJOR, 'U', m, (float *)w->R, m) == 0;
+}
+
+/* A later half by conjugate gradients on its own single-precision factor,
+ * after the first half's preconditioner did not converge: κ(R + λI) u_single
+ * is small at the λ seen (2.8e-3 at full size), so a few iterations reach
+ * the backward error. Returns 1 if converged; else R is rebuilt for the
+ * Cholesky solve. */
+static int solve_own(wb_discover *w, half *h, double lambda, wb_discover_step *step) {
+  const int m = h->na;
+  if (!pcg_ready(w, m, lambda, w->opt.own_pcg_iterations)) return 0;
+  const double t0 = tick();
+  int ok = own_factor(w, m, lambda);
+  if (ok) ok = solve_pcg(w, h, PCG_OWN, lambda, &step->own_solves, &step->own_fallbacks,
+                         &step->own_iterations);
+  else step->own_fallbacks++;
+  tock(w, WB_DISCOVER_OWN, t0);
+  if (!ok) correlation_from_gram(w, h);
+  return ok;
+}
+
+/* Validation errors closer than this (relative) to the tracking
+ * decision's threshold are left to the Cholesky solve (track_decide):
+ * the conjugate gradients' matrix R + λI differs from the Cholesky
+ * path's by rounding, as do the two paths' errors (measured, discover.h:
+ * 1.5e-13 relative between the Cholesky and reduction paths' errors). */
+static const double TRACK_CLOSE = 1e-9;
+
+/* Share of the distance between e(x) and the decision's threshold that
+ * the estimated bound must fall below before track_decide checks it. */
+static const double TRACK_SAFETY = 0.5;
+
+/* Iterations between track_decide's estimates of e(x). */
+enum { TRACK_CHECK = 4 };
 
 /* ∇e(β) of the validation error e = half_sse's mean squared error, with
  * respect to the standardized coefficients, into g, from half_sse's last
@@ -1654,7 +1735,7 @@ static int track_decide(wb_discover *w, half *h, int k, int j, double ek,
     correlation_apply(w, h, lj, p, u, q);
     const double pq = cblas_ddot(m, p, 1, q, 1);
     if (!(pq > 0.0)) break;
-    rho = pcg_advance(w, m, rho / pq, rho, x, r, z, p, q);
+    rho = pcg_advance(w, PCG_FIRST_HALF, m, rho / pq, rho, x, r, z, p, q);
   }
   step->track_iterations += it;
   /* the bound on the true residual, with the double factor */
@@ -1740,13 +1821,28 @@ static int track_lambda(wb_discover *w, half *h, double lambda, double *etrain,
   return 1;
 }
 
+/* Whether a later half tries the first half's preconditioner: always
+ * without the own factor; with it, while at most three times as many of
+ * the step's halves fell back as converged -- a fallback costs about 5
+ * iterations, a convergence saves about 2/5 of the own factor's solve
+ * (full size, measured: 11 % of the first half's solves converged on the
+ * training records, nearly all on bench_discover's independent rows). */
+static int first_half_worth(const wb_discover *w, const wb_discover_step *step) {
+  return w->opt.own_pcg_iterations == 0 || step->pcg_fallbacks <= 3 * step->pcg_solves;
+}
+
 /* A later half of a step above eig_all_limit: at the first half's λ, by
- * conjugate gradients, else by Cholesky. */
+ * conjugate gradients on the first half's preconditioner, else on its own
+ * single-precision factor, else by Cholesky. */
 static wb_status solve_later(wb_discover *w, half *h, double *lambda, double *etrain,
                              double *eval, wb_discover_step *step, wb_context *ctx) {
   const double t0 = tick();
-  const int ok = solve_pcg(w, h, *lambda, step);
+  const int m = h->na;
+  int ok = pcg_ready(w, m, *lambda, w->opt.pcg_max_iterations) && first_half_worth(w, step) &&
+           solve_pcg(w, h, PCG_FIRST_HALF, *lambda, &step->pcg_solves, &step->pcg_fallbacks,
+                     &step->pcg_iterations);
   tock(w, WB_DISCOVER_PCG, t0);
+  if (!ok) ok = solve_own(w, h, *lambda, step);
   if (!ok) return solve_chol(w, h, lambda, etrain, eval, ctx);
   half_errors(w, h, etrain, eval);
   return WB_OK;
