@@ -82,6 +82,22 @@
  * than pcg_max_iterations (few rows per column: 12,000 rows × 5,615
  * candidates, where the halves differ too much), so a fallback costs
  * about 5 iterations, at most pcg_max_iterations.
+ * A half that falls back is next solved by conjugate gradients on its own
+ * matrix's single-precision Cholesky factor (`own_pcg_iterations`, default
+ * 20; 0 goes straight to the double-precision solve): R + λI converted to
+ * floats in place and factored by spotrf (0.47-0.55 s against dpotrf's
+ * 1.0 s at 5,000 columns on this 2-core machine), R + λI applied from the
+ * raw training Gram, accepted at the same backward error. κ(R + λI) times
+ * the single unit round-off is small at the λ taken above 800 columns
+ * (2.8e-3 and 4.6e-5 at full size), so they converge in a few iterations:
+ * 887 halves in 3,662 at full size on the hawkmoth training records, 801
+ * in 1,580 in test_discover. A factorization that fails, or iterations
+ * that do not converge, leave the half to the Cholesky solve (R rebuilt
+ * from the Gram). Where the first half's preconditioner seldom converges
+ * -- flight records, whose groups of wingbeats differ: 112 of 999 later
+ * halves at full size on those records, against 777 of 999 on
+ * bench_discover's independent rows -- a step stops trying it once more
+ * than three times as many of its halves fell back as converged.
  * With lambda_every = k > 1, λ is selected (the reduction) only in every
  * k-th step above eig_all_limit; a step in between keeps the last
  * selected λ, solves its first half by Cholesky (n³/3 flops against the
