@@ -157,8 +157,14 @@ static inline void wst_point_values(const wst_geometry *g, unsigned need, int pt
     qsm_point_va(se, p[0], p[1], o->ve, NULL);
     o->fe = qsm_flow_ex(o->ve, sp, (need & QSM_NEED_ALPHA_EQ) != 0);
   }
+  /* the point's in-plane Re is its flow's speed times c_m / ν (|v_i|² = v_i²:
+   * the same bits as wst_reynolds_of, without a second square root; the
+   * batch's lanes do the same) */
   for (int r = 0; r < 3; r++)
-    if (need & (QSM_NEED_RE << r)) o->re[r] = wst_reynolds_of(o->v, (qsm_re)r, g->kre);
+    if (need & (QSM_NEED_RE << r))
+      o->re[r] = (need & QSM_NEED_FLOW) && r == (sp ? QSM_RE_Y : QSM_RE_X)
+                     ? o->f.speed * g->kre
+                     : wst_reynolds_of(o->v, (qsm_re)r, g->kre);
 }
 
 /* Rows of a step's state tangent (each nd values, one per direction):
