@@ -360,6 +360,34 @@ static void inplane_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wing_s
   *Mz = M;
 }
 
+/* F_z, M_x, M_y (FM, from 0) and the terms' parts tt of the live terms'
+ * β sums in model order, each scaled by its Reynolds factor. unit (a
+ * constant at each call): every factor is the constant 1 (no group live),
+ * and 1 × x is x to the bit, so the products are left out (data-driven
+ * two-wing hover, 100 steps, callgrind: 45 fewer instructions per wing
+ * step). */
+static inline __attribute__((always_inline)) void live_sums(
+    const qsm_plan *pl, const qsm_stepvals *sv, const double *beta, const double *of,
+    const double *omx, const double *omy, int unit, double *tt, double FM[3]) {
+  double F = FM[0], Mx = FM[1], My = FM[2];
+  for (int k = 0; k < pl->nlive; k++) {
+    const qsm_term_sum *ts = &pl->live[k];
+    const double *b = beta + ts->j0, *pf = of + ts->j0, *px = omx + ts->j0, *py = omy + ts->j0;
+    const double f = unit ? 1.0 : sv->fg[ts->fg];
+    /* 0 + makes a −0 sum +0 for the term's part; M_x, M_y (never −0) do
+     * not see the sign of a zero. A term has one or two β (qsm_coef). */
+    double sum, smx, smy;
+    QSM_BETA_SUM(sum, smx, smy, ts->n, b, pf, px, py);
+    F += f * sum;
+    Mx += f * smx;
+    My += f * smy;
+    tt[ts->t] = f * sum;
+  }
+  FM[0] = F;
+  FM[1] = Mx;
+  FM[2] = My;
+}
+
 /* The outputs of one step from its shared quantities sv (wb_qsm_step_shared
  * or wb_qsm_step_values). */
 static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state *s,
@@ -398,25 +426,16 @@ static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wi
   /* F_z = β0 + Σ_g f_Re,g Σ β_j φ_j (Eq. conventional_QSM / new_QSM), the
    * enabled terms with a β ≠ 0 in model order (wb_qsm_plan_init), so that
    * F, M_x, M_y are the same to the bit as summed over all terms */
-  double F = 0.0, Mx = 0.0, My = 0.0;
-  const double *of = o.f, *omx = o.mx, *omy = o.my;
+  double FM[3] = {0.0, 0.0, 0.0};
   double lterm[QSM_MAX_TERMS];
   double *const tt = term ? term : lterm;
   for (int t = 0; t < md->term_count; t++) tt[t] = 0.0;
   for (int k = 0; k < pl->ndead; k++) tt[pl->dead[k].t] = sv->fg[pl->dead[k].fg] * 0.0;
-  for (int k = 0; k < pl->nlive; k++) {
-    const qsm_term_sum *ts = &pl->live[k];
-    const double *b = beta + ts->j0, *pf = of + ts->j0, *px = omx + ts->j0, *py = omy + ts->j0;
-    const double f = sv->fg[ts->fg];
-    /* 0 + makes a −0 sum +0 for the term's part; M_x, M_y (never −0) do
-     * not see the sign of a zero. A term has one or two β (qsm_coef). */
-    double sum, smx, smy;
-    QSM_BETA_SUM(sum, smx, smy, ts->n, b, pf, px, py);
-    F += f * sum;
-    Mx += f * smx;
-    My += f * smy;
-    tt[ts->t] = f * sum;
-  }
+  if (pl->nfg_live)
+    live_sums(pl, sv, beta, o.f, o.mx, o.my, 0, tt, FM);
+  else
+    live_sums(pl, sv, beta, o.f, o.mx, o.my, 1, tt, FM);
+  double F = FM[0], Mx = FM[1], My = FM[2];
   if (md->extra_count) {
     const qsm_extra_sum e = wb_qsm_extra_step(q, s, s_eq, phi, phi_mx, phi_my, term);
     F += e.F;
