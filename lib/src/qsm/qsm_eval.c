@@ -685,6 +685,14 @@ static void value_pass(wb_qsm *q, const qsm_plan *plan, wb_side side, int steps,
   const wb_model *md = q->model;
   const int nt = md->term_count, nb = md->beta_count, ng = md->group_count;
   const wb_wing_mass *mass = wb_wing_mass_of(q->wing);
+  /* what the calls below could change as far as the compiler knows, read
+   * once: the options, the arrays and the sums (the same additions in the
+   * same order; ~20 fewer instructions per wing step, callgrind) */
+  const int inplane = md->inplane || md->am_pf, am_pf = md->am_pf;
+  const int inertial = mass && mass->mass > 0.0;
+  double *const Fz_out = b->Fz, *const Fx_out = b->Fx, *const Fy_out = b->Fy, *const P_out = b->P,
+               *const M_out = b->M, *const F_out = b->F, *const Pin_out = b->P_inertial;
+  qsm_value_sums sum = *S;
   for (int i = 0; i < steps; i++) {
     const int ieq = qsm_eq_step(i, steps);
     const wb_wing_state *s = &W->state[i], *se = wst_state_eq(W, i, ieq);
@@ -695,17 +703,17 @@ static void value_pass(wb_qsm *q, const qsm_plan *plan, wb_side side, int steps,
                  &b->phi_my[(size_t)i * nb], &b->re[(size_t)i * ng], &b->term[(size_t)i * nt],
                  &Fz, M, &P, &Fx, &b->phi_in[(size_t)i * nb], &b->phi_in_mz[(size_t)i * nb],
                  &Fy, &b->phi_in_y[(size_t)i * nb]);
-    b->Fz[i] = Fz;
-    b->Fx[i] = Fx;
-    b->Fy[i] = Fy;
-    b->P[i] = P;
-    for (int c = 0; c < 3; c++) b->M[3 * i + c] = M[c];
+    Fz_out[i] = Fz;
+    Fx_out[i] = Fx;
+    Fy_out[i] = Fy;
+    P_out[i] = P;
+    for (int c = 0; c < 3; c++) M_out[3 * i + c] = M[c];
     /* global force R (0, 0, F_z); moment about the centre of mass
      * r_hinge × F + R M, both computed in the (mirrored) world */
     double Fg[3] = {Fz * s->R[2], Fz * s->R[5], Fz * s->R[8]}, Mg[3], rxF[3];
-    if (md->inplane || md->am_pf) /* R (F_x, 0, F_z) */
+    if (inplane) /* R (F_x, 0, F_z) */
       for (int c = 0; c < 3; c++) Fg[c] += Fx * s->R[3 * c];
-    if (md->am_pf) /* + R (0, F_y, 0) */
+    if (am_pf) /* + R (0, F_y, 0) */
       for (int c = 0; c < 3; c++) Fg[c] += Fy * s->R[3 * c + 1];
     wb_matvec3(s->R, M, Mg);
     wb_cross3(&W->r_hinge[3 * i], Fg, rxF);
@@ -715,22 +723,23 @@ static void value_pass(wb_qsm *q, const qsm_plan *plan, wb_side side, int steps,
       wb_mirror_pseudovector(Mg);
     }
     for (int c = 0; c < 3; c++) {
-      b->F[3 * i + c] = Fg[c];
-      S->F[c] += Fg[c];
-      S->M[c] += Mg[c];
+      F_out[3 * i + c] = Fg[c];
+      sum.F[c] += Fg[c];
+      sum.M[c] += Mg[c];
     }
-    S->P += P;
-    S->Ppos += P > 0.0 ? P : 0.0;
+    sum.P += P;
+    sum.Ppos += P > 0.0 ? P : 0.0;
     /* inertial power ω · (I ψ) about the pivot (qsm.h) */
     double Pin = 0.0;
-    if (mass && mass->mass > 0.0) {
+    if (inertial) {
       double Ipsi[3];
       wb_matvec3(mass->inertia, s->psi, Ipsi);
       Pin = wb_dot3(s->omega, Ipsi);
     }
-    b->P_inertial[i] = Pin;
-    S->Pin += Pin > 0.0 ? Pin : 0.0;
+    Pin_out[i] = Pin;
+    sum.Pin += Pin > 0.0 ? Pin : 0.0;
   }
+  *S = sum;
   b->steps = steps;
 }
 
