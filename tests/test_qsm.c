@@ -2818,7 +2818,8 @@ static void test_derivative_api(void **state) {
 /* wb_waveform_eval_sc and _sc_d (wb_kinematics_pose and the parameter
  * columns, which share one sin s, cos s among a wing's angles) give
  * wb_waveform_eval's values and parameter derivatives bit for bit, for every family and
- * shape, including a nonzero phase. */
+ * shape, including a nonzero phase; _sc only the value and the first two
+ * phase derivatives (a pose's), leaving g[3] as it was. */
 static void test_waveform_shared_sincos(void **state) {
   (void)state;
   wb_context *r = wb_context_create(17);
@@ -2845,8 +2846,10 @@ static void test_waveform_shared_sincos(void **state) {
       double g[4], gs[4], dg[3 * 16], dgs[3 * 16];
       assert_true(np <= 16);
       wb_waveform_eval(w, s, g, NULL);
+      gs[3] = 12345.0;
       wb_waveform_eval_sc(w, s, sin(s), cos(s), gs);
-      for (int k = 0; k < 4; k++) assert_true(memcmp(&g[k], &gs[k], sizeof g[k]) == 0);
+      for (int k = 0; k < 3; k++) assert_true(memcmp(&g[k], &gs[k], sizeof g[k]) == 0);
+      assert_true(gs[3] == 12345.0);
       wb_waveform_eval(w, s, g, dg);
       wb_waveform_eval_sc_d(w, s, sin(s), cos(s), gs, dgs);
       for (int k = 0; k < 4; k++) assert_true(memcmp(&g[k], &gs[k], sizeof g[k]) == 0);

@@ -144,16 +144,19 @@ wb_status wb_body_frame_init(const double pose[WB_POSE_N], wb_side side, const d
 wb_status wb_wing_state_framed(const double pose[WB_POSE_N], const wb_body_frame *f,
                                int rates_only, wb_joint_memo *memo, wb_wing_state *state);
 
-/* wb_waveform_eval without parameter derivatives, given sin s and cos s,
- * its numbers bit for bit (waveform.c; kinematics.c shares one sincos among
- * a wing's angles); _d with the parameter derivatives dg as there. */
 /* The functions of the parameters alone that a waveform keeps (waveform.c):
  * F(K), F'(K) of the saturated sines (paper_positional: asin K), K(φ),
  * K'(φ) of paper_feathering; 0 for other families. */
 const double *wb_waveform_shape_consts(const wb_waveform *w);
 
+/* wb_waveform_eval without parameter derivatives, given sin s and cos s,
+ * its numbers bit for bit (waveform.c; kinematics.c shares one sincos among
+ * a wing's angles): g[0..2], the value and two phase derivatives, which is
+ * all a pose takes (the third one left out: ~34 instructions per wing step
+ * of the data-driven two-wing hover, callgrind); _d all four, with the
+ * parameter derivatives dg as there. */
 void wb_waveform_eval_sc(const wb_waveform *w, double s, double sin_s, double cos_s,
-                         double g[4]);
+                         double g[3]);
 void wb_waveform_eval_sc_d(const wb_waveform *w, double s, double sin_s, double cos_s,
                            double g[4], double *dg);
 

@@ -319,6 +319,14 @@ const double *wb_waveform_knots(const wb_waveform *w) { return w ? w->spline.x :
 
 /* ---- evaluation helpers ---------------------------------------------------- */
 
+/* Forced inline where the value path (wb_waveform_eval_sc) needs it to drop
+ * what it does not use. */
+#if defined(__GNUC__)
+#define SC_INLINE __attribute__((always_inline)) inline
+#else
+#define SC_INLINE inline
+#endif
+
 /* Phase derivatives d^k/ds^k of a cos(x) + b sin(x) with x = n s + const,
  * for k = 0 .. nk−1, given c = cos x and sn = sin x. Each derivative rotates
  * (a, b) to (n b, −n a). */
@@ -379,7 +387,7 @@ static outer_jet tanh_jet(double u) {
  *   R = σ + c3 K² (σ³ − σ) + K⁴ [c5 (σ⁵ − σ) − c3² (σ³ − σ)] + O(K⁶)
  * is differentiated instead (relative truncation error ~ K⁴); both errors
  * are ~1e-10 at the switch. */
-static void saturated_sine(double sx, double cx, double K, const outer_jet *o,
+static SC_INLINE void saturated_sine(double sx, double cx, double K, const outer_jet *o,
                            double FK, double dFK, double r[4], double dr[3]) {
   const double *F = o->f;
   double q1 = K * cx, q2 = -K * sx, q3 = -K * cx;
@@ -410,7 +418,7 @@ static void saturated_sine(double sx, double cx, double K, const outer_jet *o,
 
 /* g = offset + A R(x; K), parameters (offset, A, K[, phase]) with x = s + Φ
  * when phase_index ≥ 0; ∂g^(k)/∂Φ = g^(k+1). */
-static void saturated_waveform(const wb_waveform *w, double sx, double cx, int is_tanh,
+static SC_INLINE void saturated_waveform(const wb_waveform *w, double sx, double cx, int is_tanh,
                                int phase_index, double g[4], double *dg) {
   double A = w->p[1], K = w->p[2], r[4], dr[3];
   outer_jet o = is_tanh ? tanh_jet(K * sx) : asin_jet(K * sx);
@@ -606,11 +614,6 @@ int wb_waveform_same(const wb_waveform *a, const wb_waveform *b) {
 /* The families whose harmonics are of s itself take the caller's sin s and
  * cos s, exactly what they would compute: cos(1.0 · s) = cos s, and
  * s + δ = s for δ = 0 (s ≠ 0; −0 + 0 = +0). */
-#if defined(__GNUC__)
-#define SC_INLINE __attribute__((always_inline)) inline
-#else
-#define SC_INLINE inline
-#endif
 
 /* Forced inline into the two entry points below, so that the value one
  * is compiled with dg = NULL as before the derivatives shared it. */
@@ -647,8 +650,12 @@ static SC_INLINE void eval_sc(const wb_waveform *w, double s, double sin_s, doub
 const double *wb_waveform_shape_consts(const wb_waveform *w) { return w->shape_c; }
 
 void wb_waveform_eval_sc(const wb_waveform *w, double s, double sin_s, double cos_s,
-                         double g[4]) {
-  eval_sc(w, s, sin_s, cos_s, g, NULL);
+                         double g[3]) {
+  /* the third phase derivative is not wanted: left in a local, whose
+   * arithmetic the compiler then drops */
+  double j[4];
+  eval_sc(w, s, sin_s, cos_s, j, NULL);
+  for (int k = 0; k < 3; k++) g[k] = j[k];
 }
 
 void wb_waveform_eval_sc_d(const wb_waveform *w, double s, double sin_s, double cos_s,
