@@ -1501,6 +1501,12 @@ static wb_kinematics *random_kinematics_all(wb_context *r, int asymmetric, int b
   return k;
 }
 
+/* The left wing's angle a set to the right wing's waveform (equal wings). */
+static void left_angle_as_right(wb_kinematics *k, wb_wing_angle a) {
+  assert_int_equal(wb_kinematics_set_angle(k, WB_LEFT, a, wb_kinematics_angle(k, WB_RIGHT, a), NULL),
+                   WB_OK);
+}
+
 /* Mirror-symmetric flight (symmetric wing kinematics, body motion in the
  * x-z plane) evaluates the right wing and copies it (qsm_eval.c): every
  * output, per step and per wingbeat, and every derivative along directions
@@ -2124,6 +2130,48 @@ static void test_pose_sides(void **state) {
   wb_context_destroy(r);
 }
 
+/* wb_kinematics_pose_pair against wb_kinematics_pose of each wing, and
+ * wb_kinematics_rates_pair against pose_pair: every slot the same to the
+ * bit but the wing angles' accelerations, which are 0; for random
+ * kinematics (symmetric, asymmetric, some left angles the right ones; body
+ * at rest or moving), with the body slots evaluated or copied from a
+ * template. */
+static void test_pose_pair_rates(void **state) {
+  (void)state;
+  wb_context *r = wb_context_create(59);
+  int compared = 0;
+  for (int trial = 0; trial < 60; trial++) {
+    wb_kinematics *k = random_kinematics_all(r, trial % 3 != 0, trial % 4 >= 2);
+    if (trial % 3 == 2)
+      left_angle_as_right(k, (wb_wing_angle)(trial % 3));
+    const unsigned shared = wb_kinematics_shared_angles(k);
+    double body[WB_POSE_N];
+    wb_kinematics_pose(k, WB_RIGHT, 0.0, body, NULL);
+    for (int e = 0; e < 4; e++) {
+      const double t = wb_uniform(r, -0.05, 0.05);
+      /* a template only where the body is at rest (the same at every t) */
+      const double *tb = e % 2 && trial % 4 < 2 ? body : NULL;
+      double pp[2][WB_POSE_N], rp[2][WB_POSE_N], one[WB_POSE_N];
+      wb_kinematics_pose_pair(k, t, shared, tb, pp[0], pp[1]);
+      wb_kinematics_rates_pair(k, t, shared, tb, rp[0], rp[1]);
+      for (int side = 0; side < 2; side++) {
+        wb_kinematics_pose(k, (wb_side)side, t, one, NULL);
+        assert_memory_equal(pp[side], one, sizeof one);
+        for (int i = 0; i < WB_POSE_N; i++) {
+          if (i < WB_POSE_SP && i % 3 == 2)
+            assert_true(rp[side][i] == 0.0);
+          else
+            assert_memory_equal(&rp[side][i], &pp[side][i], sizeof pp[side][i]);
+        }
+        compared++;
+      }
+    }
+    wb_kinematics_destroy(k);
+  }
+  assert_int_equal(compared, 60 * 4 * 2);
+  wb_context_destroy(r);
+}
+
 /* The chain's leading joints at rest (no rate or acceleration nor their
  * tangent rows, cos ≥ +0: a body at rest, a fixed stroke plane) are
  * skipped for ω and ψ; against the full chain, which tangent rows of zeros
@@ -2185,11 +2233,7 @@ static void test_two_wing_tables(void **state) {
   for (int trial = 0; trial < 12; trial++) {
     wb_kinematics *k = random_kinematics_all(r, 1, trial % 2);
     if (trial % 3 == 1)
-      assert_int_equal(wb_kinematics_set_angle(k, WB_LEFT, (wb_wing_angle)(trial % 3),
-                                               wb_kinematics_angle(k, WB_RIGHT,
-                                                                   (wb_wing_angle)(trial % 3)),
-                                               NULL),
-                       WB_OK);
+      left_angle_as_right(k, (wb_wing_angle)(trial % 3));
     const int steps = trial % 4 < 2 ? 16 : 12, np = wb_kinematics_param_count(k);
     int params[MAXD], nd = 2 + (int)(wb_rand_u64(r) % (MAXD - 1));
     for (int j = 0; j < nd; j++) params[j] = (int)(wb_rand_u64(r) % (uint64_t)np);
@@ -2819,7 +2863,8 @@ static void test_derivative_api(void **state) {
  * columns, which share one sin s, cos s among a wing's angles) give
  * wb_waveform_eval's values and parameter derivatives bit for bit, for every family and
  * shape, including a nonzero phase; _sc only the value and the first two
- * phase derivatives (a pose's), leaving g[3] as it was. */
+ * phase derivatives (a pose's), leaving g[3] as it was, _rates_sc the first
+ * two alone. */
 static void test_waveform_shared_sincos(void **state) {
   (void)state;
   wb_context *r = wb_context_create(17);
@@ -2850,6 +2895,10 @@ static void test_waveform_shared_sincos(void **state) {
       wb_waveform_eval_sc(w, s, sin(s), cos(s), gs);
       for (int k = 0; k < 3; k++) assert_true(memcmp(&g[k], &gs[k], sizeof g[k]) == 0);
       assert_true(gs[3] == 12345.0);
+      gs[2] = 12345.0;
+      wb_waveform_rates_sc(w, s, sin(s), cos(s), gs);
+      for (int k = 0; k < 2; k++) assert_true(memcmp(&g[k], &gs[k], sizeof g[k]) == 0);
+      assert_true(gs[2] == 12345.0);
       wb_waveform_eval(w, s, g, dg);
       wb_waveform_eval_sc_d(w, s, sin(s), cos(s), gs, dgs);
       for (int k = 0; k < 4; k++) assert_true(memcmp(&g[k], &gs[k], sizeof g[k]) == 0);
@@ -4317,6 +4366,7 @@ int main(void) {
       cmocka_unit_test(test_state_tangents_rest),
       cmocka_unit_test(test_pose_columns),
       cmocka_unit_test(test_pose_sides),
+      cmocka_unit_test(test_pose_pair_rates),
       cmocka_unit_test(test_two_wing_tables),
       cmocka_unit_test(test_group_reynolds),
       cmocka_unit_test(test_step_gradient),

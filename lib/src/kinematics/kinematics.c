@@ -535,15 +535,19 @@ static int wing_phase_harmonic(const wb_kinematics *k, int wing) {
 }
 
 /* Angle a's jet (θ, θ̇, θ̈) of a wing at phase s into pose; sn, cs are sin s,
- * cos s when paper (wing_phase_harmonic). */
-static void angle_value(const wb_kinematics *k, int wing, int a, double s, const double scale[3],
-                        int paper, double sn, double cs, double pose[WB_POSE_N]) {
+ * cos s when paper (wing_phase_harmonic). rates (a constant at each call:
+ * forced inline): θ̈ is 0, and not computed on the paper path. */
+static inline __attribute__((always_inline)) void angle_value(
+    const wb_kinematics *k, int wing, int a, double s, const double scale[3], int paper,
+    double sn, double cs, int rates, double pose[WB_POSE_N]) {
   double g[4];
-  if (paper)
+  if (paper && rates)
+    wb_waveform_rates_sc(k->angle[wing][a], s, sn, cs, g);
+  else if (paper)
     wb_waveform_eval_sc(k->angle[wing][a], s, sn, cs, g);
   else
     wb_waveform_eval(k->angle[wing][a], s, g, NULL);
-  for (int r = 0; r < 3; r++) pose[3 * a + r] = scale[r] * g[r];
+  for (int r = 0; r < 3; r++) pose[3 * a + r] = rates && r == 2 ? 0.0 : scale[r] * g[r];
 }
 
 /* The body channels' values at t into pose. */
@@ -568,7 +572,7 @@ static void pose_values(const wb_kinematics *k, int wing, double t,
    * 4 sincos calls per pose → 2 for the hawkmoth hover */
   const int paper = wing_phase_harmonic(k, wing);
   const double sn = paper ? sin(s) : 0.0, cs = paper ? cos(s) : 0.0;
-  for (int a = 0; a < N_ANGLES; a++) angle_value(k, wing, a, s, scale, paper, sn, cs, pose);
+  for (int a = 0; a < N_ANGLES; a++) angle_value(k, wing, a, s, scale, paper, sn, cs, 0, pose);
   body_values(k, t, pose);
 }
 
@@ -581,28 +585,41 @@ unsigned wb_kinematics_shared_angles(const wb_kinematics *k) {
 }
 
 /* pose_values of both wings: the left wing's body channels are the right
- * one's, its shared angles copies, and sin s, cos s are computed once. */
-void wb_kinematics_pose_pair(const wb_kinematics *k, double t, unsigned shared,
-                             const double *body, double right[WB_POSE_N],
-                             double left[WB_POSE_N]) {
+ * one's, its shared angles copies, and sin s, cos s are computed once;
+ * rates as angle_value (a constant at each call). */
+static inline __attribute__((always_inline)) void pose_pair(
+    const wb_kinematics *k, double t, unsigned shared, const double *body, int rates,
+    double right[WB_POSE_N], double left[WB_POSE_N]) {
   const int lw = k->symmetric ? WB_RIGHT : WB_LEFT;
   const double omega = WB_TWO_PI * k->frequency, s = omega * t;
   const double scale[3] = {1.0, omega, omega * omega};
   const int pr = wing_phase_harmonic(k, WB_RIGHT), pl = left && wing_phase_harmonic(k, lw);
   const double sn = pr || pl ? sin(s) : 0.0, cs = pr || pl ? cos(s) : 0.0;
   for (int a = 0; a < N_ANGLES; a++) {
-    angle_value(k, WB_RIGHT, a, s, scale, pr, sn, cs, right);
+    angle_value(k, WB_RIGHT, a, s, scale, pr, sn, cs, rates, right);
     if (!left) continue;
     if (shared & (1u << a))
       for (int r = 0; r < 3; r++) left[3 * a + r] = right[3 * a + r];
     else
-      angle_value(k, lw, a, s, scale, pl, sn, cs, left);
+      angle_value(k, lw, a, s, scale, pl, sn, cs, rates, left);
   }
   if (body)
     for (int i = 3 * N_ANGLES; i < WB_POSE_N; i++) right[i] = body[i];
   else
     body_values(k, t, right);
   for (int i = 3 * N_ANGLES; left && i < WB_POSE_N; i++) left[i] = right[i];
+}
+
+void wb_kinematics_pose_pair(const wb_kinematics *k, double t, unsigned shared,
+                             const double *body, double right[WB_POSE_N],
+                             double left[WB_POSE_N]) {
+  pose_pair(k, t, shared, body, 0, right, left);
+}
+
+void wb_kinematics_rates_pair(const wb_kinematics *k, double t, unsigned shared,
+                              const double *body, double right[WB_POSE_N],
+                              double left[WB_POSE_N]) {
+  pose_pair(k, t, shared, body, 1, right, left);
 }
 
 void wb_kinematics_pose(const wb_kinematics *k, wb_side side, double t,

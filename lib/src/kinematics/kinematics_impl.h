@@ -157,6 +157,10 @@ const double *wb_waveform_shape_consts(const wb_waveform *w);
  * parameter derivatives dg as there. */
 void wb_waveform_eval_sc(const wb_waveform *w, double s, double sin_s, double cos_s,
                          double g[3]);
+/* The same, the value and the first phase derivative alone (the poses of
+ * wb_kinematics_rates_pair). */
+void wb_waveform_rates_sc(const wb_waveform *w, double s, double sin_s, double cos_s,
+                          double g[2]);
 void wb_waveform_eval_sc_d(const wb_waveform *w, double s, double sin_s, double cos_s,
                            double g[4], double *dg);
 
@@ -178,5 +182,12 @@ unsigned wb_kinematics_shared_angles(const wb_kinematics *k);
 void wb_kinematics_pose_pair(const wb_kinematics *k, double t, unsigned shared,
                              const double *body, double right[WB_POSE_N],
                              double left[WB_POSE_N]);
+/* The same with every wing angle's acceleration slot 0, the other slots to
+ * the last bit as there: the poses of states whose rates alone are wanted
+ * (wb_wing_state_framed with rates_only: the states at t_eq), without the
+ * second derivatives. */
+void wb_kinematics_rates_pair(const wb_kinematics *k, double t, unsigned shared,
+                              const double *body, double right[WB_POSE_N],
+                              double left[WB_POSE_N]);
 
 #endif

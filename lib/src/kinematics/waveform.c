@@ -649,13 +649,24 @@ static SC_INLINE void eval_sc(const wb_waveform *w, double s, double sin_s, doub
 
 const double *wb_waveform_shape_consts(const wb_waveform *w) { return w->shape_c; }
 
-void wb_waveform_eval_sc(const wb_waveform *w, double s, double sin_s, double cos_s,
-                         double g[3]) {
-  /* the third phase derivative is not wanted: left in a local, whose
-   * arithmetic the compiler then drops */
+/* The first n phase derivatives of eval_sc into g (n a constant at each
+ * call): the others are left in a local, whose arithmetic the compiler then
+ * drops. */
+static SC_INLINE void eval_sc_first(const wb_waveform *w, double s, double sin_s, double cos_s,
+                                    int n, double *g) {
   double j[4];
   eval_sc(w, s, sin_s, cos_s, j, NULL);
-  for (int k = 0; k < 3; k++) g[k] = j[k];
+  for (int k = 0; k < n; k++) g[k] = j[k];
+}
+
+void wb_waveform_eval_sc(const wb_waveform *w, double s, double sin_s, double cos_s,
+                         double g[3]) {
+  eval_sc_first(w, s, sin_s, cos_s, 3, g);
+}
+
+void wb_waveform_rates_sc(const wb_waveform *w, double s, double sin_s, double cos_s,
+                          double g[2]) {
+  eval_sc_first(w, s, sin_s, cos_s, 2, g);
 }
 
 void wb_waveform_eval_sc_d(const wb_waveform *w, double s, double sin_s, double cos_s,

@@ -891,9 +891,9 @@ static wb_status build_wings(wst_table *tb, const wst_source *src, int nsides, c
       }
       wb_kinematics_pose_pair(k, t, shared, body, pose[c][0][WB_RIGHT],
                               nsides > 1 ? pose[c][0][WB_LEFT] : NULL);
-      if (!shift)
-        wb_kinematics_pose_pair(k, t - 0.125 * T, shared, body, pe[c][WB_RIGHT],
-                                nsides > 1 ? pe[c][WB_LEFT] : NULL);
+      if (!shift) /* for the rates at t_eq alone */
+        wb_kinematics_rates_pair(k, t - 0.125 * T, shared, body, pe[c][WB_RIGHT],
+                                 nsides > 1 ? pe[c][WB_LEFT] : NULL);
     }
     if (vec) prefill_memos(n, nsides, !shift, pose, vm);
     for (int c = 0; c < n; c++) {
