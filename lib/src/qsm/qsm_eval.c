@@ -360,6 +360,34 @@ static void inplane_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wing_s
   *Mz = M;
 }
 
+/* F_z, M_x, M_y (FM, from 0) and the terms' parts tt of the live terms'
+ * β sums in model order, each scaled by its Reynolds factor. unit (a
+ * constant at each call): every factor is the constant 1 (no group live),
+ * and 1 × x is x to the bit, so the products are left out (data-driven
+ * two-wing hover, 100 steps, callgrind: 45 fewer instructions per wing
+ * step). */
+static inline __attribute__((always_inline)) void live_sums(
+    const qsm_plan *pl, const qsm_stepvals *sv, const double *beta, const double *of,
+    const double *omx, const double *omy, int unit, double *tt, double FM[3]) {
+  double F = FM[0], Mx = FM[1], My = FM[2];
+  for (int k = 0; k < pl->nlive; k++) {
+    const qsm_term_sum *ts = &pl->live[k];
+    const double *b = beta + ts->j0, *pf = of + ts->j0, *px = omx + ts->j0, *py = omy + ts->j0;
+    const double f = unit ? 1.0 : sv->fg[ts->fg];
+    /* 0 + makes a −0 sum +0 for the term's part; M_x, M_y (never −0) do
+     * not see the sign of a zero. A term has one or two β (qsm_coef). */
+    double sum, smx, smy;
+    QSM_BETA_SUM(sum, smx, smy, ts->n, b, pf, px, py);
+    F += f * sum;
+    Mx += f * smx;
+    My += f * smy;
+    tt[ts->t] = f * sum;
+  }
+  FM[0] = F;
+  FM[1] = Mx;
+  FM[2] = My;
+}
+
 /* The outputs of one step from its shared quantities sv (wb_qsm_step_shared
  * or wb_qsm_step_values). */
 static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wing_state *s,
@@ -398,25 +426,16 @@ static inline void step_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wi
   /* F_z = β0 + Σ_g f_Re,g Σ β_j φ_j (Eq. conventional_QSM / new_QSM), the
    * enabled terms with a β ≠ 0 in model order (wb_qsm_plan_init), so that
    * F, M_x, M_y are the same to the bit as summed over all terms */
-  double F = 0.0, Mx = 0.0, My = 0.0;
-  const double *of = o.f, *omx = o.mx, *omy = o.my;
+  double FM[3] = {0.0, 0.0, 0.0};
   double lterm[QSM_MAX_TERMS];
   double *const tt = term ? term : lterm;
   for (int t = 0; t < md->term_count; t++) tt[t] = 0.0;
   for (int k = 0; k < pl->ndead; k++) tt[pl->dead[k].t] = sv->fg[pl->dead[k].fg] * 0.0;
-  for (int k = 0; k < pl->nlive; k++) {
-    const qsm_term_sum *ts = &pl->live[k];
-    const double *b = beta + ts->j0, *pf = of + ts->j0, *px = omx + ts->j0, *py = omy + ts->j0;
-    const double f = sv->fg[ts->fg];
-    /* 0 + makes a −0 sum +0 for the term's part; M_x, M_y (never −0) do
-     * not see the sign of a zero. A term has one or two β (qsm_coef). */
-    double sum, smx, smy;
-    QSM_BETA_SUM(sum, smx, smy, ts->n, b, pf, px, py);
-    F += f * sum;
-    Mx += f * smx;
-    My += f * smy;
-    tt[ts->t] = f * sum;
-  }
+  if (pl->nfg_live)
+    live_sums(pl, sv, beta, o.f, o.mx, o.my, 0, tt, FM);
+  else
+    live_sums(pl, sv, beta, o.f, o.mx, o.my, 1, tt, FM);
+  double F = FM[0], Mx = FM[1], My = FM[2];
   if (md->extra_count) {
     const qsm_extra_sum e = wb_qsm_extra_step(q, s, s_eq, phi, phi_mx, phi_my, term);
     F += e.F;
@@ -666,6 +685,14 @@ static void value_pass(wb_qsm *q, const qsm_plan *plan, wb_side side, int steps,
   const wb_model *md = q->model;
   const int nt = md->term_count, nb = md->beta_count, ng = md->group_count;
   const wb_wing_mass *mass = wb_wing_mass_of(q->wing);
+  /* what the calls below could change as far as the compiler knows, read
+   * once: the options, the arrays and the sums (the same additions in the
+   * same order; ~20 fewer instructions per wing step, callgrind) */
+  const int inplane = md->inplane || md->am_pf, am_pf = md->am_pf;
+  const int inertial = mass && mass->mass > 0.0;
+  double *const Fz_out = b->Fz, *const Fx_out = b->Fx, *const Fy_out = b->Fy, *const P_out = b->P,
+               *const M_out = b->M, *const F_out = b->F, *const Pin_out = b->P_inertial;
+  qsm_value_sums sum = *S;
   for (int i = 0; i < steps; i++) {
     const int ieq = qsm_eq_step(i, steps);
     const wb_wing_state *s = &W->state[i], *se = wst_state_eq(W, i, ieq);
@@ -676,17 +703,17 @@ static void value_pass(wb_qsm *q, const qsm_plan *plan, wb_side side, int steps,
                  &b->phi_my[(size_t)i * nb], &b->re[(size_t)i * ng], &b->term[(size_t)i * nt],
                  &Fz, M, &P, &Fx, &b->phi_in[(size_t)i * nb], &b->phi_in_mz[(size_t)i * nb],
                  &Fy, &b->phi_in_y[(size_t)i * nb]);
-    b->Fz[i] = Fz;
-    b->Fx[i] = Fx;
-    b->Fy[i] = Fy;
-    b->P[i] = P;
-    for (int c = 0; c < 3; c++) b->M[3 * i + c] = M[c];
+    Fz_out[i] = Fz;
+    Fx_out[i] = Fx;
+    Fy_out[i] = Fy;
+    P_out[i] = P;
+    for (int c = 0; c < 3; c++) M_out[3 * i + c] = M[c];
     /* global force R (0, 0, F_z); moment about the centre of mass
      * r_hinge × F + R M, both computed in the (mirrored) world */
     double Fg[3] = {Fz * s->R[2], Fz * s->R[5], Fz * s->R[8]}, Mg[3], rxF[3];
-    if (md->inplane || md->am_pf) /* R (F_x, 0, F_z) */
+    if (inplane) /* R (F_x, 0, F_z) */
       for (int c = 0; c < 3; c++) Fg[c] += Fx * s->R[3 * c];
-    if (md->am_pf) /* + R (0, F_y, 0) */
+    if (am_pf) /* + R (0, F_y, 0) */
       for (int c = 0; c < 3; c++) Fg[c] += Fy * s->R[3 * c + 1];
     wb_matvec3(s->R, M, Mg);
     wb_cross3(&W->r_hinge[3 * i], Fg, rxF);
@@ -696,22 +723,23 @@ static void value_pass(wb_qsm *q, const qsm_plan *plan, wb_side side, int steps,
       wb_mirror_pseudovector(Mg);
     }
     for (int c = 0; c < 3; c++) {
-      b->F[3 * i + c] = Fg[c];
-      S->F[c] += Fg[c];
-      S->M[c] += Mg[c];
+      F_out[3 * i + c] = Fg[c];
+      sum.F[c] += Fg[c];
+      sum.M[c] += Mg[c];
     }
-    S->P += P;
-    S->Ppos += P > 0.0 ? P : 0.0;
+    sum.P += P;
+    sum.Ppos += P > 0.0 ? P : 0.0;
     /* inertial power ω · (I ψ) about the pivot (qsm.h) */
     double Pin = 0.0;
-    if (mass && mass->mass > 0.0) {
+    if (inertial) {
       double Ipsi[3];
       wb_matvec3(mass->inertia, s->psi, Ipsi);
       Pin = wb_dot3(s->omega, Ipsi);
     }
-    b->P_inertial[i] = Pin;
-    S->Pin += Pin > 0.0 ? Pin : 0.0;
+    Pin_out[i] = Pin;
+    sum.Pin += Pin > 0.0 ? Pin : 0.0;
   }
+  *S = sum;
   b->steps = steps;
 }
 
