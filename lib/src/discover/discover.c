@@ -1824,9 +1824,9 @@ static int track_lambda(wb_discover *w, half *h, double lambda, double *etrain,
 /* Whether a later half tries the first half's preconditioner: always
  * without the own factor; with it, while at most three times as many of
  * the step's halves fell back as converged -- a fallback costs about 5
- * iterations, a convergence saves about 2/5 of the own factor's solve
- * (full size, measured: 11 % of the first half's solves converged on the
- * training records, nearly all on bench_discover's independent rows). */
+ * iterations, a convergence saves part of an own-factor solve (full size:
+ * 113 of 999 converged on the hawkmoth training records, 777 of 999 on
+ * bench_discover's independent rows). */
 static int first_half_worth(const wb_discover *w, const wb_discover_step *step) {
   return w->opt.own_pcg_iterations == 0 || step->pcg_fallbacks <= 3 * step->pcg_solves;
 }
