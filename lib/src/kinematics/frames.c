@@ -35,6 +35,7 @@
  * thirds of it) and kinematics.state_only_moving_body_us_per_step (a
  * tilted, turning body); the dual path costs several plain ones.
  */
+#include "base/compiler.h"
 #include "wingbeat/frames.h"
 
 #include <stddef.h>
@@ -137,11 +138,7 @@ static wb_status load_inputs(const double *pose_in, const double *dpose_in,
 /* ---- plain-double path (wb_wing_state_compute) ------------------------------ */
 
 /* Forced inline: with constant flags each caller's copy is straight-line code. */
-#if defined(__GNUC__)
-#define PLAIN_INLINE __attribute__((always_inline)) inline
-#else
-#define PLAIN_INLINE inline
-#endif
+#define PLAIN_INLINE WB_ALWAYS_INLINE
 
 /* Joint k on doubles: Q = R_a(φ) as cos φ, sin φ, with φ̇ and φ̈. */
 typedef struct rot {

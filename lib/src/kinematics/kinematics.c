@@ -6,6 +6,7 @@
  * per body signal. Every operation on parameters walks that block list, so
  * the layout is written once (block_at).
  */
+#include "base/compiler.h"
 #include "wingbeat/kinematics.h"
 
 #include <math.h>
@@ -537,7 +538,7 @@ static int wing_phase_harmonic(const wb_kinematics *k, int wing) {
 /* Angle a's jet (θ, θ̇, θ̈) of a wing at phase s into pose; sn, cs are sin s,
  * cos s when paper (wing_phase_harmonic). rates (a constant at each call:
  * forced inline): θ̈ is 0, and not computed on the paper path. */
-static inline __attribute__((always_inline)) void angle_value(
+static WB_ALWAYS_INLINE void angle_value(
     const wb_kinematics *k, int wing, int a, double s, const double scale[3], int paper,
     double sn, double cs, int rates, double pose[WB_POSE_N]) {
   double g[4];
@@ -587,7 +588,7 @@ unsigned wb_kinematics_shared_angles(const wb_kinematics *k) {
 /* pose_values of both wings: the left wing's body channels are the right
  * one's, its shared angles copies, and sin s, cos s are computed once;
  * rates as angle_value (a constant at each call). */
-static inline __attribute__((always_inline)) void pose_pair(
+static WB_ALWAYS_INLINE void pose_pair(
     const wb_kinematics *k, double t, unsigned shared, const double *body, int rates,
     double right[WB_POSE_N], double left[WB_POSE_N]) {
   const int lw = k->symmetric ? WB_RIGHT : WB_LEFT;

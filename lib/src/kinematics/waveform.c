@@ -6,6 +6,7 @@
  * names and, for splines, the spline's arrays), sized at creation, so copy is
  * a memcpy and eval never allocates.
  */
+#include "base/compiler.h"
 #include "wingbeat/waveform.h"
 
 #include <math.h>
@@ -319,13 +320,9 @@ const double *wb_waveform_knots(const wb_waveform *w) { return w ? w->spline.x :
 
 /* ---- evaluation helpers ---------------------------------------------------- */
 
-/* Forced inline where the value path (wb_waveform_eval_sc) needs it to drop
- * what it does not use. */
-#if defined(__GNUC__)
-#define SC_INLINE __attribute__((always_inline)) inline
-#else
-#define SC_INLINE inline
-#endif
+/* Forced inline (SC_INLINE) where the value path (wb_waveform_eval_sc)
+ * needs it to drop what it does not use. */
+#define SC_INLINE WB_ALWAYS_INLINE
 
 /* Phase derivatives d^k/ds^k of a cos(x) + b sin(x) with x = n s + const,
  * for k = 0 .. nk−1, given c = cos x and sn = sin x. Each derivative rotates

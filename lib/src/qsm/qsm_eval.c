@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/compiler.h"
 #include "qsm/qsm_terms.h"
 
 /* ---- geometry ------------------------------------------------------------------ */
@@ -366,7 +367,7 @@ static void inplane_outputs(const wb_qsm *q, const qsm_plan *pl, const wb_wing_s
  * and 1 × x is x to the bit, so the products are left out (data-driven
  * two-wing hover, 100 steps, callgrind: 45 fewer instructions per wing
  * step). */
-static inline __attribute__((always_inline)) void live_sums(
+static WB_ALWAYS_INLINE void live_sums(
     const qsm_plan *pl, const qsm_stepvals *sv, const double *beta, const double *of,
     const double *omx, const double *omy, int unit, double *tt, double FM[3]) {
   double F = FM[0], Mx = FM[1], My = FM[2];

@@ -6,6 +6,7 @@
  * paths: the straight-line kernels of the two shipped term lists and
  * direct calls for the shipped mechanisms, checked against the table by
  * tests/test_qsm.c (bit-equal), and the blade-element loops. */
+#include "base/compiler.h"
 #include "qsm/qsm_terms.h"
 
 /* The same part of the velocity squared at one point. */
@@ -838,7 +839,6 @@ const qsm_term_ops *qsm_term_ops_of(qsm_mech mech) {
   return (int)mech >= 0 && mech < QSM_MECH_CUSTOM ? &OPS[mech] : NULL;
 }
 
-#define WB_ALWAYS_INLINE inline __attribute__((always_inline))
 
 /* ==== fused paths ==========================================================
  *

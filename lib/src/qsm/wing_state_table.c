@@ -19,6 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/compiler.h"
 #include "data/record_impl.h"
 #include "numerics/vmath.h"
 #include "qsm/wing_state_table_impl.h"
@@ -70,11 +71,7 @@ static void tv_init(tvec *x, double *mem, int nd, double v0, double v1, double v
 /* Forced inline into the chain (GCC 12 kept calls to both): 4.46 → 4.34
  * million instructions per two-wing conventional wingbeat, 10 directions
  * (callgrind, hawkmoth, 100 steps). */
-#if defined(__GNUC__)
-#define TV_INLINE __attribute__((always_inline)) inline
-#else
-#define TV_INLINE inline
-#endif
+#define TV_INLINE WB_ALWAYS_INLINE
 
 /* x ← Q_kᵀ x with d(Qᵀx) = Qᵀ dx + (Qᵀx) × e_a dφ. R_a(φ) maps e_j → c e_j
  * + s e_l, e_l → −s e_j + c e_l for the cyclic successors j, l of a. */
