@@ -227,6 +227,14 @@ printf '[sweep]\nproblem = robot-stroke\n' > b10.ini
 bad_spec b10 "b10.ini: no [parameter.NAME] section"
 printf '[sweep]\nproblem = robot-stroke\n[parameter.insect.body_mass]\nfrom = 1\nto = 2\ncount = 1000000000\n' > b14.ini
 bad_spec b14 "b14.ini:6: [parameter.insect.body_mass] count: must be 2 ... 1e8"
+# a seed out of range is refused before it is converted (UBSan found the
+# conversion of -1e300 done first)
+for s in -1e300 1e300 -1 2.5 nan; do
+  printf '[sweep]\nproblem = robot-stroke\nseed = %s\n[parameter.insect.body_mass]\nvalues = 1\n' "$s" > b16.ini
+  why="must be an integer >= 0"
+  [ "$s" = nan ] && why="value is NaN or infinite"
+  bad_spec b16 "b16.ini:3: [sweep] seed: $why"
+done
 # the table of points is bounded too: parameters of one value add columns,
 # not points (this one would have taken 2.4 GB)
 printf '[sweep]\nproblem = robot-stroke\n[parameter.insect.body_mass]\nfrom = 1\nto = 2\ncount = 10000\n[parameter.insect.density]\nfrom = 1\nto = 2\ncount = 10000\n[parameter.insect.gravity]\nvalues = 9.81\n' > b15.ini

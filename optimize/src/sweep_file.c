@@ -241,7 +241,7 @@ static wb_status read_sweep_section(wb_ini *ini, wb_sweep *s, wb_context *ctx) {
     if (st == WB_OK && !(seed >= 0 && seed <= 9007199254740992.0 && seed == floor(seed)))
       st = fail_key(ini, "sweep", "seed", WB_ERR_DOMAIN, "must be an integer >= 0", ctx);
     s->has_seed = 1;
-    s->seed = (uint64_t)seed;
+    if (st == WB_OK) s->seed = (uint64_t)seed; /* out of range: the cast is undefined */
   }
   if (st == WB_OK) st = wb_ini_int(ini, "sweep", "starts", 0, &starts, ctx);
   if (st == WB_OK && wb_ini_find(ini, "sweep", "starts") && (starts < 1 || !task))
