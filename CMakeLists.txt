@@ -51,9 +51,12 @@ target_compile_options(wb_build_flags INTERFACE -fno-math-errno)
 # the library's headers use POSIX functions (fdopen, mkstemp, strdup, getrusage)
 target_compile_definitions(wb_build_flags INTERFACE _XOPEN_SOURCE=700)
 if(WB_SANITIZE)
+  # float-cast-overflow (a double out of an integer type's range, converted)
+  # is part of clang's `undefined`, not of gcc's
   target_compile_options(wb_build_flags INTERFACE
-    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
-  target_link_options(wb_build_flags INTERFACE -fsanitize=address,undefined)
+    -fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer
+    -fno-sanitize-recover=all)
+  target_link_options(wb_build_flags INTERFACE -fsanitize=address,undefined,float-cast-overflow)
 endif()
 if(WB_BUILD_FUZZ)
   if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
