@@ -103,7 +103,14 @@
  * selected λ, solves its first half by Cholesky (n³/3 flops against the
  * reduction's 4n³/3, and as matrix-matrix products) and preconditions its
  * later halves with that factor: (R₁ + λI)⁻¹ as before, by two triangular
- * solves in single precision. The backward error's ‖R + λI‖ is the last
+ * solves in single precision (λ tracking's factor serves the same way).
+ * Those solves go in blocks of 256 columns, each block's part above it by
+ * one sgemv, on one OpenBLAS thread (set for them when blas_threads is −1;
+ * with OpenBLAS on more threads by the caller, column by column, as the
+ * thread start-up per sgemv then costs more than the blocks save): at
+ * 5,615 columns on this 2-core machine an iteration took 8.9 ms against
+ * 15.8 ms column by column, which reads the factor in m short stretches.
+ * The backward error's ‖R + λI‖ is the last
  * reduction's. Where the skipped selections would have kept λ, the run
  * solves the same problems as with k = 1, to rounding (test_discover);
  * where they would have moved it, the steps until the next selection use

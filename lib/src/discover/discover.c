@@ -14,6 +14,7 @@
 
 #include "base/blas_threads.h"
 #include "base/large_alloc.h"
+#include "discover/kept_factor.h"
 #include "io/data_source.h"
 #include "qsm/extra_terms.h"
 #include "wingbeat/discover.h"
@@ -1361,9 +1362,8 @@ static void keep_reduction(wb_discover *w, const half *h, double lambda) {
   memcpy(tau, h->tau, sizeof *tau * (size_t)(m > 1 ? m - 1 : 0));
   memcpy(beta, h->beta, sizeof *beta * (size_t)m);
   for (int i = 1; i < m - 1; i++) {
-    const size_t c = (size_t)(m - 1 - i);
     const double *v = w->R + (size_t)(i + 1) * m;
-    float *to = (float *)(w->A + c * (size_t)m + c + 1);
+    float *to = kept_column(w->A, m, i);
     for (int k = 0; k < i; k++) to[k] = (float)v[k];
   }
   /* T₁ + λI was factored at this λ in select_tridiag (a λ it skipped is never chosen) */
@@ -1389,7 +1389,7 @@ static void keep_factor(wb_discover *w, const half *h, double lambda) {
   memcpy(w->pre + 3 * (size_t)m, h->beta, sizeof *h->beta * (size_t)m);
   for (int j = 0; j < m; j++) {
     const double *u = w->R + (size_t)j * m;
-    float *to = (float *)(w->A + (size_t)(m - 1 - j) * m + (size_t)(m - j));
+    float *to = kept_column(w->A, m, j);
     for (int k = 0; k < j; k++) to[k] = (float)u[k];
     d[j] = u[j];
   }
@@ -1411,21 +1411,6 @@ static int chol_safe(int m, double lambda) {
  * comparison (measured, discover.h: 1.5e-13 relative). */
 static const double TRACK_MARGIN = 1e-6;
 
-/* Column j's kept floats (keep_reduction, keep_factor). */
-static const float *kept_column(const wb_discover *w, int m, int j) {
-  return (const float *)(w->A + (size_t)(m - 1 - j) * (size_t)m + (size_t)(m - j));
-}
-
-/* x ← (UᵀU)⁻¹x with the kept factor (keep_factor). */
-static void factor_solve(const wb_discover *w, int m, float *x) {
-  const double *d = w->pre + m;
-  for (int j = 0; j < m; j++)
-    x[j] = (float)((x[j] - cblas_sdot(j, kept_column(w, m, j), 1, x, 1)) / d[j]);
-  for (int j = m - 1; j >= 0; j--) {
-    x[j] = (float)(x[j] / d[j]);
-    cblas_saxpy(j, -x[j], kept_column(w, m, j), 1, x, 1);
-  }
-}
 
 /* x ← Q₁ᵀx (trans) or Q₁x, Q₁ = H(m−2)···H(0), H(i) = I − τᵢ v vᵀ with
  * v = (the kept vector i, 1, 0, …) (LAPACK dsytrd 'U'). */
@@ -1433,7 +1418,7 @@ static void reflect(const wb_discover *w, int m, int trans, float *x) {
   const double *tau = w->pre;
   for (int k = 0; k < m - 1; k++) {
     const int i = trans ? m - 2 - k : k;
-    const float *v = kept_column(w, m, i);
+    const float *v = kept_column(w->A, m, i);
     const float t = (float)(tau[i] * (x[i] + cblas_sdot(i, v, 1, x, 1)));
     x[i] -= t;
     cblas_saxpy(i, -t, v, 1, x, 1);
@@ -1449,7 +1434,16 @@ static void precondition(const wb_discover *w, int m, const double *r, double *z
   float *x = (float *)(w->pre + 4 * (size_t)m);
   for (int j = 0; j < m; j++) x[j] = (float)r[j];
   if (w->pre_chol) {
-    factor_solve(w, m, x);
+    /* in blocks on one OpenBLAS thread, where the run may set it (blas_threads
+     * −1) or it is set: the column-by-column solve reads m²/2 floats in m
+     * short stretches, the blocks' sgemv stream them (at 5,615 columns on
+     * this 2-core machine, an iteration with R's dsymv on two threads took
+     * 8.9 ms against 15.8 ms); on two threads OpenBLAS's start-up per sgemv
+     * costs more than the blocks save (17.6 ms against 10.3 ms a solve),
+     * so a caller's two threads keep the column-by-column solve */
+    const int prev = w->blas_orig > 0 ? wb_blas_threads_enter(1) : 0;
+    kept_factor_solve(w->A, m, w->pre + m, openblas_get_num_threads() == 1, x);
+    wb_blas_threads_leave(prev);
     for (int j = 0; j < m; j++) z[j] = x[j];
     return;
   }
