@@ -551,7 +551,9 @@ static void test_kinematics_writer(void **state) {
       "embedded:hawkmoth/forward-2.1.ini",
       "embedded:robot/stroke.ini",
       /* knots as fractions whose phase /2π printed reads back one ulp off */
-      WB_SOURCE_DIR "/tests/fuzz/crashers/fuzz_kinematics-spline-knot-roundtrip.ini"};
+      WB_SOURCE_DIR "/tests/fuzz/crashers/fuzz_kinematics-spline-knot-roundtrip.ini",
+      /* the default knots 2π i / 13, which no fraction of the cycle gives back */
+      WB_SOURCE_DIR "/tests/fuzz/crashers/fuzz_kinematics-spline-default-knots.ini"};
   const size_t nsources = sizeof sources / sizeof sources[0];
   wb_context *ctx = wb_context_create(3);
   for (size_t c = 0; c < nsources * 2; c++) {

@@ -15,6 +15,11 @@
 #include "wingbeat/kinematics.h"
 #include "wingbeat/waveform.h"
 
+/* Knot i of a spline of n samples whose knots were not set (waveform.c:
+ * uniform). The writer leaves such knots out, so that the reader makes the
+ * same ones (a fraction of the cycle times 2π need not give 2π i / n back). */
+static inline double wb_spline_default_knot(int i, int n) { return WB_TWO_PI * i / n; }
+
 /* wb_kinematics_pose (kinematics.c) with only the selected columns of
  * ∂pose/∂p: dpose[r * nd + j] = ∂pose_r/∂p_params[j] (unmirrored, as
  * wb_kinematics_pose), live[r] = 0 where row r is zero in every column, and

@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "base/wb_math.h"
+#include "kinematics/kinematics_impl.h"
 #include "wingbeat/io.h"
 #include "wingbeat/kinematics.h"
 #include "wingbeat/waveform.h"
@@ -47,7 +48,10 @@ static void list_lines(FILE *f, const char *key, const double *v, int n,
 
 /* The knot's fraction of the cycle that the reader turns back into the
  * same phase (it multiplies by 2π): phase / 2π rounded, or the nearest
- * neighbour that is exact (about 2 % of phases need one). */
+ * neighbour that is exact (about 2 % of phases need one). Every phase the
+ * reader made is such a product; one set otherwise (wb_waveform_set_knots)
+ * may not be -- measured, 15 % of random phases in [0.25, 4), none in
+ * [4, 2π) -- and then reads back one ulp off. */
 static double knot_fraction(double phase) {
   const double two_pi = WB_TWO_PI;
   const double f = phase / two_pi;
@@ -59,6 +63,13 @@ static double knot_fraction(double phase) {
     down = nextafter(down, -HUGE_VAL);
   }
   return f;
+}
+
+/* 1 when a spline's knots are those the reader makes when none are given. */
+static int default_knots(const double *knots, int n) {
+  for (int i = 0; i < n; i++)
+    if (knots[i] != wb_spline_default_knot(i, n)) return 0;
+  return 1;
 }
 
 static void waveform_section(FILE *f, const char *section, const wb_waveform *w) {
@@ -88,7 +99,7 @@ static void waveform_section(FILE *f, const char *section, const wb_waveform *w)
     fprintf(f, "samples = %d\n", n);
     list_lines(f, "y", p + 1, n, NULL);
     const double *knots = wb_waveform_knots(w);
-    if (knots) list_lines(f, "knots", knots, n, knot_fraction);
+    if (knots && !default_knots(knots, n)) list_lines(f, "knots", knots, n, knot_fraction);
     break;
   }
   default:

@@ -178,7 +178,7 @@ wb_waveform *wb_waveform_create(wb_waveform_family family, int size, wb_context 
   for (int j = 0; j < w->np; j++) w->p[j] = spec_of(w, j)->initial;
   fill_names(w);
   if (family == WB_WAVEFORM_SPLINE) {
-    for (int i = 0; i < size; i++) w->spline.x[i] = WB_TWO_PI * i / size;
+    for (int i = 0; i < size; i++) w->spline.x[i] = wb_spline_default_knot(i, size);
     wb_cubic_spline_factor(&w->spline);
   }
   params_update(w);
