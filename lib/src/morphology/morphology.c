@@ -481,14 +481,21 @@ static int tanh_sinh(const wb_wing *w, const slab *sl, int axis, int nf, double 
 /* Tanh-sinh on [a, b], bisected where it does not converge: an outline
  * that is nearly parallel to the strips (a trailing-edge notch) puts a
  * near-singularity of the integrand next to the interval, and halving the
- * interval moves it relatively further away. */
+ * interval moves it relatively further away. A singularity costs about
+ * two intervals per level; *budget bounds the intervals of one slab, so
+ * that an integrand that converges nowhere fails in a fraction of a
+ * second instead of bisecting 2^depth times (fuzz_wabbit: a wing placed
+ * 45,015 root lengths out took 24 s). */
+enum { ADAPTIVE_BUDGET = 512 };
 static int integrate_adaptive(const wb_wing *w, const slab *sl, int axis, int nf, double a,
-                              double b, const double *floor, double *sum, int depth) {
+                              double b, const double *floor, double *sum, int depth,
+                              int *budget) {
+  if (--*budget < 0) return 0;
   if (tanh_sinh(w, sl, axis, nf, a, b, floor, sum)) return 1;
   double m = 0.5 * (a + b);
   if (depth == 0 || !(m > a && m < b)) return 0;
-  return integrate_adaptive(w, sl, axis, nf, a, m, floor, sum, depth - 1) &&
-         integrate_adaptive(w, sl, axis, nf, m, b, floor, sum, depth - 1);
+  return integrate_adaptive(w, sl, axis, nf, a, m, floor, sum, depth - 1, budget) &&
+         integrate_adaptive(w, sl, axis, nf, m, b, floor, sum, depth - 1, budget);
 }
 
 static int compare_double(const void *pa, const void *pb) {
@@ -561,9 +568,10 @@ static int integrate_slabs(const wb_wing *w, sweep *sw, const double *bp, int nb
     if (ncur < 0) ncur = sweep_at(sw, a, cur);
     int nnxt = sweep_at(sw, b, nxt);
     slab sl = {a, b, cur, nxt, ncur, nnxt};
+    int budget = ADAPTIVE_BUDGET;
     if (pass == 0) {
       gauss3(w, &sl, axis, nf, a, b, sum, rough);
-    } else if (!integrate_adaptive(w, &sl, axis, nf, a, b, floor, sum, 24)) {
+    } else if (!integrate_adaptive(w, &sl, axis, nf, a, b, floor, sum, 24, &budget)) {
       *fail_a = a;
       *fail_b = b;
       return 0;
