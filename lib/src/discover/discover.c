@@ -1411,7 +1411,6 @@ static int chol_safe(int m, double lambda) {
  * comparison (measured, discover.h: 1.5e-13 relative). */
 static const double TRACK_MARGIN = 1e-6;
 
-
 /* x ← Q₁ᵀx (trans) or Q₁x, Q₁ = H(m−2)···H(0), H(i) = I − τᵢ v vᵀ with
  * v = (the kept vector i, 1, 0, …) (LAPACK dsytrd 'U'). */
 static void reflect(const wb_discover *w, int m, int trans, float *x) {
