@@ -4,7 +4,8 @@ file(GLOB WB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c
 # White-box tests: they test private internals of lib/ (test_vmath the SIMD
 # array functions of numerics/vmath.h, test_frames the 3x3
 # helpers of base/wb_math.h, test_kept_factor the triangular solve of
-# discovery's preconditioner (discover/kept_factor.h), test_qsm the step
+# discovery's preconditioner (discover/kept_factor.h), test_stretch_sum the
+# order of the discovery gathers' sums (discover/stretch_sum.h), test_qsm the step
 # kernels and point search of
 # qsm/qsm_impl.h, test_record_memo what a record keeps (data/record_impl.h,
 # qsm/wst_record.c), test_status the INI entries' fields of io/ini_file.h), so
@@ -12,7 +13,8 @@ file(GLOB WB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c
 # same objects (hidden visibility hides those functions in libwingbeat.so).
 # Every other test uses the installed API only: the public headers and the
 # sealed library.
-set(WB_WHITE_BOX_TESTS test_frames test_kept_factor test_qsm test_record_memo test_status test_vmath)
+set(WB_WHITE_BOX_TESTS test_frames test_kept_factor test_qsm test_record_memo test_status
+    test_stretch_sum test_vmath)
 foreach(src IN LISTS WB_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
   # test_optimize and test_threads need the optimize/ library (skipped until it is built)

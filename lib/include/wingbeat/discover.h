@@ -46,7 +46,11 @@
  * loses no precision). A random half is a random half of the groups; its
  * Grams are sums of group Grams restricted to the surviving columns.
  * A half's Grams are gathered in one pass over the group Grams, column by
- * column, copying the runs of consecutive surviving columns. Above
+ * column, copying the runs of consecutive surviving columns, or, where
+ * the runs are short (fewer than 16 columns on average), adding the
+ * groups' whole columns and picking the surviving entries out of the sums
+ * (the same sums to the bit; at full size the gathers above 800 columns
+ * took 24.5 s against 27.7 s). Above
  * `eig_all_limit` columns the later halves of a step (below) gather their
  * training Grams only: a later half's validation Gram enters its
  * validation error only, as the step's total Gram (the first half's two
@@ -54,7 +58,9 @@
  * to rounding.
  * λ selection: one tridiagonal reduction R = Q T Qᵀ (dsytrd) of the
  * training correlation matrix serves all λ: β(λ) = Q (T + λI)⁻¹ Qᵀ b is a
- * tridiagonal solve and one application of Q per λ (O(n²)), the validation
+ * tridiagonal solve per λ and one application of Q to the whole grid's
+ * solutions (dormtr on n_lambda columns, its block reflectors formed once:
+ * 1.1 ms against 8.4 ms for ten single columns at 800 columns), the validation
  * error comes from the validation Grams in O(n²) per λ (a λ at which
  * T + λI is not positive definite -- R is semidefinite only up to
  * rounding -- is skipped). This costs about 0.4 of a full
@@ -70,7 +76,9 @@
  * iteration costs three passes over n²/2 numbers (R + λI times a vector,
  * Q₁ᵀ and Q₁, whose Householder vectors are kept as floats in the unused
  * lower triangle of a working matrix, no further n² memory) against the
- * factorization's n³/3 flops. A solve is accepted at a normwise backward
+ * factorization's n³/3 flops. R + λI is applied from the half's raw
+ * training Gram and μ, σ, so such a half's gather does not write R (a
+ * half whose iterations fall back has R built from its Gram first). A solve is accepted at a normwise backward
  * error ‖b − (R + λI)β‖ / (‖R + λI‖ ‖β‖ + ‖b‖) below 1e-12, on the true
  * residual, and only at a λ at which the factorization cannot fail
  * (λ > 2 n(n + 1) u (1 + λ), u the unit round-off: Higham, "Accuracy and

@@ -15,6 +15,7 @@
 #include "base/blas_threads.h"
 #include "base/large_alloc.h"
 #include "discover/kept_factor.h"
+#include "discover/stretch_sum.h"
 #include "io/data_source.h"
 #include "qsm/extra_terms.h"
 #include "wingbeat/discover.h"
@@ -327,6 +328,12 @@ int wb_discover_elim_count(int n) {
 /* ---- Gram accumulation ------------------------------------------------------------ */
 
 enum { HALF_VECTORS = 15 }; /* vectors of length n per half (half_bind) */
+
+/* Doubles per column of a half's vectors: HALF_VECTORS and the λ grid's
+ * two columns per λ and flag per λ (select_tridiag). */
+static size_t half_doubles(const wb_discover_options *o) {
+  return HALF_VECTORS + 2 * (size_t)o->n_lambda + 1;
+}
 enum { MAX_LANES = 16 };    /* threads of halves_concurrent */
 
 typedef struct gram_build gram_build; /* the Gram pass under way (discover_next) */
@@ -360,6 +367,8 @@ struct wb_discover {
   int pre_chol;              /* the kept preconditioner is a Cholesky factor
                                 (keep_factor), not a reduction */
   int *runs;                 /* column runs of a gather, 2 n + 1 */
+  double *gsum;              /* a gather's two whole store columns, 2 n
+                                (gather_dense) */
   lapack_int lwork;
   double *lambdas;
   int blas_orig;             /* OpenBLAS threads before wb_discover_run */
@@ -411,6 +420,7 @@ void wb_discover_destroy(wb_discover *w) {
   free(w->vec);
   free(w->pre);
   free(w->runs);
+  free(w->gsum);
   free(w->scols);
   free(w->lambdas);
   free(w);
@@ -881,30 +891,35 @@ static void accumulate_grams(wb_discover *w) {
 }
 
 /* workspaces: A (training Gram), R (correlation, then its tridiagonal
- * reduction), V (validation Gram), vectors (half_bind), the kept
- * reduction (keep_reduction), the dsytrd and dormtr work (queried once,
- * for all column counts up to n) */
+ * reduction), V (validation Gram) -- on huge pages where granted, as the
+ * group Grams: the run's first step would otherwise fault in their 4 KB
+ * pages (1.6 s of gathers at full size, against 0.7 s in the next step) --,
+ * vectors (half_bind), the kept reduction (keep_reduction), the dsytrd and
+ * dormtr work (queried once, for all column counts up to n) */
 static wb_status alloc_workspaces(wb_discover *w, wb_context *ctx) {
   const size_t n = (size_t)w->n;
-  w->A = malloc(sizeof(double) * n * n);
-  w->R = malloc(sizeof(double) * n * n);
-  w->V = malloc(sizeof(double) * n * n);
-  w->vec = malloc(sizeof(double) * HALF_VECTORS * n);
+  w->A = wb_large_calloc(n * n, sizeof(double));
+  w->R = wb_large_calloc(n * n, sizeof(double));
+  w->V = wb_large_calloc(n * n, sizeof(double));
+  w->vec = malloc(sizeof(double) * half_doubles(&w->opt) * n);
   w->pre = malloc(sizeof(double) * 5 * n);
   w->runs = malloc(sizeof(int) * (2 * n + 1));
+  w->gsum = malloc(sizeof(double) * 2 * n);
   w->scols = malloc(sizeof(int) * n);
   w->sgram = w->gram;
   w->sn = w->n;
   w->ws_cols = w->n;
-  if (!w->A || !w->R || !w->V || !w->vec || !w->pre || !w->runs || !w->scols)
+  if (!w->A || !w->R || !w->V || !w->vec || !w->pre || !w->runs || !w->gsum ||
+      !w->scols)
     return wb_fail(ctx, WB_ERR_NOMEM, "discover: out of memory (groups × columns² / 2 doubles)");
   double q1 = 0.0, q2 = 0.0;
   const lapack_int ln = (lapack_int)n;
   lapack_int info = LAPACKE_dsytrd_work(LAPACK_COL_MAJOR, 'U', ln, w->R, ln, w->vec, w->vec + n,
                                         w->vec + 2 * n, &q1, -1);
+  /* dormtr on the λ grid's n_lambda columns at once (select_tridiag) */
   if (info == 0)
-    info = LAPACKE_dormtr_work(LAPACK_COL_MAJOR, 'L', 'U', 'N', ln, 1, w->R, ln, w->vec + 2 * n,
-                               w->vec + 3 * n, ln, &q2, -1);
+    info = LAPACKE_dormtr_work(LAPACK_COL_MAJOR, 'L', 'U', 'N', ln, w->opt.n_lambda, w->R, ln,
+                               w->vec + 2 * n, w->vec + 3 * n, ln, &q2, -1);
   if (info != 0)
     return wb_fail(ctx, WB_ERR_NUMERIC, "discover: LAPACK workspace query failed (%d)", (int)info);
   w->lwork = (lapack_int)fmax(fmax(q1, q2), 1.0);
@@ -930,8 +945,11 @@ static wb_status discover_next(wb_discover *w, double **values, size_t *count,
     hand_out(b, w->gram, G * (tri_size(n) + 2 * n + 2));
     break;
   case PHASE_DONE:
-    free(b->scratch); /* before the workspaces: the peak holds one n × n less */
-    b->scratch = NULL;
+    /* before the workspaces, which are written at once (huge pages): the
+     * peak holds neither the n × n scratch nor the block of Θ */
+    free(b->scratch);
+    free(b->X);
+    b->scratch = b->X = NULL;
     st = alloc_workspaces(w, ctx);
     hand_out(b, NULL, 0);
     break;
@@ -987,17 +1005,14 @@ static int column_runs(int na, const int *cols, int *run) {
   return nr;
 }
 
-/* Column j's upper part (positions 0..j) of the Gram column src restricted
- * to the columns of the runs: copied (first) or added into dst. */
-static void gather_column(const double *src, const int *run, int j, int first,
-                          double *restrict dst) {
+/* Column j's upper part (positions 0..j) of the sum of the k group Grams
+ * at base (packed, store numbering; column c = scols[j]) restricted to the
+ * columns of the runs, into dst. */
+static void gather_column(const double *const *base, int k, size_t c, const int *run, int j,
+                          double *dst) {
   for (int r = 0; run[2 * r] <= j; r++) {
     const int i0 = run[2 * r], i1 = run[2 * r + 2] <= j + 1 ? run[2 * r + 2] : j + 1;
-    const double *restrict s = src + run[2 * r + 1] - i0;
-    if (first)
-      for (int i = i0; i < i1; i++) dst[i] = s[i];
-    else
-      for (int i = i0; i < i1; i++) dst[i] += s[i];
+    stretch_sum(dst + i0, base, k, tri_size(c) + (size_t)run[2 * r + 1], (size_t)(i1 - i0));
     if (i1 == j + 1) break;
   }
 }
@@ -1009,8 +1024,11 @@ typedef struct half {
   long mt, mv;
   double *mu, *sig, *b, *Sv, *Tv, *beta, *wv, *tmp, *c;
   double *tau, *td, *te, *dl, *el, *z;
+  double *grid;        /* the λ grid's z and β columns and flags (select_tridiag) */
   double muy, vary, syv, syyv;
   int total;           /* V holds the training plus validation Gram (step_total) */
+  int from_gram;       /* R not formed: a later half's conjugate gradients apply
+                          R + λI from A (half_setup, pcg_apply) */
 } half;
 
 static void half_bind(const wb_discover *w, half *h, int na) {
@@ -1021,6 +1039,7 @@ static void half_bind(const wb_discover *w, half *h, int na) {
                                  &h->beta, &h->wv, &h->tmp, &h->c,  &h->tau,
                                  &h->td, &h->te, &h->dl,  &h->el, &h->z};
   for (int k = 0; k < HALF_VECTORS; k++) *slot[k] = v + (size_t)k * m;
+  h->grid = v + (size_t)HALF_VECTORS * m;
 }
 
 /* Column j of R (upper part) from column j of the training Gram A and the
@@ -1039,8 +1058,9 @@ static void correlation_column(const half *h, const double *A, double *R, size_t
 }
 
 /* R (upper triangle) from the training Gram A (a factorization overwrote it). */
-static void correlation_from_gram(wb_discover *w, const half *h) {
+static void correlation_from_gram(wb_discover *w, half *h) {
   const double t0 = tick();
+  h->from_gram = 0;
   for (size_t j = 0; j < (size_t)h->na; j++) correlation_column(h, w->A, w->R, j);
   tock(w, WB_DISCOVER_CORRELATION, t0);
 }
@@ -1053,10 +1073,10 @@ static const double *store_column(const wb_discover *w, int g, int c) {
 }
 
 /* The store's numbering of cols (ascending) into w->scols, their runs
- * into w->runs (column_runs). */
-static void store_cols(const wb_discover *w, int na, const int *cols) {
+ * into w->runs (column_runs); returns the number of runs. */
+static int store_cols(const wb_discover *w, int na, const int *cols) {
   for (int i = 0; i < na; i++) w->scols[i] = w->spos ? w->spos[cols[i]] : cols[i];
-  column_runs(na, w->scols, w->runs);
+  return column_runs(na, w->scols, w->runs);
 }
 
 /* A, R and V resized to m² doubles: shrunk for the rest of a run, where
@@ -1087,7 +1107,7 @@ static void compact_store(wb_discover *w, int na, const int *cols) {
   fit_workspaces(w, na);
   store_cols(w, na, cols); /* in the old numbering */
   int *pos = w->spos ? w->spos : malloc(sizeof *pos * (size_t)w->n);
-  double *to = pos ? malloc(sizeof *to * (size_t)w->G * t) : NULL;
+  double *to = pos ? wb_large_calloc((size_t)w->G * t, sizeof *to) : NULL;
   if (!to) {
     if (pos != w->spos) free(pos);
     return;
@@ -1152,39 +1172,72 @@ static void gather_sums(const wb_discover *w, const unsigned char *train, int na
   }
 }
 
+/* Runs shorter than this on average (columns per run) make a gather read
+ * whole store columns (gather_dense): a run costs a loop of its own, while
+ * a store column is one contiguous stretch. */
+enum { DENSE_RUN_LENGTH = 16 };
+
+/* Column j of A (the kt training groups at base[0]) and V (the kv others
+ * at base[1], unless V is NULL) from a store with many holes: the groups'
+ * store columns over their whole length (0 .. scols[j]) summed into
+ * w->gsum, then the surviving positions picked out; the same sums as
+ * gather_column's, to the bit. */
+static void gather_dense(const wb_discover *w, const double *const *base[2], const int k[2],
+                         size_t m, size_t j, double *V) {
+  const size_t c = (size_t)w->scols[j], n = (size_t)w->n;
+  const int *restrict sc = w->scols;
+  stretch_sum(w->gsum, base[0], k[0], tri_size(c), c + 1);
+  for (size_t i = 0; i <= j; i++) w->A[j * m + i] = w->gsum[sc[i]];
+  if (!V) return;
+  stretch_sum(w->gsum + n, base[1], k[1], tri_size(c), c + 1);
+  for (size_t i = 0; i <= j; i++) V[j * m + i] = w->gsum[n + (size_t)sc[i]];
+}
+
 /* A half's Grams in one pass over the store: training groups into A, the
  * others into V (unless V is NULL; upper, na × na; columns outermost, so
  * each output column stays in cache while the groups are added, in
  * ascending group order), and R's column from A's (correlation_column)
- * while it is in cache. store_cols has run. */
+ * while it is in cache, unless h->from_gram. store_cols has run and found
+ * nruns runs. */
 static void gather_columns(const wb_discover *w, const half *h, const unsigned char *train,
-                           double *V) {
+                           int nruns, double *V) {
   const size_t m = (size_t)h->na;
+  const int dense = (size_t)nruns * DENSE_RUN_LENGTH > m;
+  /* the groups' packed Grams, training and the others, in ascending order */
+  const double *tb[256], *vb[256], *const *base[2] = {tb, vb};
+  int k[2] = {0, 0};
+  for (int g = 0; g < w->G; g++) {
+    const double *b = store_column(w, g, 0);
+    if (train[g]) tb[k[0]++] = b;
+    else vb[k[1]++] = b;
+  }
   for (size_t j = 0; j < m; j++) {
-    int first[2] = {1, 1};
-    for (int g = 0; g < w->G; g++) {
-      const int t = train[g] != 0;
-      if (t || V)
-        gather_column(store_column(w, g, w->scols[j]), w->runs, (int)j, first[t],
-                      (t ? w->A : V) + j * m);
-      first[t] = 0;
+    if (dense) {
+      gather_dense(w, base, k, m, j, V);
+    } else {
+      const size_t c = (size_t)w->scols[j];
+      gather_column(tb, k[0], c, w->runs, (int)j, w->A + j * m);
+      if (V) gather_column(vb, k[1], c, w->runs, (int)j, V + j * m);
     }
-    correlation_column(h, w->A, w->R, j);
+    if (!h->from_gram) correlation_column(h, w->A, w->R, j);
   }
 }
 
-/* Builds A (training raw Gram), R (correlation), b, μ, σ, and the
- * validation sums (V Gram, unless total: V then holds the step's total
- * Gram, step_total). train[g] != 0 marks training groups. */
+/* Builds A (training raw Gram), R (correlation, unless from_gram: a
+ * later half that will apply R + λI from A, which saves writing m²/2
+ * doubles), b, μ, σ, and the validation sums (V Gram, unless total: V
+ * then holds the step's total Gram, step_total). train[g] != 0 marks
+ * training groups. */
 static void half_setup(wb_discover *w, half *h, int na, const int *cols,
-                       const unsigned char *train, int total) {
+                       const unsigned char *train, int total, int from_gram) {
   half_bind(w, h, na);
   h->total = total;
+  h->from_gram = from_gram;
   const size_t m = (size_t)na;
   double sy, syy;
   long rows[2];
   const double t0 = tick();
-  store_cols(w, na, cols);
+  const int nruns = store_cols(w, na, cols);
   gather_sums(w, train, na, cols, w->A, h->mu, h->b, &sy, &syy, h->Sv, h->Tv, &h->syv, &h->syyv,
               rows);
   h->mt = rows[0];
@@ -1197,7 +1250,7 @@ static void half_setup(wb_discover *w, half *h, int na, const int *cols,
     double var = w->A[j * m + j] * im - h->mu[j] * h->mu[j];
     h->sig[j] = var > 1e-24 ? sqrt(var) : 0.0; /* 0 marks a constant column */
   }
-  gather_columns(w, h, train, total ? NULL : w->V);
+  gather_columns(w, h, train, nruns, total ? NULL : w->V);
   tock(w, WB_DISCOVER_GATHER, t0);
   for (size_t j = 0; j < m; j++) {
     const double sj = h->sig[j];
@@ -1229,15 +1282,18 @@ static double nrmse(const wb_discover *w, double mse) { return sqrt(mse) / w->yh
 
 /* λ selection (discover.h "Scale"): one tridiagonal reduction
  * R = Q T Qᵀ (dsytrd) serves the whole grid, β(λ) = Q (T + λI)⁻¹ Qᵀ b:
- * per λ a tridiagonal Cholesky solve (dpttrf/dpttrs, O(m)), one
- * application of Q (dormtr, O(m²)) and the validation error from the
- * validation Gram (O(m²)). R is positive semidefinite up to rounding: a λ
- * at which T + λI is not positive definite is skipped. The training error
- * follows from T: mean (y_c − Zβ)² = var y − 2 uᵀz + zᵀTz with u = Qᵀb,
- * z = (T + λI)⁻¹u. Fills h->beta; R is overwritten. */
+ * per λ a tridiagonal Cholesky solve (dpttrf/dpttrs, O(m)), then Q
+ * applied to the whole grid's solutions at once (one dormtr on n_lambda
+ * columns: its block reflectors are formed once, not per λ; 1.1 ms
+ * against 8.4 ms for ten single columns at 800 columns on this machine),
+ * and per λ the validation error from the validation Gram (O(m²)). R is
+ * positive semidefinite up to rounding: a λ at which T + λI is not
+ * positive definite is skipped. The training error follows from T:
+ * mean (y_c − Zβ)² = var y − 2 uᵀz + zᵀTz with u = Qᵀb, z = (T + λI)⁻¹u.
+ * Fills h->beta; R is overwritten. */
 static wb_status select_tridiag(wb_discover *w, half *h, double *lambda, double *etrain,
                                 double *eval, wb_context *ctx) {
-  const int m = h->na;
+  const int m = h->na, nl = w->opt.n_lambda;
   double t0 = tick();
   lapack_int info = LAPACKE_dsytrd_work(LAPACK_COL_MAJOR, 'U', m, w->R, m, h->td, h->te,
                                         h->tau, w->work, w->lwork);
@@ -1248,36 +1304,45 @@ static wb_status select_tridiag(wb_discover *w, half *h, double *lambda, double 
   if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "discover: dormtr failed (%d)", (int)info);
   tock(w, WB_DISCOVER_REDUCTION, t0);
   t0 = tick();
-  double best = HUGE_VAL, uz = 0.0, zTz = 0.0;
-  int lbest = -1;
-  for (int l = 0; l < w->opt.n_lambda; l++) {
-    const double lam = w->lambdas[l];
-    for (int k = 0; k < m; k++) h->dl[k] = h->td[k] + lam;
+  /* column l of Z: z(λ_l), of B: β(λ_l); ok[l] = 0 where T + λ_l I is not
+   * positive definite (its columns zero) */
+  double *Z = h->grid, *B = Z + (size_t)nl * m, *ok = B + (size_t)nl * m;
+  for (int l = 0; l < nl; l++) {
+    double *z = Z + (size_t)l * m;
+    for (int k = 0; k < m; k++) h->dl[k] = h->td[k] + w->lambdas[l];
     memcpy(h->el, h->te, sizeof *h->el * (size_t)(m > 1 ? m - 1 : 0));
-    if (LAPACKE_dpttrf_work(m, h->dl, h->el) != 0) continue;
-    memcpy(h->z, h->c, sizeof *h->z * (size_t)m);
-    if (LAPACKE_dpttrs_work(LAPACK_COL_MAJOR, m, 1, h->dl, h->el, h->z, m) != 0) continue;
-    memcpy(h->tmp, h->z, sizeof *h->tmp * (size_t)m);
-    info = LAPACKE_dormtr_work(LAPACK_COL_MAJOR, 'L', 'U', 'N', m, 1, w->R, m, h->tau, h->tmp,
-                               m, w->work, w->lwork);
-    if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "discover: dormtr failed (%d)", (int)info);
-    /* h->tmp holds β(λ); half_sse's scratch is h->dl (free after the solve) */
-    double ev = half_sse(h, w->V, NULL, h->Sv, h->Tv, h->syv, h->syyv, h->mv, h->tmp, h->wv, h->dl);
+    memcpy(z, h->c, sizeof *z * (size_t)m);
+    ok[l] = LAPACKE_dpttrf_work(m, h->dl, h->el) == 0 &&
+            LAPACKE_dpttrs_work(LAPACK_COL_MAJOR, m, 1, h->dl, h->el, z, m) == 0;
+    if (!ok[l]) memset(z, 0, sizeof *z * (size_t)m);
+  }
+  memcpy(B, Z, sizeof *B * (size_t)nl * (size_t)m);
+  info = LAPACKE_dormtr_work(LAPACK_COL_MAJOR, 'L', 'U', 'N', m, nl, w->R, m, h->tau, B, m,
+                             w->work, w->lwork);
+  if (info != 0) return wb_fail(ctx, WB_ERR_NUMERIC, "discover: dormtr failed (%d)", (int)info);
+  double best = HUGE_VAL;
+  int lbest = -1;
+  for (int l = 0; l < nl; l++) {
+    if (!ok[l]) continue;
+    const double *beta = B + (size_t)l * m;
+    /* half_sse's scratch is h->dl (free after the solves) */
+    double ev = half_sse(h, w->V, NULL, h->Sv, h->Tv, h->syv, h->syyv, h->mv, beta, h->wv, h->dl);
     if (ev < best) {
       best = ev;
       lbest = l;
-      memcpy(h->beta, h->tmp, sizeof *h->beta * (size_t)m);
-      uz = zTz = 0.0;
-      for (int k = 0; k < m; k++) {
-        uz += h->c[k] * h->z[k];
-        zTz += h->td[k] * h->z[k] * h->z[k];
-      }
-      for (int k = 0; k + 1 < m; k++) zTz += 2.0 * h->te[k] * h->z[k] * h->z[k + 1];
     }
   }
   tock(w, WB_DISCOVER_GRID, t0);
   if (lbest < 0)
     return wb_fail(ctx, WB_ERR_NUMERIC, "discover: ridge matrix not positive definite at any λ");
+  const double *z = Z + (size_t)lbest * m;
+  memcpy(h->beta, B + (size_t)lbest * m, sizeof *h->beta * (size_t)m);
+  double uz = 0.0, zTz = 0.0;
+  for (int k = 0; k < m; k++) {
+    uz += h->c[k] * z[k];
+    zTz += h->td[k] * z[k] * z[k];
+  }
+  for (int k = 0; k + 1 < m; k++) zTz += 2.0 * h->te[k] * z[k] * z[k + 1];
   *lambda = w->lambdas[lbest];
   if (etrain) *etrain = nrmse(w, fmax(h->vary - 2.0 * uz + zTz, 0.0));
   if (eval) *eval = nrmse(w, best);
@@ -1513,10 +1578,11 @@ static void correlation_apply(const wb_discover *w, const half *h, double lambda
 }
 
 /* q = (R + λI) p for a later half's conjugate gradients: from w->R, or
- * (PCG_OWN, w->R holds the factor) from the raw training Gram; u scratch. */
+ * (PCG_OWN, w->R holds the factor; or R not formed, h->from_gram) from
+ * the raw training Gram; u scratch. */
 static void pcg_apply(const wb_discover *w, const half *h, enum pcg_kind kind, double lambda,
                       const double *p, double *u, double *q) {
-  if (kind == PCG_OWN) correlation_apply(w, h, lambda, p, u, q);
+  if (kind == PCG_OWN || h->from_gram) correlation_apply(w, h, lambda, p, u, q);
   else ridge_apply(w, h->na, lambda, p, q);
 }
 
@@ -1824,17 +1890,26 @@ static int first_half_worth(const wb_discover *w, const wb_discover_step *step) 
   return w->opt.own_pcg_iterations == 0 || step->pcg_fallbacks <= 3 * step->pcg_solves;
 }
 
+/* Whether a later half will start on the first half's preconditioner
+ * (solve_later), at the first half's λ. */
+static int later_tries_first(const wb_discover *w, int m, double lambda,
+                             const wb_discover_step *step) {
+  return pcg_ready(w, m, lambda, w->opt.pcg_max_iterations) && first_half_worth(w, step);
+}
+
 /* A later half of a step above eig_all_limit: at the first half's λ, by
  * conjugate gradients on the first half's preconditioner, else on its own
- * single-precision factor, else by Cholesky. */
+ * single-precision factor, else by Cholesky (R formed first where the
+ * gather left it out, h->from_gram). */
 static wb_status solve_later(wb_discover *w, half *h, double *lambda, double *etrain,
                              double *eval, wb_discover_step *step, wb_context *ctx) {
   const double t0 = tick();
   const int m = h->na;
-  int ok = pcg_ready(w, m, *lambda, w->opt.pcg_max_iterations) && first_half_worth(w, step) &&
+  int ok = later_tries_first(w, m, *lambda, step) &&
            solve_pcg(w, h, PCG_FIRST_HALF, *lambda, &step->pcg_solves, &step->pcg_fallbacks,
                      &step->pcg_iterations);
   tock(w, WB_DISCOVER_PCG, t0);
+  if (!ok && h->from_gram) correlation_from_gram(w, h);
   if (!ok) ok = solve_own(w, h, *lambda, step);
   if (!ok) return solve_chol(w, h, lambda, etrain, eval, ctx);
   half_errors(w, h, etrain, eval);
@@ -1875,7 +1950,7 @@ static wb_status ridge_select(const wb_discover *wc, int ncols, const int *cols,
   wb_status st = check_cols(wc, ncols, cols, train, ctx);
   if (st != WB_OK) return st;
   wb_discover *w = (wb_discover *)wc; /* workspaces only */
-  half_setup(w, h, ncols, cols, train, 0);
+  half_setup(w, h, ncols, cols, train, 0, 0);
   return select_tridiag(w, h, lam, et, ev, ctx);
 }
 
@@ -1930,7 +2005,7 @@ static wb_status discover_ridge_fixed(const wb_discover *wc, int ncols, const in
   if (!(lambda > 0.0)) return wb_fail(ctx, WB_ERR_DOMAIN, "discover ridge: λ must be > 0");
   wb_discover *w = (wb_discover *)wc;
   half h;
-  half_setup(w, &h, ncols, cols, train, 0);
+  half_setup(w, &h, ncols, cols, train, 0, 0);
   const int m = ncols;
   for (int j = 0; j < m; j++) w->R[(size_t)j * m + j] += lambda;
   lapack_int info = LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'U', m, w->R, m);
@@ -2032,7 +2107,7 @@ static void *lane_run(void *arg) {
   const size_t m = (size_t)j->na;
   for (int l = L->first; l < L->w.opt.n_ave; l += j->lanes) {
     half h;
-    half_setup(&L->w, &h, j->na, j->cols, j->train + (size_t)l * (size_t)L->w.G, 0);
+    half_setup(&L->w, &h, j->na, j->cols, j->train + (size_t)l * (size_t)L->w.G, 0, 0);
     j->etrain[l] = j->eval[l] = 0.0;
     L->st = select_tridiag(&L->w, &h, &j->lambda[l], &j->etrain[l], &j->eval[l], NULL);
     if (L->st != WB_OK) return NULL;
@@ -2042,9 +2117,10 @@ static void *lane_run(void *arg) {
 }
 
 /* Doubles of one lane's workspaces for m columns (A, R, V, the half's
- * vectors, LAPACK's work, runs and scols as doubles). */
+ * vectors, LAPACK's work, the gather's 2 n, runs and scols as doubles). */
 static size_t lane_size(const wb_discover *w, size_t m) {
-  return 3 * m * m + HALF_VECTORS * m + (size_t)w->lwork + (3 * m + 2) / 2 + 1;
+  return 3 * m * m + half_doubles(&w->opt) * m + (size_t)w->lwork + 2 * (size_t)w->n + (3 * m + 2) / 2 +
+         1;
 }
 
 /* Whether the step's halves run on threads (halves_concurrent). */
@@ -2089,8 +2165,9 @@ static wb_status halves_concurrent(wb_discover *w, uint64_t *rng, int na, const 
       L[t].w.R = b + mw * mw;
       L[t].w.V = b + 2 * mw * mw;
       L[t].w.vec = b + 3 * mw * mw;
-      L[t].w.work = L[t].w.vec + HALF_VECTORS * mw;
-      L[t].w.runs = (int *)(L[t].w.work + w->lwork);
+      L[t].w.work = L[t].w.vec + half_doubles(&w->opt) * mw;
+      L[t].w.gsum = L[t].w.work + w->lwork;
+      L[t].w.runs = (int *)(L[t].w.gsum + 2 * (size_t)w->n);
       L[t].w.scols = L[t].w.runs + 2 * mw + 1;
       started[t] = pthread_create(&tid[t], NULL, lane_run, &L[t]) == 0;
     }
@@ -2138,12 +2215,13 @@ static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const i
   step->train_error = step->validation_error = 0.0;
   for (int l = 0; l < w->opt.n_ave; l++) {
     draw_half(rng, w->G, train);
-    half h;
-    half_setup(w, &h, na, cols, train, l > 0 && validation_by_total(w, na));
-    double lam = lam0, et = 0.0, ev = 0.0;
-    wb_status st = WB_OK;
     const int above = na > w->opt.eig_all_limit, chol = l == 0 && !select && above,
               track = l == 0 && select && above && w->opt.lambda_track;
+    half h;
+    half_setup(w, &h, na, cols, train, l > 0 && validation_by_total(w, na),
+               l > 0 && above && later_tries_first(w, na, lam0, step));
+    double lam = lam0, et = 0.0, ev = 0.0;
+    wb_status st = WB_OK;
     const int tracked = track && track_lambda(w, &h, lam, &et, &ev, step);
     if (track) step->lambda_tracked = tracked ? 1 : -1;
     if (chol) {
