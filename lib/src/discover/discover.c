@@ -787,6 +787,67 @@ static wb_status hand_groups(wb_discover *w, wb_context *ctx) {
 }
 
 /* PHASE_MOMENTS: Σ(x − shift) and Σ(x − shift)² of this part's columns. */
+/* The row sums of a block's columns (X, nb rows × n, column-major) go
+ * SUM_CHAINS columns at a time: each column's additions stay in row order
+ * (the same sums to the bit as one column at a time), and the chains of
+ * additions run side by side instead of waiting on one another. */
+enum { SUM_CHAINS = 4 };
+
+/* For the kk ≤ SUM_CHAINS columns from x: a1[k] = Σ_r (x_rk − sh[k]),
+ * a2[k] = Σ_r (x_rk − sh[k])². */
+static inline void moment_chains(const double *x, int nb, int kk, const double *sh, double *a1,
+                                 double *a2) {
+  for (int k = 0; k < kk; k++) a1[k] = a2[k] = 0.0;
+  for (int r = 0; r < nb; r++)
+    for (int k = 0; k < kk; k++) {
+      double v = x[(size_t)k * (size_t)nb + (size_t)r] - sh[k];
+      a1[k] += v;
+      a2[k] += v * v;
+    }
+}
+
+/* s1[j] += Σ_r (x_rj − shift_j), s2[j] += Σ_r (x_rj − shift_j)². */
+static void block_moments(const double *X, int nb, size_t n, const double *shift, double *s1,
+                          double *s2) {
+  double a1[SUM_CHAINS], a2[SUM_CHAINS];
+  for (size_t j = 0; j < n; j += SUM_CHAINS) {
+    const int kk = n - j < SUM_CHAINS ? (int)(n - j) : SUM_CHAINS;
+    if (kk == SUM_CHAINS) moment_chains(X + j * (size_t)nb, nb, SUM_CHAINS, shift + j, a1, a2);
+    else moment_chains(X + j * (size_t)nb, nb, kk, shift + j, a1, a2);
+    for (int k = 0; k < kk; k++) {
+      s1[j + (size_t)k] += a1[k];
+      s2[j + (size_t)k] += a2[k];
+    }
+  }
+}
+
+/* For the kk ≤ SUM_CHAINS columns from x: x_rk ← (x_rk − m[k]) is[k] and
+ * a[k] = Σ_r of the new values. */
+static inline void prescale_chains(double *x, int nb, int kk, const double *m, const double *is,
+                                   double *a) {
+  for (int k = 0; k < kk; k++) a[k] = 0.0;
+  for (int r = 0; r < nb; r++)
+    for (int k = 0; k < kk; k++) {
+      double *v = x + (size_t)k * (size_t)nb + (size_t)r;
+      *v = (*v - m[k]) * is[k];
+      a[k] += *v;
+    }
+}
+
+/* x_rj ← (x_rj − mean_j) / scale_j (a product with the reciprocal), and
+ * cs[j] += Σ_r x_rj of the pre-scaled values. */
+static void prescale_block(double *X, int nb, size_t n, const double *mean, const double *scale,
+                           double *cs) {
+  double is[SUM_CHAINS], a[SUM_CHAINS];
+  for (size_t j = 0; j < n; j += SUM_CHAINS) {
+    const int kk = n - j < SUM_CHAINS ? (int)(n - j) : SUM_CHAINS;
+    for (int k = 0; k < kk; k++) is[k] = 1.0 / scale[j + (size_t)k];
+    if (kk == SUM_CHAINS) prescale_chains(X + j * (size_t)nb, nb, SUM_CHAINS, mean + j, is, a);
+    else prescale_chains(X + j * (size_t)nb, nb, kk, mean + j, is, a);
+    for (int k = 0; k < kk; k++) cs[j + (size_t)k] += a[k];
+  }
+}
+
 static wb_status hand_moments(wb_discover *w, wb_context *ctx) {
   gram_build *b = w->build;
   const size_t n = (size_t)w->n, G = (size_t)w->G, B = (size_t)w->opt.block_rows;
@@ -809,17 +870,7 @@ static wb_status hand_moments(wb_discover *w, wb_context *ctx) {
   for (size_t r0 = 0; r0 < N; r0 += B) {
     int nb = (int)(N - r0 < B ? N - r0 : B);
     fill_block(w, b->idx + r0, nb, b->E, b->X);
-    for (size_t j = 0; j < n; j++) {
-      const double *x = b->X + j * (size_t)nb;
-      double a1 = 0.0, a2 = 0.0, sh = shift[j];
-      for (int r = 0; r < nb; r++) {
-        double v = x[r] - sh;
-        a1 += v;
-        a2 += v * v;
-      }
-      s1[j] += a1;
-      s2[j] += a2;
-    }
+    block_moments(b->X, nb, n, shift, s1, s2);
   }
   memcpy(w->mean, shift, sizeof *shift * n); /* the shift, until the moments are combined */
   free(shift);
@@ -847,14 +898,7 @@ static void accumulate_group(wb_discover *w, size_t g, size_t r0) {
   for (int nb; r0 < end; r0 += (size_t)nb) {
     nb = (int)(end - r0 < B ? end - r0 : B);
     fill_block(w, b->idx + r0, nb, b->E, b->X);
-    for (size_t j = 0; j < n; j++) {
-      double *x = b->X + j * (size_t)nb, m = w->mean[j], is = 1.0 / w->scale[j], a = 0.0;
-      for (int r = 0; r < nb; r++) {
-        x[r] = (x[r] - m) * is;
-        a += x[r];
-      }
-      cs[j] += a;
-    }
+    prescale_block(b->X, nb, n, w->mean, w->scale, cs);
     for (int r = 0; r < nb; r++) {
       b->yb[r] = w->data->y[b->idx[r0 + (size_t)r]] - w->ymean;
       w->sy[g] += b->yb[r];
