@@ -13,8 +13,10 @@
 
 #include <stddef.h>
 
-/* count × size zero bytes, 2 MB-aligned when large; NULL on overflow or
- * no memory. */
+/* count × size bytes, 2 MB-aligned when large; NULL on overflow or no
+ * memory. wb_large_malloc leaves them as they are, for arrays that are
+ * written before they are read. */
 void *wb_large_calloc(size_t count, size_t size);
+void *wb_large_malloc(size_t count, size_t size);
 
 #endif

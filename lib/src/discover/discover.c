@@ -334,7 +334,9 @@ enum { HALF_VECTORS = 15 }; /* vectors of length n per half (half_bind) */
 static size_t half_doubles(const wb_discover_options *o) {
   return HALF_VECTORS + 2 * (size_t)o->n_lambda + 1;
 }
+
 enum { MAX_LANES = 16 };    /* threads of halves_concurrent */
+enum { MAX_GROUPS = 256 };  /* options.groups (check_options) */
 
 typedef struct gram_build gram_build; /* the Gram pass under way (discover_next) */
 
@@ -556,8 +558,8 @@ static wb_status build_buffer(gram_build *b, size_t n, wb_context *ctx) {
 }
 
 static wb_status check_options(const wb_discover_options *o, wb_context *ctx) {
-  if (o->groups < 2 || o->groups % 2 || o->groups > 256 || o->n_ave < 1 || o->n_lambda < 1 ||
-      o->keep < 1 || o->block_rows < 1 || o->pcg_max_iterations < 0 ||
+  if (o->groups < 2 || o->groups % 2 || o->groups > MAX_GROUPS || o->n_ave < 1 ||
+      o->n_lambda < 1 || o->keep < 1 || o->block_rows < 1 || o->pcg_max_iterations < 0 ||
       o->track_pcg_iterations < 0 || o->own_pcg_iterations < 0 || o->threads < 0 ||
       o->compact_columns < 0 ||
       o->lambda_every < 1 || o->lambda_track < 0 || o->lambda_track > 1 ||
@@ -786,12 +788,13 @@ static wb_status hand_groups(wb_discover *w, wb_context *ctx) {
   return WB_OK;
 }
 
-/* PHASE_MOMENTS: Σ(x − shift) and Σ(x − shift)² of this part's columns. */
 /* The row sums of a block's columns (X, nb rows × n, column-major) go
  * SUM_CHAINS columns at a time: each column's additions stay in row order
  * (the same sums to the bit as one column at a time), and the chains of
  * additions run side by side instead of waiting on one another. */
 enum { SUM_CHAINS = 4 };
+/* (The helpers below are called with the constant SUM_CHAINS for a full
+ * set of columns, so that the compiler keeps the chains in registers.) */
 
 /* For the kk ≤ SUM_CHAINS columns from x: a1[k] = Σ_r (x_rk − sh[k]),
  * a2[k] = Σ_r (x_rk − sh[k])². */
@@ -848,6 +851,7 @@ static void prescale_block(double *X, int nb, size_t n, const double *mean, cons
   }
 }
 
+/* PHASE_MOMENTS: Σ(x − shift) and Σ(x − shift)² of this part's columns. */
 static wb_status hand_moments(wb_discover *w, wb_context *ctx) {
   gram_build *b = w->build;
   const size_t n = (size_t)w->n, G = (size_t)w->G, B = (size_t)w->opt.block_rows;
@@ -942,9 +946,9 @@ static void accumulate_grams(wb_discover *w) {
  * dormtr work (queried once, for all column counts up to n) */
 static wb_status alloc_workspaces(wb_discover *w, wb_context *ctx) {
   const size_t n = (size_t)w->n;
-  w->A = wb_large_calloc(n * n, sizeof(double));
-  w->R = wb_large_calloc(n * n, sizeof(double));
-  w->V = wb_large_calloc(n * n, sizeof(double));
+  w->A = wb_large_malloc(n * n, sizeof(double));
+  w->R = wb_large_malloc(n * n, sizeof(double));
+  w->V = wb_large_malloc(n * n, sizeof(double));
   w->vec = malloc(sizeof(double) * half_doubles(&w->opt) * n);
   w->pre = malloc(sizeof(double) * 5 * n);
   w->runs = malloc(sizeof(int) * (2 * n + 1));
@@ -1151,7 +1155,7 @@ static void compact_store(wb_discover *w, int na, const int *cols) {
   fit_workspaces(w, na);
   store_cols(w, na, cols); /* in the old numbering */
   int *pos = w->spos ? w->spos : malloc(sizeof *pos * (size_t)w->n);
-  double *to = pos ? wb_large_calloc((size_t)w->G * t, sizeof *to) : NULL;
+  double *to = pos ? wb_large_malloc((size_t)w->G * t, sizeof *to) : NULL;
   if (!to) {
     if (pos != w->spos) free(pos);
     return;
@@ -1221,8 +1225,8 @@ static void gather_sums(const wb_discover *w, const unsigned char *train, int na
  * a store column is one contiguous stretch. */
 enum { DENSE_RUN_LENGTH = 16 };
 
-/* Column j of A (the kt training groups at base[0]) and V (the kv others
- * at base[1], unless V is NULL) from a store with many holes: the groups'
+/* Column j of A (the k[0] training groups at base[0]) and V (the k[1]
+ * others at base[1], unless V is NULL) from a store with many holes: the groups'
  * store columns over their whole length (0 .. scols[j]) summed into
  * w->gsum, then the surviving positions picked out; the same sums as
  * gather_column's, to the bit. */
@@ -1248,7 +1252,7 @@ static void gather_columns(const wb_discover *w, const half *h, const unsigned c
   const size_t m = (size_t)h->na;
   const int dense = (size_t)nruns * DENSE_RUN_LENGTH > m;
   /* the groups' packed Grams, training and the others, in ascending order */
-  const double *tb[256], *vb[256], *const *base[2] = {tb, vb};
+  const double *tb[MAX_GROUPS], *vb[MAX_GROUPS], *const *base[2] = {tb, vb};
   int k[2] = {0, 0};
   for (int g = 0; g < w->G; g++) {
     const double *b = store_column(w, g, 0);
@@ -2103,7 +2107,7 @@ static void step_total(wb_discover *w, int na) {
 
 /* Random half of the groups (Fisher-Yates with the run's generator). */
 static void draw_half(uint64_t *s, int G, unsigned char *train) {
-  int perm[256];
+  int perm[MAX_GROUPS];
   for (int g = 0; g < G; g++) perm[g] = g;
   for (int i = G; i > 1; i--) {
     int j = (int)(splitmix(s) % (uint64_t)i), t = perm[i - 1];
@@ -2163,8 +2167,8 @@ static void *lane_run(void *arg) {
 /* Doubles of one lane's workspaces for m columns (A, R, V, the half's
  * vectors, LAPACK's work, the gather's 2 n, runs and scols as doubles). */
 static size_t lane_size(const wb_discover *w, size_t m) {
-  return 3 * m * m + half_doubles(&w->opt) * m + (size_t)w->lwork + 2 * (size_t)w->n + (3 * m + 2) / 2 +
-         1;
+  return 3 * m * m + half_doubles(&w->opt) * m + (size_t)w->lwork + 2 * (size_t)w->n +
+         (3 * m + 2) / 2 + 1;
 }
 
 /* Whether the step's halves run on threads (halves_concurrent). */
@@ -2251,7 +2255,7 @@ static wb_status halves_concurrent(wb_discover *w, uint64_t *rng, int na, const 
 static wb_status importance_round(wb_discover *w, uint64_t *rng, int na, const int *cols,
                                   int select, double *kept, double *imp,
                                   wb_discover_step *step, wb_context *ctx) {
-  unsigned char train[256];
+  unsigned char train[MAX_GROUPS];
   if (halves_on_threads(w, na) && halves_concurrent(w, rng, na, cols, kept, imp, step) == WB_OK)
     return WB_OK;
   double lam0 = *kept;
